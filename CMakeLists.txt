@@ -1,0 +1,32 @@
+cmake_minimum_required(VERSION 3.22)
+# FindHDF5 needs C enabled.
+project(handtrack VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(HANDTRACK_BUILD_TESTS "Build unit and end-to-end tests" ON)
+option(HANDTRACK_BUILD_BENCHMARKS "Build Google Benchmark programs" ON)
+option(HANDTRACK_WERROR "Treat warnings as errors" OFF)
+
+include(cmake/Dependencies.cmake)
+include(cmake/HandtrackHelpers.cmake)
+
+if(HANDTRACK_BUILD_TESTS)
+  enable_testing()
+  include(GoogleTest)
+endif()
+
+add_subdirectory(lib/handtrack)
+add_subdirectory(apps)
+if(HANDTRACK_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(HANDTRACK_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()

@@ -1,0 +1,99 @@
+#include "handtrack/hand/kinematics.h"
+
+#include "handtrack/geometry/rotation.h"
+#include "handtrack/util/error.h"
+
+namespace handtrack {
+
+std::vector<Eigen::Affine3d> ForwardKinematics(const Skeleton& skeleton,
+                                               const PoseLayout& layout,
+                                               const Eigen::VectorXd& theta) {
+  const std::string problem = layout.Validate(theta);
+  HT_CHECK(problem.empty(), "invalid pose: ", problem);
+  const int n = skeleton.NumJoints();
+  const auto& rest = skeleton.model_from_joint_rest;
+
+  // Posed frames in the model frame, rooted at the forearm.
+  std::vector<Eigen::Affine3d> model_from_joint(n);
+  Eigen::Matrix3d anchor_rotation = Eigen::Matrix3d::Identity();
+  const int anchor = AnchorJoint();
+  for (int j = 0; j < n; ++j) {
+    const int parent = skeleton.joints[j].parent;
+    const Eigen::Affine3d parent_from_joint_rest =
+        parent < 0 ? Eigen::Affine3d(rest[j])
+                   : Eigen::Affine3d(rest[parent].inverse() * rest[j]);
+    Eigen::Affine3d local = parent_from_joint_rest;
+    const int offset = layout.JointOffset(j);
+    if (offset >= 0) {
+      const Eigen::Matrix3d r =
+          JointRotation(theta[offset + kDofFlexion],
+                        theta[offset + kDofAbduction],
+                        theta[offset + kDofTwist]);
+      if (j == anchor) anchor_rotation = r;
+      local.linear() = local.linear() * r * theta[offset + kDofScale];
+    }
+    model_from_joint[j] =
+        parent < 0 ? local : model_from_joint[parent] * local;
+  }
+
+  // Re-anchor: undo the anchor's rotation about its rest frame, then apply
+  // the global transform.
+  Eigen::Affine3d camera_from_model = Eigen::Affine3d::Identity();
+  camera_from_model.translate(PoseLayout::Translation(theta));
+  camera_from_model.rotate(PoseLayout::Rotation(theta).normalized());
+  camera_from_model.scale(PoseLayout::GlobalScale(theta));
+  Eigen::Affine3d unrotate_anchor = Eigen::Affine3d::Identity();
+  unrotate_anchor.linear() = anchor_rotation.transpose();
+  const Eigen::Affine3d correction = camera_from_model *
+                                     Eigen::Affine3d(rest[anchor]) *
+                                     unrotate_anchor *
+                                     Eigen::Affine3d(rest[anchor].inverse());
+  std::vector<Eigen::Affine3d> camera_from_joint(n);
+  for (int j = 0; j < n; ++j) {
+    camera_from_joint[j] = correction * model_from_joint[j];
+  }
+  return camera_from_joint;
+}
+
+std::vector<SkinMatrix> SkinningMatrices(
+    const Skeleton& skeleton,
+    const std::vector<Eigen::Affine3d>& camera_from_joint) {
+  HT_CHECK(camera_from_joint.size() == size_t(skeleton.NumJoints()),
+           "SkinningMatrices: joint count mismatch");
+  std::vector<SkinMatrix> out(camera_from_joint.size());
+  for (size_t j = 0; j < out.size(); ++j) {
+    const Eigen::Affine3d m =
+        camera_from_joint[j] *
+        Eigen::Affine3d(skeleton.model_from_joint_rest[j].inverse());
+    out[j] = m.matrix().topRows<3>().cast<float>();
+  }
+  return out;
+}
+
+Eigen::Matrix3Xf LinearBlendSkin(const HandMesh& mesh,
+                                 const std::vector<SkinMatrix>& matrices) {
+  const int m = mesh.NumVertices();
+  Eigen::Matrix3Xf out(3, m);
+  for (int v = 0; v < m; ++v) {
+    SkinMatrix blended = mesh.weights(0, v) * matrices[mesh.joints(0, v)];
+    for (int k = 1; k < kMaxInfluences; ++k) {
+      const float w = mesh.weights(k, v);
+      if (w != 0.0f) blended += w * matrices[mesh.joints(k, v)];
+    }
+    out.col(v) = blended.leftCols<3>() * mesh.rest_vertices.col(v) +
+                 blended.col(3);
+  }
+  return out;
+}
+
+Eigen::Matrix3Xd KeypointPositions(
+    const std::vector<Eigen::Affine3d>& camera_from_joint) {
+  const auto& keypoints = KeypointJoints();
+  Eigen::Matrix3Xd out(3, keypoints.size());
+  for (size_t k = 0; k < keypoints.size(); ++k) {
+    out.col(k) = camera_from_joint[keypoints[k]].translation();
+  }
+  return out;
+}
+
+}  // namespace handtrack

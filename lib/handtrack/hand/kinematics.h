@@ -1,0 +1,44 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "handtrack/hand/hand_mesh.h"
+#include "handtrack/hand/pose_layout.h"
+#include "handtrack/hand/skeleton.h"
+
+namespace handtrack {
+
+// Per-joint skinning transform: x_in_camera = M * [x_in_model_rest; 1].
+using SkinMatrix = Eigen::Matrix<float, 3, 4>;
+
+// Forward kinematics. Returns camera_from_joint for every joint of
+// `skeleton` under pose `theta` (layout PoseLayout::Hand()).
+//
+// Each articulated joint's local transform is its rest offset from the
+// parent, then R = JointRotation(flexion, abduction, twist), then its
+// relative scale (uniform, inherited by its children). The global transform
+// camera_from_model = T(t) R(q) S(s) places the anchor joint (the wrist):
+// its rest frame moves rigidly with the global pose and carries its own
+// scale, while its rotation turns the forearm the other way, so the hand
+// relative to the forearm is rotated by the wrist angles as anatomy has it.
+// Throws if theta does not fit the layout.
+std::vector<Eigen::Affine3d> ForwardKinematics(const Skeleton& skeleton,
+                                               const PoseLayout& layout,
+                                               const Eigen::VectorXd& theta);
+
+// Skinning matrices M_j = camera_from_joint_j * joint_from_model_rest_j.
+std::vector<SkinMatrix> SkinningMatrices(
+    const Skeleton& skeleton,
+    const std::vector<Eigen::Affine3d>& camera_from_joint);
+
+// Linear blend skinning of the whole mesh: v'_i = sum_k w_ik M_{j_ik} v_i.
+Eigen::Matrix3Xf LinearBlendSkin(const HandMesh& mesh,
+                                 const std::vector<SkinMatrix>& matrices);
+
+// The 21 keypoint positions (KeypointJoints() order) in the camera frame.
+Eigen::Matrix3Xd KeypointPositions(
+    const std::vector<Eigen::Affine3d>& camera_from_joint);
+
+}  // namespace handtrack

@@ -1,0 +1,78 @@
+#include "handtrack/hand/mesh_builder.h"
+
+#include <gtest/gtest.h>
+
+#include "handtrack/hand/kinematics.h"
+
+namespace handtrack {
+namespace {
+
+// A coarse build keeps the test fast; the shipped mesh uses 1 mm voxels.
+const HandModel& CoarseHand() {
+  static const HandModel model = [] {
+    MeshBuildOptions options;
+    options.voxel_size = 0.002;
+    return BuildHandModel(DefaultHandShape(), options);
+  }();
+  return model;
+}
+
+TEST(MeshBuilder, IsClosedOutwardAndSkinned) {
+  const HandModel& model = CoarseHand();
+  const HandMesh& mesh = model.mesh;
+  EXPECT_GT(mesh.NumTriangles(), 1000);
+  EXPECT_EQ(CountNonManifoldEdges(mesh), 0);
+  EXPECT_GT(SignedVolume(mesh), 0.0);
+  for (int v = 0; v < mesh.NumVertices(); ++v) {
+    EXPECT_NEAR(mesh.weights.col(v).sum(), 1.0f, 1e-5f);
+    EXPECT_GE(mesh.weights.col(v).minCoeff(), 0.0f);
+  }
+}
+
+TEST(MeshBuilder, HasForearmOfAtLeast15cmAndEveryPart) {
+  const HandMesh& mesh = CoarseHand().mesh;
+  const float min_y = mesh.rest_vertices.row(1).minCoeff();
+  EXPECT_LT(min_y, -0.15f);
+  std::vector<int> counts(NumPartLabels(), 0);
+  for (uint8_t l : mesh.triangle_labels) counts[l]++;
+  EXPECT_EQ(counts[kLabelBackground], 0);
+  for (int l = 1; l < NumPartLabels(); ++l) {
+    EXPECT_GT(counts[l], 5) << PartLabelName(l);
+  }
+}
+
+TEST(MeshBuilder, BindPoseReproducesRestMesh) {
+  const HandModel& model = CoarseHand();
+  const auto frames = ForwardKinematics(model.skeleton, model.layout(),
+                                        model.layout().RestPose());
+  const Eigen::Matrix3Xf skinned =
+      LinearBlendSkin(model.mesh, SkinningMatrices(model.skeleton, frames));
+  EXPECT_LT((skinned - model.mesh.rest_vertices).cwiseAbs().maxCoeff(), 1e-6f);
+}
+
+TEST(MeshBuilder, FlexedFingertipVerticesFollowTheirBone) {
+  const HandModel& model = CoarseHand();
+  Eigen::VectorXd theta = model.layout().RestPose();
+  const int pip = FindJoint("index_pip");
+  theta[model.layout().JointOffset(pip) + kDofFlexion] = M_PI / 2;
+  const auto frames = ForwardKinematics(model.skeleton, model.layout(), theta);
+  const Eigen::Matrix3Xf skinned =
+      LinearBlendSkin(model.mesh, SkinningMatrices(model.skeleton, frames));
+  const int tip_label = kLabelFirstDigitSegment + 3 * 1 + 2;  // index distal
+  const Eigen::Vector3d tip = frames[FindJoint("index_tip")].translation();
+  int checked = 0;
+  for (int v = 0; v < model.mesh.NumVertices(); ++v) {
+    if (model.mesh.vertex_labels[v] != tip_label) continue;
+    // Distal-segment vertices stay within the fingertip radius of the bone.
+    const Eigen::Vector3d dip = frames[FindJoint("index_dip")].translation();
+    const Eigen::Vector3d p = skinned.col(v).cast<double>();
+    const Eigen::Vector3d axis = (tip - dip).normalized();
+    const double along = std::clamp((p - dip).dot(axis), 0.0, (tip - dip).norm());
+    EXPECT_LT((p - (dip + along * axis)).norm(), 0.013);
+    ++checked;
+  }
+  EXPECT_GT(checked, 10);
+}
+
+}  // namespace
+}  // namespace handtrack

@@ -1,0 +1,28 @@
+#pragma once
+
+#include "handtrack/geometry/box.h"
+#include "handtrack/geometry/camera.h"
+#include "handtrack/image/image.h"
+
+namespace handtrack {
+
+// Default background depth z_bg in metres: far beyond any sensor range, so
+// |z - z_bg| always exceeds the golden energy's truncation.
+inline constexpr float kDefaultBackgroundDepth = 10.0f;
+
+// Replaces invalid depth (0, negative, NaN, infinite, or beyond max_depth)
+// by z_bg, the paper's pre-processing. Returns the number replaced.
+long SanitizeDepth(DepthImage& depth, float z_bg, double max_depth);
+
+// Nearest-neighbour resampling of the region `box` (pixel-edge coordinates)
+// of `image` into an out_width x out_height image: output pixel (a, b)
+// takes the source pixel containing the box point at the output pixel's
+// centre. Source pixels outside the image read as `outside`.
+DepthImage CropNearest(const DepthImage& image, const Box2d& box,
+                       int out_width, int out_height, float outside);
+
+// Camera-frame points of all pixels with depth < z_bg (3 x N).
+Eigen::Matrix3Xd BackProjectValid(const DepthImage& depth,
+                                  const CameraIntrinsics& camera, float z_bg);
+
+}  // namespace handtrack
