@@ -1,1 +1,10 @@
+# Shared option-handling for the command-line tools.
+add_library(handtrack_app_common STATIC common/app_main.cc)
+target_include_directories(handtrack_app_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(handtrack_app_common PUBLIC handtrack_util cxxopts::cxxopts)
+target_compile_options(handtrack_app_common PRIVATE ${HANDTRACK_WARNINGS})
 
+handtrack_add_app(NAME handtrack-mesh SOURCES handtrack-mesh/main.cc
+  LIBS handtrack_app_common handtrack_io handtrack_hand nlohmann_json::nlohmann_json)
+handtrack_add_app(NAME handtrack-render SOURCES handtrack-render/main.cc
+  LIBS handtrack_app_common handtrack_io handtrack_render nlohmann_json::nlohmann_json)

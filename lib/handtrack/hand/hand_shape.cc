@@ -59,7 +59,7 @@ HandShape DefaultHandShape() {
   s.name = "adult_medium";
   auto& thumb = s.digits[0];
   thumb.base = {0.020, 0.020, 0.006};
-  thumb.rest_rotation_deg = {25.0, -40.0, -50.0};
+  thumb.rest_rotation_deg = {10.0, -45.0, -50.0};
   thumb.lengths = {0.045, 0.032, 0.026};
   thumb.radii = {0.0125, 0.0100, 0.0092, 0.0076};
   const double x[4] = {0.031, 0.010, -0.011, -0.031};

@@ -17,8 +17,10 @@ namespace handtrack {
 int NumThreads(int requested) {
   HT_CHECK(requested >= 0, "num_threads must be >= 0 (0 = all cores), got ",
            requested);
-  if (requested > 0) return requested;
-  return std::max(1, tbb::this_task_arena::max_concurrency());
+  // More threads than cores only oversubscribes (and TBB warns); results
+  // never depend on the count, so clamp.
+  const int cores = std::max(1, tbb::this_task_arena::max_concurrency());
+  return requested > 0 ? std::min(requested, cores) : cores;
 }
 
 void ParallelFor(long begin, long end, int num_threads,

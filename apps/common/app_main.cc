@@ -1,0 +1,36 @@
+#include "common/app_main.h"
+
+#include <cstdio>
+#include <iostream>
+
+#include "handtrack/util/error.h"
+
+namespace handtrack {
+
+int RunTool(const std::string& tool, const std::function<void()>& body) {
+  try {
+    body();
+    return 0;
+  } catch (const cxxopts::exceptions::exception& e) {
+    std::fprintf(stderr, "error: %s (see %s --help)\n", e.what(), tool.c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+  }
+  return 1;
+}
+
+bool ParseOrHelp(cxxopts::Options& options, int argc, char** argv,
+                 cxxopts::ParseResult* result) {
+  options.add_options("help")("h,help", "Print this help");
+  *result = options.parse(argc, argv);
+  if (result->count("help")) {
+    std::cout << options.help() << std::endl;
+    return false;
+  }
+  if (!result->unmatched().empty()) {
+    HT_THROW("unexpected argument '", result->unmatched().front(), "'");
+  }
+  return true;
+}
+
+}  // namespace handtrack

@@ -1,0 +1,18 @@
+#pragma once
+
+#include <cxxopts.hpp>
+#include <functional>
+#include <string>
+
+namespace handtrack {
+
+// Runs a tool's body: prints "error: <message>" and returns 1 on any
+// exception (library errors and bad options alike), 0 otherwise. Options
+// errors also print a hint to --help.
+int RunTool(const std::string& tool, const std::function<void()>& body);
+
+// Parses argv; on --help prints the help text and returns false (exit 0).
+bool ParseOrHelp(cxxopts::Options& options, int argc, char** argv,
+                 cxxopts::ParseResult* result);
+
+}  // namespace handtrack

@@ -1,0 +1,226 @@
+#include "handtrack/io/config_io.h"
+
+#include <cmath>
+
+#include "handtrack/io/data_path.h"
+#include "handtrack/io/yaml_reader.h"
+#include "handtrack/util/file_util.h"
+
+namespace handtrack {
+namespace fs = std::filesystem;
+
+YAML::Node LoadYamlDocument(const std::string& path, const std::string& format,
+                            int max_version) {
+  CheckFileExists(path, format + " file");
+  YAML::Node doc;
+  try {
+    doc = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    HT_THROW(path, ": invalid YAML: ", e.what());
+  }
+  if (!doc.IsMap()) HT_THROW(path, ": expected a YAML mapping");
+  if (!doc["format"]) HT_THROW(path, ": missing field 'format' (expected ", format, ")");
+  const std::string got = doc["format"].as<std::string>();
+  if (got != format) {
+    HT_THROW(path, ": format is '", got, "', expected '", format, "'");
+  }
+  const int version = doc["version"] ? doc["version"].as<int>() : -1;
+  if (version < 1 || version > max_version) {
+    HT_THROW(path, ": unsupported ", format, " version ", version,
+             " (this build reads versions 1 to ", max_version, ")");
+  }
+  return doc;
+}
+
+namespace {
+
+template <typename Vec>
+Vec GetVector(YamlMap& map, const std::string& key, const Vec& fallback) {
+  if (!map.Has(key)) {
+    map.Raw(key);
+    return fallback;
+  }
+  const auto values = map.Get<std::vector<double>>(key);
+  if (values.size() != size_t(fallback.size())) {
+    HT_THROW(map.file(), ": field '", map.Field(key), "' must have ",
+             fallback.size(), " values, got ", values.size());
+  }
+  Vec out = fallback;
+  for (size_t i = 0; i < values.size(); ++i) out[i] = values[i];
+  return out;
+}
+
+double GetPositive(YamlMap& map, const std::string& key, double fallback) {
+  const double v = map.Get<double>(key, fallback);
+  if (!(v > 0) || !std::isfinite(v)) {
+    HT_THROW(map.file(), ": field '", map.Field(key),
+             "' must be positive, got ", v);
+  }
+  return v;
+}
+
+}  // namespace
+
+CameraIntrinsics LoadCamera(const fs::path& path) {
+  YamlMap map(LoadYamlDocument(path, "handtrack.camera", 1), path.string(), "");
+  map.Get<std::string>("format");
+  map.Get<int>("version");
+  CameraIntrinsics c;
+  c.name = map.Get<std::string>("name", path.stem().string());
+  c.width = map.Get<int>("width");
+  c.height = map.Get<int>("height");
+  c.fx = map.Get<double>("fx");
+  c.fy = map.Get<double>("fy");
+  c.cx = map.Get<double>("cx");
+  c.cy = map.Get<double>("cy");
+  c.min_depth = map.Get<double>("min_depth", c.min_depth);
+  c.max_depth = map.Get<double>("max_depth", c.max_depth);
+  map.Get<std::string>("description", "");
+  map.Finish();
+  const std::string problem = c.Validate();
+  if (!problem.empty()) HT_THROW(path.string(), ": ", problem);
+  return c;
+}
+
+CameraIntrinsics ResolveCamera(const std::string& name_or_path) {
+  return LoadCamera(ResolveConfig(name_or_path, "configs/cameras", "camera"));
+}
+
+HandShape LoadHandShape(const fs::path& path) {
+  YamlMap map(LoadYamlDocument(path, "handtrack.hand_shape", 1), path.string(),
+              "");
+  map.Get<std::string>("format");
+  map.Get<int>("version");
+  HandShape s = DefaultHandShape();
+  s.name = map.Get<std::string>("name", path.stem().string());
+  s.scale = GetPositive(map, "scale", s.scale);
+  map.Get<std::string>("description", "");
+  if (map.Has("palm")) {
+    YamlMap palm = map.Sub("palm");
+    s.palm_thickness_wrist = GetPositive(palm, "thickness_wrist", s.palm_thickness_wrist);
+    s.palm_thickness_knuckles =
+        GetPositive(palm, "thickness_knuckles", s.palm_thickness_knuckles);
+    s.wrist_width = GetPositive(palm, "wrist_width", s.wrist_width);
+    palm.Finish();
+  }
+  if (map.Has("forearm")) {
+    YamlMap f = map.Sub("forearm");
+    s.forearm_length = GetPositive(f, "length", s.forearm_length);
+    s.forearm_width_wrist = GetPositive(f, "width_wrist", s.forearm_width_wrist);
+    s.forearm_thickness_wrist =
+        GetPositive(f, "thickness_wrist", s.forearm_thickness_wrist);
+    s.forearm_width_far = GetPositive(f, "width_far", s.forearm_width_far);
+    s.forearm_thickness_far =
+        GetPositive(f, "thickness_far", s.forearm_thickness_far);
+    f.Finish();
+  }
+  if (map.Has("blend")) {
+    YamlMap b = map.Sub("blend");
+    s.blend_palm = b.Get<double>("palm", s.blend_palm);
+    s.blend_digit = b.Get<double>("digit", s.blend_digit);
+    s.blend_forearm = b.Get<double>("forearm", s.blend_forearm);
+    b.Finish();
+  }
+  if (map.Has("digits")) {
+    YamlMap digits = map.Sub("digits");
+    const auto& names = DigitNames();
+    for (size_t d = 0; d < names.size(); ++d) {
+      if (!digits.Has(names[d])) continue;
+      YamlMap m = digits.Sub(names[d]);
+      DigitShape& digit = s.digits[d];
+      digit.base = GetVector(m, "base", digit.base);
+      digit.rest_rotation_deg =
+          GetVector(m, "rest_rotation_deg", digit.rest_rotation_deg);
+      digit.lengths = GetVector(m, "lengths", digit.lengths);
+      digit.radii = GetVector(m, "radii", digit.radii);
+      m.Finish();
+    }
+    digits.Finish();
+  }
+  map.Finish();
+  const std::string problem = s.Validate();
+  if (!problem.empty()) HT_THROW(path.string(), ": ", problem);
+  return s;
+}
+
+JointLimits LoadJointLimits(const fs::path& path) {
+  YamlMap map(LoadYamlDocument(path, "handtrack.joint_limits", 1),
+              path.string(), "");
+  map.Get<std::string>("format");
+  map.Get<int>("version");
+  JointLimits limits = JointLimits::Unbounded();
+  const auto& defs = HandJointDefs();
+  const YAML::Node joints = map.Raw("joints");
+  if (!joints || !joints.IsMap()) {
+    HT_THROW(path.string(), ": missing mapping 'joints'");
+  }
+  static const char* dof_names[kNumJointDofs] = {"scale", "flexion",
+                                                 "abduction", "twist"};
+  for (const auto& kv : joints) {
+    const std::string key = kv.first.as<std::string>();
+    std::vector<int> targets;
+    for (size_t j = 0; j < defs.size(); ++j) {
+      if (!defs[j].articulated) continue;
+      const bool match =
+          key.starts_with("*")
+              ? defs[j].name.ends_with(key.substr(1))
+              : defs[j].name == key;
+      if (match) targets.push_back(int(j));
+    }
+    if (targets.empty()) {
+      HT_THROW(path.string(), ": joints.", key,
+               " names no articulated joint of the hand skeleton");
+    }
+    YamlMap m(kv.second, path.string(), "joints." + key);
+    for (int d = 0; d < kNumJointDofs; ++d) {
+      if (!m.Has(dof_names[d])) continue;
+      const auto range = m.Get<std::vector<double>>(dof_names[d]);
+      if (range.size() != 2 || !(range[0] <= range[1])) {
+        HT_THROW(path.string(), ": joints.", key, ".", dof_names[d],
+                 " must be [min, max] with min <= max");
+      }
+      const double unit = d == kDofScale ? 1.0 : M_PI / 180.0;
+      for (int j : targets) limits.ranges[j][d] = {range[0] * unit, range[1] * unit};
+    }
+    m.Finish();
+  }
+  map.Get<std::string>("description", "");
+  map.Finish();
+  limits.Validate(path.string());
+  return limits;
+}
+
+JointLimits DefaultJointLimits() {
+  return LoadJointLimits(DataDir() / "configs" / "joint_limits.yaml");
+}
+
+RigMap LoadRigMap(const fs::path& path) {
+  YamlMap map(LoadYamlDocument(path, "handtrack.rig_map", 1), path.string(), "");
+  map.Get<std::string>("format");
+  map.Get<int>("version");
+  RigMap rig;
+  rig.unit_scale = GetPositive(map, "unit_scale", rig.unit_scale);
+  rig.joint_frames = map.Get<std::string>("joint_frames", rig.joint_frames);
+  rig.thumb_roll_deg = map.Get<double>("thumb_roll_deg", rig.thumb_roll_deg);
+  map.Get<std::string>("description", "");
+  const YAML::Node joints = map.Raw("joints");
+  if (!joints || !joints.IsMap()) {
+    HT_THROW(path.string(), ": missing mapping 'joints' (skeleton joint: node name)");
+  }
+  for (const auto& kv : joints) {
+    const std::string joint = kv.first.as<std::string>();
+    try {
+      FindJoint(joint);
+    } catch (const Error&) {
+      HT_THROW(path.string(), ": joints.", joint,
+               " is not a joint of the hand skeleton");
+    }
+    rig.joint_to_node[joint] = kv.second.as<std::string>();
+  }
+  map.Finish();
+  const std::string problem = rig.Validate();
+  if (!problem.empty()) HT_THROW(path.string(), ": ", problem);
+  return rig;
+}
+
+}  // namespace handtrack

@@ -1,0 +1,38 @@
+#pragma once
+
+#include <filesystem>
+
+#include "handtrack/geometry/camera.h"
+#include "handtrack/hand/hand_shape.h"
+#include "handtrack/hand/joint_limits.h"
+#include "handtrack/hand/mesh_io.h"
+
+namespace handtrack {
+
+// YAML readers of the project's configuration files. Each file carries
+// `format: handtrack.<kind>` and `version: 1`; unknown keys, wrong types and
+// out-of-range values are errors naming the file and the field. See
+// docs/file_formats.md.
+
+// configs/cameras/*.yaml (format handtrack.camera).
+CameraIntrinsics LoadCamera(const std::filesystem::path& path);
+// A camera by name (configs/cameras/<name>.yaml) or path.
+CameraIntrinsics ResolveCamera(const std::string& name_or_path);
+
+// configs/hands/*.yaml (format handtrack.hand_shape); fields not given keep
+// DefaultHandShape()'s values.
+HandShape LoadHandShape(const std::filesystem::path& path);
+
+// configs/joint_limits.yaml (format handtrack.joint_limits): per joint
+// [min, max] of flexion, abduction, twist (degrees) and scale (ratio). A key
+// is a joint name or "*_suffix" (every joint whose name ends so); later keys
+// override earlier ones. Joints not named keep JointLimits::Unbounded().
+JointLimits LoadJointLimits(const std::filesystem::path& path);
+// DataDir()/configs/joint_limits.yaml.
+JointLimits DefaultJointLimits();
+
+// Rig maps (format handtrack.rig_map): which node of a rigged file is which
+// skeleton joint. Every joint of the skeleton must be named.
+RigMap LoadRigMap(const std::filesystem::path& path);
+
+}  // namespace handtrack

@@ -1,0 +1,19 @@
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+namespace handtrack {
+
+// The directory holding configs/, protoposes/ and models/: $HANDTRACK_DATA_DIR
+// if set, else the source tree this build came from.
+std::filesystem::path DataDir();
+
+// Resolves a config argument: an existing file path is returned as is; a
+// bare name (no '/' or extension) becomes DataDir()/<subdir>/<name>.yaml.
+// Throws "unknown <what> '<name>'" listing the choices when neither exists.
+std::filesystem::path ResolveConfig(const std::string& name_or_path,
+                                    const std::string& subdir,
+                                    const std::string& what);
+
+}  // namespace handtrack

@@ -1,0 +1,193 @@
+#include "handtrack/io/depth_io.h"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfOutputFile.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "handtrack/util/error.h"
+#include "handtrack/util/file_util.h"
+
+namespace handtrack {
+namespace fs = std::filesystem;
+
+void WriteDepthExr(const fs::path& path, const DepthImage& depth) {
+  HT_CHECK(!depth.empty(), "cannot write empty depth image to ", path.string());
+  WriteFileAtomically(path, [&](const fs::path& tmp) {
+    try {
+      Imf::Header header(depth.width(), depth.height());
+      header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
+      Imf::OutputFile file(tmp.c_str(), header);
+      Imf::FrameBuffer fb;
+      fb.insert("Z", Imf::Slice(Imf::FLOAT,
+                                reinterpret_cast<char*>(
+                                    const_cast<float*>(depth.data())),
+                                sizeof(float), sizeof(float) * depth.width()));
+      file.setFrameBuffer(fb);
+      file.writePixels(depth.height());
+    } catch (const std::exception& e) {
+      HT_THROW("cannot write EXR ", path.string(), ": ", e.what());
+    }
+  });
+}
+
+DepthImage ReadDepthExr(const fs::path& path) {
+  CheckFileExists(path, "depth image");
+  try {
+    Imf::InputFile file(path.c_str());
+    const Imath::Box2i dw = file.header().dataWindow();
+    const int width = dw.max.x - dw.min.x + 1;
+    const int height = dw.max.y - dw.min.y + 1;
+    const Imf::ChannelList& channels = file.header().channels();
+    const char* name = channels.findChannel("Z") ? "Z"
+                       : channels.findChannel("R") ? "R"
+                       : channels.findChannel("Y") ? "Y"
+                                                   : nullptr;
+    if (!name) HT_THROW("has no Z, R or Y channel");
+    DepthImage depth(width, height);
+    Imf::FrameBuffer fb;
+    char* base = reinterpret_cast<char*>(depth.data()) -
+                 (long(dw.min.x) + long(dw.min.y) * width) * long(sizeof(float));
+    fb.insert(name, Imf::Slice(Imf::FLOAT, base, sizeof(float),
+                               sizeof(float) * width));
+    file.setFrameBuffer(fb);
+    file.readPixels(dw.min.y, dw.max.y);
+    return depth;
+  } catch (const Error& e) {
+    HT_THROW("cannot read EXR ", path.string(), ": ", e.what());
+  } catch (const std::exception& e) {
+    HT_THROW("cannot read EXR ", path.string(), ": ", e.what());
+  }
+}
+
+void WriteDepthPng16(const fs::path& path, const DepthImage& depth,
+                     float z_bg) {
+  HT_CHECK(!depth.empty(), "cannot write empty depth image to ", path.string());
+  cv::Mat mm(depth.height(), depth.width(), CV_16UC1);
+  for (int y = 0; y < depth.height(); ++y) {
+    for (int x = 0; x < depth.width(); ++x) {
+      const float z = depth(x, y);
+      const bool valid = std::isfinite(z) && z > 0 && z < z_bg && z < 65.535f;
+      mm.at<uint16_t>(y, x) =
+          valid ? static_cast<uint16_t>(std::lround(z * 1000.0f)) : 0;
+    }
+  }
+  WriteFileAtomically(path, [&](const fs::path& tmp) {
+    if (!cv::imwrite(tmp.string(), mm)) {
+      HT_THROW("cannot write PNG ", path.string());
+    }
+  });
+}
+
+DepthImage ReadDepthPng16(const fs::path& path, float z_bg) {
+  CheckFileExists(path, "depth image");
+  const cv::Mat mm = cv::imread(path.string(), cv::IMREAD_ANYDEPTH);
+  if (mm.empty()) HT_THROW("cannot read PNG ", path.string(), ": not a valid image");
+  if (mm.type() != CV_16UC1) {
+    HT_THROW("depth PNG ", path.string(),
+             " must be 16-bit single-channel (millimetres)");
+  }
+  DepthImage depth(mm.cols, mm.rows);
+  for (int y = 0; y < mm.rows; ++y) {
+    for (int x = 0; x < mm.cols; ++x) {
+      const uint16_t v = mm.at<uint16_t>(y, x);
+      depth(x, y) = v == 0 ? z_bg : v * 0.001f;
+    }
+  }
+  return depth;
+}
+
+DepthImage ReadDepthImage(const fs::path& path, float z_bg) {
+  const std::string ext = path.extension().string();
+  if (ext == ".exr") return ReadDepthExr(path);
+  if (ext == ".png") return ReadDepthPng16(path, z_bg);
+  HT_THROW("unsupported depth image format '", ext, "' for ", path.string(),
+           " (expected .exr or .png)");
+}
+
+void WriteDepthFalseColour(const fs::path& path, const DepthImage& depth,
+                           float z_bg) {
+  float lo = 1e30f, hi = -1e30f;
+  for (float z : depth.pixels()) {
+    if (std::isfinite(z) && z > 0 && z < z_bg) {
+      lo = std::min(lo, z);
+      hi = std::max(hi, z);
+    }
+  }
+  cv::Mat grey(depth.height(), depth.width(), CV_8UC1, cv::Scalar(0));
+  cv::Mat mask(depth.height(), depth.width(), CV_8UC1, cv::Scalar(0));
+  const float range = std::max(hi - lo, 1e-3f);
+  for (int y = 0; y < depth.height(); ++y) {
+    for (int x = 0; x < depth.width(); ++x) {
+      const float z = depth(x, y);
+      if (!(std::isfinite(z) && z > 0 && z < z_bg)) continue;
+      grey.at<uint8_t>(y, x) =
+          static_cast<uint8_t>(255.0f - 235.0f * (z - lo) / range);
+      mask.at<uint8_t>(y, x) = 255;
+    }
+  }
+  cv::Mat colour;
+  cv::applyColorMap(grey, colour, cv::COLORMAP_JET);
+  cv::Mat out(colour.size(), colour.type(), cv::Scalar::all(0));
+  colour.copyTo(out, mask);
+  WriteFileAtomically(path, [&](const fs::path& tmp) {
+    if (!cv::imwrite(tmp.string(), out)) HT_THROW("cannot write PNG ", path.string());
+  });
+}
+
+void WriteLabelPng(const fs::path& path, const LabelImage& labels) {
+  cv::Mat m(labels.height(), labels.width(), CV_8UC1,
+            const_cast<uint8_t*>(labels.data()));
+  WriteFileAtomically(path, [&](const fs::path& tmp) {
+    if (!cv::imwrite(tmp.string(), m)) HT_THROW("cannot write PNG ", path.string());
+  });
+}
+
+void WriteLabelColourPng(const fs::path& path, const LabelImage& labels) {
+  // Golden-angle hues keep neighbouring labels apart; 0 stays black.
+  static const std::vector<cv::Vec3b> palette = [] {
+    cv::Mat hsv(1, 256, CV_8UC3);
+    for (int l = 0; l < 256; ++l) {
+      hsv.at<cv::Vec3b>(0, l) =
+          cv::Vec3b(uint8_t(std::fmod(l * 137.508, 360.0) / 2.0), 200,
+                    l % 2 ? 255 : 190);
+    }
+    cv::Mat bgr;
+    cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
+    std::vector<cv::Vec3b> colours(256);
+    for (int l = 1; l < 256; ++l) colours[l] = bgr.at<cv::Vec3b>(0, l);
+    return colours;
+  }();
+  cv::Mat out(labels.height(), labels.width(), CV_8UC3);
+  for (int y = 0; y < labels.height(); ++y) {
+    for (int x = 0; x < labels.width(); ++x) {
+      out.at<cv::Vec3b>(y, x) = palette[labels(x, y)];
+    }
+  }
+  WriteFileAtomically(path, [&](const fs::path& tmp) {
+    if (!cv::imwrite(tmp.string(), out)) HT_THROW("cannot write PNG ", path.string());
+  });
+}
+
+LabelImage ReadLabelPng(const fs::path& path) {
+  CheckFileExists(path, "label image");
+  const cv::Mat m = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  if (m.empty() || m.type() != CV_8UC1) {
+    HT_THROW("label PNG ", path.string(), " must be 8-bit single-channel");
+  }
+  LabelImage labels(m.cols, m.rows);
+  for (int y = 0; y < m.rows; ++y) {
+    for (int x = 0; x < m.cols; ++x) labels(x, y) = m.at<uint8_t>(y, x);
+  }
+  return labels;
+}
+
+}  // namespace handtrack

@@ -1,0 +1,38 @@
+#pragma once
+
+#include <filesystem>
+
+#include "handtrack/image/image.h"
+
+namespace handtrack {
+
+// All writers go through a temporary name and rename when complete; all
+// readers throw naming the file and the problem.
+
+// OpenEXR, one FLOAT channel "Z" holding depth in metres (background z_bg
+// kept as is).
+void WriteDepthExr(const std::filesystem::path& path, const DepthImage& depth);
+DepthImage ReadDepthExr(const std::filesystem::path& path);
+
+// 16-bit PNG in millimetres, 0 = invalid, the common sensor format. Depth
+// >= z_bg or beyond 65.535 m is written as 0; reading maps 0 to z_bg.
+void WriteDepthPng16(const std::filesystem::path& path, const DepthImage& depth,
+                     float z_bg);
+DepthImage ReadDepthPng16(const std::filesystem::path& path, float z_bg);
+
+// Reads a depth image by extension: .exr (metres) or .png (16-bit mm).
+DepthImage ReadDepthImage(const std::filesystem::path& path, float z_bg);
+
+// 8-bit colour PNG for people: near = warm, far = cool, background black.
+// The colour range spans the valid depths of the image.
+void WriteDepthFalseColour(const std::filesystem::path& path,
+                           const DepthImage& depth, float z_bg);
+
+// Part labels as an 8-bit single-channel PNG of label indices, and as a
+// colour PNG with a fixed palette (background black).
+void WriteLabelPng(const std::filesystem::path& path, const LabelImage& labels);
+void WriteLabelColourPng(const std::filesystem::path& path,
+                         const LabelImage& labels);
+LabelImage ReadLabelPng(const std::filesystem::path& path);
+
+}  // namespace handtrack

@@ -1,0 +1,105 @@
+#include "handtrack/io/depth_io.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <limits>
+
+#include "handtrack/util/error.h"
+#include "handtrack/util/file_util.h"
+
+namespace handtrack {
+namespace {
+namespace fs = std::filesystem;
+
+class DepthIoTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / "handtrack_depth_io_test";
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    depth_ = DepthImage(17, 9, 10.0f);
+    for (int y = 2; y < 7; ++y)
+      for (int x = 3; x < 12; ++x) depth_(x, y) = 0.5f + 0.0123f * x + 0.001f * y;
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  // Throws and names the file in the message.
+  template <typename F>
+  void ExpectErrorNaming(F&& f, const fs::path& path, const std::string& what) {
+    try {
+      f();
+      FAIL() << "expected an error for " << path;
+    } catch (const Error& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find(path.string()), std::string::npos) << msg;
+      EXPECT_NE(msg.find(what), std::string::npos) << msg;
+    }
+  }
+  fs::path dir_;
+  DepthImage depth_;
+};
+
+TEST_F(DepthIoTest, ExrRoundTripsExactly) {
+  const fs::path path = dir_ / "d.exr";
+  WriteDepthExr(path, depth_);
+  EXPECT_EQ(ReadDepthExr(path), depth_);
+  EXPECT_EQ(ReadDepthImage(path, 10.0f), depth_);
+}
+
+TEST_F(DepthIoTest, Png16RoundTripsToMillimetres) {
+  const fs::path path = dir_ / "d.png";
+  depth_(0, 0) = std::numeric_limits<float>::quiet_NaN();
+  WriteDepthPng16(path, depth_, 10.0f);
+  const DepthImage back = ReadDepthPng16(path, 10.0f);
+  ASSERT_EQ(back.width(), 17);
+  EXPECT_EQ(back(0, 0), 10.0f);  // NaN was written as invalid
+  for (int y = 0; y < 9; ++y) {
+    for (int x = 0; x < 17; ++x) {
+      if (x == 0 && y == 0) continue;
+      EXPECT_NEAR(back(x, y), depth_(x, y), 0.00051f);
+    }
+  }
+}
+
+TEST_F(DepthIoTest, TruncatedExrIsAnErrorNamingTheFile) {
+  const fs::path path = dir_ / "t.exr";
+  WriteDepthExr(path, depth_);
+  const std::string bytes = ReadTextFile(path);
+  std::ofstream(path, std::ios::binary | std::ios::trunc)
+      .write(bytes.data(), bytes.size() / 2);
+  ExpectErrorNaming([&] { ReadDepthExr(path); }, path, "cannot read EXR");
+}
+
+TEST_F(DepthIoTest, WrongInputsAreErrors) {
+  ExpectErrorNaming([&] { ReadDepthImage(dir_ / "missing.png", 10.0f); },
+                    dir_ / "missing.png", "not found");
+  const fs::path colour = dir_ / "colour.png";
+  LabelImage labels(4, 4, 3);
+  WriteLabelColourPng(colour, labels);
+  ExpectErrorNaming([&] { ReadDepthPng16(colour, 10.0f); }, colour, "16-bit");
+  const fs::path junk = dir_ / "junk.png";
+  WriteTextFile(junk, "not a png");
+  ExpectErrorNaming([&] { ReadDepthPng16(junk, 10.0f); }, junk, "not a valid");
+  ExpectErrorNaming([&] { ReadDepthImage(dir_ / "d.tiff", 10.0f); },
+                    dir_ / "d.tiff", "unsupported");
+}
+
+TEST_F(DepthIoTest, LabelPngRoundTripsAndPreviewsWrite) {
+  LabelImage labels(5, 3, 0);
+  labels(1, 1) = 17;
+  labels(4, 2) = 2;
+  WriteLabelPng(dir_ / "l.png", labels);
+  EXPECT_EQ(ReadLabelPng(dir_ / "l.png"), labels);
+  WriteDepthFalseColour(dir_ / "f.png", depth_, 10.0f);
+  EXPECT_TRUE(fs::is_regular_file(dir_ / "f.png"));
+  // No temporaries are left behind.
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos);
+    ++files;
+  }
+  EXPECT_EQ(files, 2);
+}
+
+}  // namespace
+}  // namespace handtrack

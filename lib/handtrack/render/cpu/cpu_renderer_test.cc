@@ -1,0 +1,275 @@
+#include "handtrack/render/cpu/cpu_renderer.h"
+
+#include <gtest/gtest.h>
+
+#include "handtrack/geometry/rotation.h"
+#include "handtrack/hand/kinematics.h"
+#include "handtrack/hand/mesh_builder.h"
+#include "handtrack/util/random.h"
+
+namespace handtrack {
+namespace {
+
+// A two-triangle square of side 2a at depth z, facing the camera, rigidly
+// bound to joint 0.
+HandMesh Square(float a, bool facing_camera) {
+  HandMesh mesh;
+  mesh.rest_vertices.resize(3, 4);
+  mesh.rest_vertices << -a, a, a, -a,  //
+      -a, -a, a, a,                    //
+      0, 0, 0, 0;
+  // Seen from the camera (looking along +z, y down) these wind clockwise
+  // on screen, i.e. the outward normal is -z: front-facing.
+  mesh.triangles = {{0, 2, 1}, {0, 3, 2}};
+  if (!facing_camera) {
+    for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
+  }
+  mesh.joints.setZero(kMaxInfluences, 4);
+  mesh.weights.setZero(kMaxInfluences, 4);
+  mesh.weights.row(0).setOnes();
+  mesh.vertex_labels.assign(4, 7);
+  mesh.ComputeTriangleLabels();
+  return mesh;
+}
+
+PoseBatch RigidBatch(const Eigen::Affine3d& camera_from_model) {
+  PoseBatch batch;
+  batch.Append({camera_from_model.matrix().topRows<3>().cast<float>()});
+  return batch;
+}
+
+TEST(CpuRenderer, FlatSquareHasExactDepthAndCoverage) {
+  RendererOptions options;
+  options.num_threads = 1;
+  auto renderer = CreateCpuRenderer(options);
+  renderer->SetMesh(Square(0.1f, true));
+  CameraIntrinsics camera;
+  camera.width = 64;
+  camera.height = 48;
+  camera.fx = camera.fy = 100;
+  camera.cx = 31.5;
+  camera.cy = 23.5;
+  Eigen::Affine3d pose = Eigen::Affine3d::Identity();
+  pose.translation() = Eigen::Vector3d(0, 0, 1.0);
+  std::vector<DepthImage> depths;
+  std::vector<LabelImage> labels;
+  renderer->Render(RenderView::FullImage(camera), RigidBatch(pose), &depths,
+                   &labels);
+  // The square spans u in cx +- 10 px: pixel centres 22..41 are inside.
+  int covered = 0;
+  for (int y = 0; y < 48; ++y) {
+    for (int x = 0; x < 64; ++x) {
+      const bool inside = x >= 22 && x <= 41 && y >= 14 && y <= 33;
+      if (inside) {
+        EXPECT_NEAR(depths[0](x, y), 1.0f, 1e-6f);
+        EXPECT_EQ(labels[0](x, y), 7);
+        ++covered;
+      } else {
+        EXPECT_EQ(depths[0](x, y), options.background_depth);
+        EXPECT_EQ(labels[0](x, y), 0);
+      }
+    }
+  }
+  EXPECT_EQ(covered, 20 * 20);
+}
+
+TEST(CpuRenderer, TiltedSquareDepthIsPerspectiveCorrect) {
+  auto renderer = CreateCpuRenderer({});
+  renderer->SetMesh(Square(0.2f, true));
+  CameraIntrinsics camera;
+  Eigen::Affine3d pose = Eigen::Affine3d::Identity();
+  pose.translation() = Eigen::Vector3d(0.05, 0.02, 0.8);
+  pose.rotate(Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitY()));
+  std::vector<DepthImage> depths;
+  renderer->Render(RenderView::FullImage(camera), RigidBatch(pose), &depths,
+                   nullptr);
+  // Ray-plane intersection at each covered pixel centre.
+  const Eigen::Vector3d n = pose.linear() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d c = pose.translation();
+  int checked = 0;
+  for (int y = 0; y < camera.height; y += 7) {
+    for (int x = 0; x < camera.width; x += 7) {
+      const float z = depths[0](x, y);
+      if (z == kDefaultBackgroundDepth) continue;
+      const Eigen::Vector3d ray = camera.BackProject(x, y, 1.0);
+      const double expected = n.dot(c) / n.dot(ray);
+      EXPECT_NEAR(z, expected, 1e-5 * expected);
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 100);
+}
+
+TEST(CpuRenderer, CullsBackFacesUnlessDisabled) {
+  CameraIntrinsics camera;
+  Eigen::Affine3d pose = Eigen::Affine3d::Identity();
+  pose.translation() = Eigen::Vector3d(0, 0, 1.0);
+  std::vector<DepthImage> depths;
+  auto culling = CreateCpuRenderer({});
+  culling->SetMesh(Square(0.1f, false));
+  culling->Render(RenderView::FullImage(camera), RigidBatch(pose), &depths,
+                  nullptr);
+  EXPECT_EQ(depths[0](256, 212), kDefaultBackgroundDepth);
+  RendererOptions options;
+  options.cull_back_faces = false;
+  auto both = CreateCpuRenderer(options);
+  both->SetMesh(Square(0.1f, false));
+  both->Render(RenderView::FullImage(camera), RigidBatch(pose), &depths,
+               nullptr);
+  EXPECT_NEAR(depths[0](256, 212), 1.0f, 1e-6f);
+}
+
+TEST(CpuRenderer, NearAndFarPlanesDiscardFragments) {
+  CameraIntrinsics camera;
+  camera.min_depth = 0.5;
+  camera.max_depth = 2.0;
+  auto renderer = CreateCpuRenderer({});
+  renderer->SetMesh(Square(0.1f, true));
+  std::vector<DepthImage> depths;
+  for (double z : {0.3, 3.0}) {
+    Eigen::Affine3d pose = Eigen::Affine3d::Identity();
+    pose.translation() = Eigen::Vector3d(0, 0, z);
+    renderer->Render(RenderView::FullImage(camera), RigidBatch(pose), &depths,
+                     nullptr);
+    EXPECT_EQ(depths[0](256, 212), kDefaultBackgroundDepth) << z;
+  }
+}
+
+class HandRenderTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    MeshBuildOptions options;
+    options.voxel_size = 0.002;
+    model_ = new HandModel(BuildHandModel(DefaultHandShape(), options));
+  }
+  static void TearDownTestSuite() { delete model_; }
+
+  // A hand 0.5-0.7 m in front of the camera, randomly rotated and flexed.
+  std::vector<SkinMatrix> RandomPose(Rng& rng) const {
+    Eigen::VectorXd theta = model_->layout().RestPose();
+    PoseLayout::SetRotation(UniformRandomRotation(rng), &theta);
+    theta.segment<3>(PoseLayout::kTranslation) = Eigen::Vector3d(
+        rng.Uniform(-0.2, 0.2), rng.Uniform(-0.15, 0.15), rng.Uniform(0.5, 0.7));
+    for (int j = 0; j < model_->skeleton.NumJoints(); ++j) {
+      const int offset = model_->layout().JointOffset(j);
+      if (offset >= 0) theta[offset + kDofFlexion] = rng.Uniform(0.0, 1.2);
+    }
+    return SkinningMatrices(
+        model_->skeleton,
+        ForwardKinematics(model_->skeleton, model_->layout(), theta));
+  }
+
+  static HandModel* model_;
+  CameraIntrinsics camera_;
+};
+HandModel* HandRenderTest::model_ = nullptr;
+
+TEST_F(HandRenderTest, OffCentreRoiMatchesCropOfFullRender) {
+  RendererOptions options;
+  auto renderer = CreateCpuRenderer(options);
+  renderer->SetMesh(model_->mesh);
+  Rng rng(11);
+  long mismatched = 0, compared = 0;
+  for (int trial = 0; trial < 10; ++trial) {
+    PoseBatch batch;
+    batch.Append(RandomPose(rng));
+    std::vector<DepthImage> full, tile;
+    std::vector<LabelImage> full_labels, tile_labels;
+    renderer->Render(RenderView::FullImage(camera_), batch, &full,
+                     &full_labels);
+    // A 64 x 64 box at an integer offset around the wrist, which sits
+    // anywhere in the image.
+    const Eigen::Vector2d wrist =
+        camera_.Project(batch.Pose(0)[FindJoint("wrist")].col(3).cast<double>());
+    const int x0 = int(std::floor(wrist.x())) - 32;
+    const int y0 = int(std::floor(wrist.y())) - 32;
+    long covered = 0;
+    const RenderView view{camera_, {double(x0), double(y0), x0 + 64.0, y0 + 64.0},
+                          64, 64};
+    renderer->Render(view, batch, &tile, &tile_labels);
+    for (int y = 0; y < 64; ++y) {
+      for (int x = 0; x < 64; ++x) {
+        const float a = full[0](x0 + x, y0 + y), b = tile[0](x, y);
+        ++compared;
+        covered += b != kDefaultBackgroundDepth;
+        if ((a == kDefaultBackgroundDepth) != (b == kDefaultBackgroundDepth) ||
+            std::abs(a - b) > 1e-5f ||
+            full_labels[0](x0 + x, y0 + y) != tile_labels[0](x, y)) {
+          ++mismatched;
+        }
+      }
+    }
+    EXPECT_GT(covered, 64 * 64 / 5);
+  }
+  EXPECT_LE(mismatched, compared / 1000);
+}
+
+TEST_F(HandRenderTest, SameOutputWhateverTheThreadCount) {
+  Rng rng(3);
+  PoseBatch batch;
+  for (int i = 0; i < 16; ++i) batch.Append(RandomPose(rng));
+  const RenderView view{camera_, {150, 100, 350, 300}, 64, 64};
+  std::vector<std::vector<DepthImage>> results;
+  std::vector<std::vector<float>> energies;
+  for (int threads : {1, 2, 3}) {
+    RendererOptions options;
+    options.num_threads = threads;
+    auto renderer = CreateCpuRenderer(options);
+    renderer->SetMesh(model_->mesh);
+    results.emplace_back();
+    renderer->Render(view, batch, &results.back(), nullptr);
+    energies.emplace_back();
+    renderer->Energies(view, batch, results[0][0], &energies.back());
+  }
+  EXPECT_EQ(results[0], results[1]);
+  EXPECT_EQ(results[0], results[2]);
+  EXPECT_EQ(energies[0], energies[1]);
+  EXPECT_EQ(energies[0], energies[2]);
+}
+
+TEST_F(HandRenderTest, LabelsCoverEveryVisiblePartOfAnOpenHand) {
+  auto renderer = CreateCpuRenderer({});
+  renderer->SetMesh(model_->mesh);
+  // Palm facing the camera: model +z (palmar) toward -z of the camera.
+  Eigen::VectorXd theta = model_->layout().RestPose();
+  PoseLayout::SetRotation(
+      Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX())),
+      &theta);
+  theta.segment<3>(PoseLayout::kTranslation) = Eigen::Vector3d(0, 0.05, 0.5);
+  PoseBatch batch;
+  batch.Append(SkinningMatrices(
+      model_->skeleton,
+      ForwardKinematics(model_->skeleton, model_->layout(), theta)));
+  std::vector<DepthImage> depths;
+  std::vector<LabelImage> labels;
+  renderer->Render(RenderView::FullImage(camera_), batch, &depths, &labels);
+  std::vector<int> counts(NumPartLabels(), 0);
+  for (int i = 0; i < int(labels[0].size()); ++i) {
+    const uint8_t l = labels[0].data()[i];
+    counts[l]++;
+    EXPECT_EQ(l == 0, depths[0].data()[i] == kDefaultBackgroundDepth);
+  }
+  for (int l = 1; l < NumPartLabels(); ++l) {
+    EXPECT_GT(counts[l], 3) << PartLabelName(l);
+  }
+}
+
+TEST_F(HandRenderTest, RejectsMismatchedInputs) {
+  auto renderer = CreateCpuRenderer({});
+  std::vector<DepthImage> depths;
+  Rng rng(1);
+  PoseBatch batch;
+  batch.Append(RandomPose(rng));
+  const RenderView view{camera_, {0, 0, 64, 64}, 64, 64};
+  EXPECT_THROW(renderer->Render(view, batch, &depths, nullptr), Error);
+  renderer->SetMesh(model_->mesh);
+  std::vector<float> energies;
+  EXPECT_THROW(renderer->Energies(view, batch, DepthImage(32, 32), &energies),
+               Error);
+  RenderView bad = view;
+  bad.width = 0;
+  EXPECT_THROW(renderer->Render(bad, batch, &depths, nullptr), Error);
+}
+
+}  // namespace
+}  // namespace handtrack

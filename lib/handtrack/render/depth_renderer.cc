@@ -1,0 +1,63 @@
+#include "handtrack/render/depth_renderer.h"
+
+#include <cmath>
+
+#include "handtrack/render/cpu/cpu_renderer.h"
+#include "handtrack/render/gl/gl_renderer.h"
+#include "handtrack/util/error.h"
+#include "handtrack/util/logging.h"
+
+namespace handtrack {
+
+std::string RenderView::Validate() const {
+  const std::string problem = camera.Validate();
+  if (!problem.empty()) return "camera: " + problem;
+  if (!box.IsValid()) return "render box must have positive size";
+  if (width <= 0 || height <= 0) {
+    return StrCat("render size must be positive, got ", width, "x", height);
+  }
+  return "";
+}
+
+void PoseBatch::Append(const std::vector<SkinMatrix>& pose_matrices) {
+  if (num_poses == 0 && num_joints == 0) {
+    num_joints = static_cast<int>(pose_matrices.size());
+  }
+  HT_CHECK(static_cast<int>(pose_matrices.size()) == num_joints,
+           "PoseBatch: pose has ", pose_matrices.size(), " joints, batch has ",
+           num_joints);
+  matrices.insert(matrices.end(), pose_matrices.begin(), pose_matrices.end());
+  ++num_poses;
+}
+
+std::string RendererOptions::Validate() const {
+  if (backend != "auto" && backend != "cpu" && backend != "egl") {
+    return StrCat("unknown render backend '", backend,
+                  "' (expected auto, cpu or egl)");
+  }
+  if (!(background_depth > 0) || !std::isfinite(background_depth)) {
+    return "background_depth must be positive and finite";
+  }
+  if (!(truncation > 0)) return "truncation must be positive";
+  if (num_threads < 0) return "num_threads must be >= 0";
+  return "";
+}
+
+std::vector<std::string> AvailableRenderBackends() { return {"cpu", "egl"}; }
+
+std::unique_ptr<DepthRenderer> CreateDepthRenderer(
+    const RendererOptions& options) {
+  const std::string problem = options.Validate();
+  HT_CHECK(problem.empty(), "renderer options: ", problem);
+  if (options.backend == "cpu") return CreateCpuRenderer(options);
+  if (options.backend == "egl") return CreateEglRenderer(options);
+  // auto: the GL path only pays off on a real GPU.
+  const EglProbe probe = ProbeEgl();
+  if (probe.available && probe.hardware) {
+    Log(LogLevel::kDebug, "render backend auto: egl on " + probe.description);
+    return CreateEglRenderer(options);
+  }
+  return CreateCpuRenderer(options);
+}
+
+}  // namespace handtrack

@@ -1,0 +1,108 @@
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "handtrack/geometry/box.h"
+#include "handtrack/geometry/camera.h"
+#include "handtrack/hand/hand_mesh.h"
+#include "handtrack/hand/kinematics.h"
+#include "handtrack/image/depth_image.h"
+#include "handtrack/image/image.h"
+
+namespace handtrack {
+
+// What to render: the region `box` (pixel-edge coordinates) of the full
+// camera image, resampled to width x height pixels. For the paper's RoI
+// tiles box is the RoI bounding box B and width = height = S; the
+// projection is off-centre and perspective-correct wherever B lies. For a
+// full image, use FullImage().
+struct RenderView {
+  CameraIntrinsics camera;
+  Box2d box;
+  int width = 64;
+  int height = 64;
+
+  static RenderView FullImage(const CameraIntrinsics& camera) {
+    return {camera, camera.ImageBox(), camera.width, camera.height};
+  }
+  // Intrinsics of the output image (see CameraIntrinsics::Crop).
+  CameraIntrinsics OutputCamera() const {
+    return camera.Crop(box, width, height);
+  }
+  std::string Validate() const;
+};
+
+// Skinning inputs for N poses: matrices[p * num_joints + j] is joint j's
+// SkinMatrix for pose p (from SkinningMatrices()).
+struct PoseBatch {
+  int num_poses = 0;
+  int num_joints = 0;
+  std::vector<SkinMatrix> matrices;
+
+  void Append(const std::vector<SkinMatrix>& pose_matrices);
+  const SkinMatrix* Pose(int p) const {
+    return matrices.data() + size_t(p) * num_joints;
+  }
+};
+
+struct RendererOptions {
+  // "cpu" (the reference tile rasterizer), "egl" (OpenGL 4.5 through a
+  // headless EGL context) or "auto" (egl when the EGL device is a hardware
+  // GPU, else cpu).
+  std::string backend = "auto";
+  float background_depth = kDefaultBackgroundDepth;  // z_bg, metres
+  float truncation = 0.1f;  // tau of the golden energy, metres
+  bool cull_back_faces = true;
+  int num_threads = 0;  // cpu backend threads; 0 = all cores
+
+  std::string Validate() const;
+};
+
+// Renders posed hand meshes into depth (and part-label) images and scores
+// them with the golden energy. Depth is camera-frame z in metres; pixels the
+// mesh does not cover, and fragments outside [camera.min_depth,
+// camera.max_depth], hold options.background_depth. Coverage is sampled at
+// pixel centres. Labels are per triangle (HandMesh::triangle_labels), 0
+// where empty. Backends agree to within rasterization round-off.
+class DepthRenderer {
+ public:
+  virtual ~DepthRenderer() = default;
+  virtual std::string Name() const = 0;
+  const RendererOptions& options() const { return options_; }
+
+  // Must be called before rendering; may be called again to switch meshes.
+  virtual void SetMesh(const HandMesh& mesh) = 0;
+
+  // Renders every pose of `batch`. `depths` is resized to batch.num_poses
+  // images of view.width x view.height; `labels` likewise when non-null.
+  virtual void Render(const RenderView& view, const PoseBatch& batch,
+                      std::vector<DepthImage>* depths,
+                      std::vector<LabelImage>* labels) = 0;
+
+  // Golden energies E = sum_ij min(|z_ij - r_ij|, tau) of every pose of
+  // `batch` against `observed` (view-sized; invalid pixels already z_bg).
+  virtual void Energies(const RenderView& view, const PoseBatch& batch,
+                        const DepthImage& observed,
+                        std::vector<float>* energies) = 0;
+
+ protected:
+  explicit DepthRenderer(const RendererOptions& options) : options_(options) {}
+  RendererOptions options_;
+};
+
+// Creates the backend named by options.backend; throws with the reason if it
+// cannot be created (e.g. no EGL display for "egl").
+std::unique_ptr<DepthRenderer> CreateDepthRenderer(
+    const RendererOptions& options);
+
+// Backends compiled into this build ("cpu", "egl").
+std::vector<std::string> AvailableRenderBackends();
+
+// The golden energy of one rendered image against the observed one (CPU
+// reference; sizes must match).
+double GoldenEnergy(const DepthImage& observed, const DepthImage& rendered,
+                    float truncation);
+
+}  // namespace handtrack
