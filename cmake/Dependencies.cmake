@@ -11,6 +11,7 @@ find_package(HDF5 REQUIRED COMPONENTS C CXX)                     # hdf5::hdf5 hd
 find_package(cxxopts REQUIRED)                                   # cxxopts::cxxopts
 find_package(yaml-cpp REQUIRED)                                  # yaml-cpp
 find_package(nlohmann_json 3 REQUIRED)                           # nlohmann_json::nlohmann_json
+find_package(meshoptimizer REQUIRED CONFIG)                    # meshoptimizer::meshoptimizer
 find_package(Threads REQUIRED)
 
 # OpenVDB: Debian's FindOpenVDB.cmake insists on Boost.Iostreams, which only

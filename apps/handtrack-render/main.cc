@@ -1,10 +1,9 @@
 // handtrack-render: renders posed hands into depth images (EXR metres,
 // 16-bit PNG millimetres, false colour) and optional part-label images.
-#include <nlohmann/json.hpp>
-
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "common/app_main.h"
@@ -25,8 +24,8 @@ namespace {
 
 fs::path ResolveHand(const std::string& hand) {
   if (fs::is_regular_file(hand)) return hand;
-  const bool bare = hand.find('/') == std::string::npos &&
-                    fs::path(hand).extension().empty();
+  const bool bare =
+      hand.find('/') == std::string::npos && fs::path(hand).extension().empty();
   if (bare) {
     const fs::path p = DataDir() / "models" / "hands" / (hand + ".glb");
     if (fs::is_regular_file(p)) return p;
@@ -42,8 +41,10 @@ Box2d ParseBox(const std::string& text) {
   char c1 = 0, c2 = 0, c3 = 0;
   in >> box.x_min >> c1 >> box.y_min >> c2 >> box.x_max >> c3 >> box.y_max;
   if (!in || c1 != ',' || c2 != ',' || c3 != ',' || !box.IsValid()) {
-    HT_THROW("--box must be x_min,y_min,x_max,y_max in pixels with "
-             "x_min < x_max and y_min < y_max, got '", text, "'");
+    HT_THROW(
+        "--box must be x_min,y_min,x_max,y_max in pixels with "
+        "x_min < x_max and y_min < y_max, got '",
+        text, "'");
   }
   return box;
 }
@@ -55,28 +56,27 @@ int main(int argc, char** argv) {
     cxxopts::Options cli("handtrack-render",
                          "Render hand poses (JSON) into depth images.");
     RendererOptions render_options;
-    cli.add_options()
-        ("p,pose", "Pose file (JSON, format handtrack.pose)",
-         cxxopts::value<std::string>())
-        ("hand", "Hand mesh: a .glb/.fbx/.dae path or a name in models/hands/",
-         cxxopts::value<std::string>()->default_value("adult_medium"))
-        ("rig-map", "Rig map YAML for a rigged mesh not made by handtrack-mesh",
-         cxxopts::value<std::string>())
-        ("c,camera", "Camera: a name in configs/cameras/ or a YAML path",
-         cxxopts::value<std::string>()->default_value("kinect_v2"))
-        ("o,output-dir", "Output directory",
-         cxxopts::value<std::string>()->default_value("out/render"))
-        ("name", "Output file prefix",
-         cxxopts::value<std::string>()->default_value("pose"))
-        ("box", "Render only this region x_min,y_min,x_max,y_max (pixels)",
-         cxxopts::value<std::string>())
-        ("size", "Output size S of a --box render (S x S pixels)",
-         cxxopts::value<int>()->default_value("64"))
-        ("labels", "Also write part-label images")
-        ("backend", "Renderer: cpu, egl or auto",
-         cxxopts::value<std::string>()->default_value(render_options.backend))
-        ("z-bg", "Background depth z_bg, metres",
-         cxxopts::value<float>()->default_value("10"));
+    cli.add_options()("p,pose", "Pose file (JSON, format handtrack.pose)",
+                      cxxopts::value<std::string>())(
+        "hand", "Hand mesh: a .glb/.fbx/.dae path or a name in models/hands/",
+        cxxopts::value<std::string>()->default_value("adult_medium"))(
+        "rig-map", "Rig map YAML for a rigged mesh not made by handtrack-mesh",
+        cxxopts::value<std::string>())(
+        "c,camera", "Camera: a name in configs/cameras/ or a YAML path",
+        cxxopts::value<std::string>()->default_value("kinect_v2"))(
+        "o,output-dir", "Output directory",
+        cxxopts::value<std::string>()->default_value("out/render"))(
+        "name", "Output file prefix",
+        cxxopts::value<std::string>()->default_value("pose"))(
+        "box", "Render only this region x_min,y_min,x_max,y_max (pixels)",
+        cxxopts::value<std::string>())(
+        "size", "Output size S of a --box render (S x S pixels)",
+        cxxopts::value<int>()->default_value("64"))(
+        "labels", "Also write part-label images")(
+        "backend", "Renderer: cpu, egl or auto",
+        cxxopts::value<std::string>()->default_value(render_options.backend))(
+        "z-bg", "Background depth z_bg, metres",
+        cxxopts::value<float>()->default_value("10"));
     cxxopts::ParseResult args;
     if (!ParseOrHelp(cli, argc, argv, &args)) return;
     if (!args.count("pose")) HT_THROW("--pose is required");
@@ -86,12 +86,15 @@ int main(int argc, char** argv) {
     if (!problem.empty()) HT_THROW(problem);
 
     // Read and check every input before writing anything.
-    const std::vector<Eigen::VectorXd> poses = LoadPoses(args["pose"].as<std::string>());
-    const CameraIntrinsics camera = ResolveCamera(args["camera"].as<std::string>());
+    const std::vector<Eigen::VectorXd> poses =
+        LoadPoses(args["pose"].as<std::string>());
+    const CameraIntrinsics camera =
+        ResolveCamera(args["camera"].as<std::string>());
     const fs::path hand_path = ResolveHand(args["hand"].as<std::string>());
     const HandModel model =
         args.count("rig-map")
-            ? ImportRiggedMesh(hand_path, LoadRigMap(args["rig-map"].as<std::string>()))
+            ? ImportRiggedMesh(hand_path,
+                               LoadRigMap(args["rig-map"].as<std::string>()))
             : LoadHandModel(hand_path);
     RenderView view = RenderView::FullImage(camera);
     if (args.count("box")) {
@@ -105,7 +108,8 @@ int main(int argc, char** argv) {
     PoseBatch batch;
     for (const auto& theta : poses) {
       batch.Append(SkinningMatrices(
-          model.skeleton, ForwardKinematics(model.skeleton, model.layout(), theta)));
+          model.skeleton,
+          ForwardKinematics(model.skeleton, model.layout(), theta)));
     }
     const bool labels = args.count("labels") > 0;
     std::vector<DepthImage> depths;
@@ -124,7 +128,8 @@ int main(int argc, char** argv) {
       WriteDepthFalseColour(dir / (stem + "_colour.png"), depths[i], z_bg);
       if (labels) {
         WriteLabelPng(dir / (stem + "_labels.png"), label_images[i]);
-        WriteLabelColourPng(dir / (stem + "_labels_colour.png"), label_images[i]);
+        WriteLabelColourPng(dir / (stem + "_labels_colour.png"),
+                            label_images[i]);
       }
     }
     const nlohmann::json config = {
@@ -134,13 +139,15 @@ int main(int argc, char** argv) {
         {"camera", camera.name},
         {"backend", renderer->Name()},
         {"background_depth", z_bg},
-        {"box", {view.box.x_min, view.box.y_min, view.box.x_max, view.box.y_max}},
+        {"box",
+         {view.box.x_min, view.box.y_min, view.box.x_max, view.box.y_max}},
         {"width", view.width},
         {"height", view.height},
         {"labels", labels},
         {"poses", poses.size()}};
     WriteTextFile(dir / (name + "_render.json"), config.dump(2) + "\n");
     std::cout << "rendered " << depths.size() << " pose(s) with the "
-              << renderer->Name() << " backend into " << dir.string() << std::endl;
+              << renderer->Name() << " backend into " << dir.string()
+              << std::endl;
   });
 }

@@ -11,13 +11,13 @@ namespace handtrack {
 // z forward (metres); pixel centres at integer coordinates, so pixel (0, 0)
 // is centred at u = v = 0. Depth is the camera-frame z.
 struct CameraIntrinsics {
-  std::string name;      // e.g. "kinect_v2"
-  int width = 512;       // pixels
-  int height = 424;      // pixels
-  double fx = 365.0;     // focal length, pixels
-  double fy = 365.0;     // focal length, pixels
-  double cx = 255.5;     // principal point, pixels
-  double cy = 211.5;     // principal point, pixels
+  std::string name;        // e.g. "kinect_v2"
+  int width = 512;         // pixels
+  int height = 424;        // pixels
+  double fx = 365.0;       // focal length, pixels
+  double fy = 365.0;       // focal length, pixels
+  double cx = 255.5;       // principal point, pixels
+  double cy = 211.5;       // principal point, pixels
   double min_depth = 0.1;  // metres; nearer geometry is clipped by renderers
   double max_depth = 8.0;  // metres; the sensor's far limit
 

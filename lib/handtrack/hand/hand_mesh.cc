@@ -12,14 +12,13 @@ void HandMesh::Validate(int num_joints, const std::string& source) const {
   const int m = NumVertices();
   HT_CHECK(m > 0, source, ": mesh has no vertices");
   HT_CHECK(!triangles.empty(), source, ": mesh has no triangles");
-  HT_CHECK(joints.cols() == m && weights.cols() == m, source,
-           ": skin has ", weights.cols(), " weight columns for ", m,
-           " vertices");
-  HT_CHECK(vertex_labels.size() == size_t(m), source,
-           ": vertex label count ", vertex_labels.size(), " != ", m);
+  HT_CHECK(joints.cols() == m && weights.cols() == m, source, ": skin has ",
+           weights.cols(), " weight columns for ", m, " vertices");
+  HT_CHECK(vertex_labels.size() == size_t(m), source, ": vertex label count ",
+           vertex_labels.size(), " != ", m);
   HT_CHECK(triangle_labels.size() == triangles.size(), source,
-           ": triangle label count ", triangle_labels.size(), " != ",
-           triangles.size());
+           ": triangle label count ", triangle_labels.size(),
+           " != ", triangles.size());
   for (size_t t = 0; t < triangles.size(); ++t) {
     for (int k = 0; k < 3; ++k) {
       HT_CHECK(triangles[t][k] >= 0 && triangles[t][k] < m, source,

@@ -13,10 +13,10 @@ std::string HandShape::Validate() const {
     return StrCat("forearm.length must be at least 0.15 m after scaling, got ",
                   forearm_length * scale);
   }
-  const double positive[] = {palm_thickness_wrist, palm_thickness_knuckles,
-                             wrist_width, forearm_width_wrist,
-                             forearm_thickness_wrist, forearm_width_far,
-                             forearm_thickness_far};
+  const double positive[] = {
+      palm_thickness_wrist, palm_thickness_knuckles, wrist_width,
+      forearm_width_wrist,  forearm_thickness_wrist, forearm_width_far,
+      forearm_thickness_far};
   for (double x : positive) {
     if (!(x > 0)) return "palm and forearm dimensions must be positive";
   }
@@ -39,11 +39,11 @@ HandShape HandShape::Scaled() const {
   HandShape s = *this;
   const double k = scale;
   s.scale = 1.0;
-  for (double* x : {&s.palm_thickness_wrist, &s.palm_thickness_knuckles,
-                    &s.wrist_width, &s.forearm_length, &s.forearm_width_wrist,
-                    &s.forearm_thickness_wrist, &s.forearm_width_far,
-                    &s.forearm_thickness_far, &s.blend_palm, &s.blend_digit,
-                    &s.blend_forearm}) {
+  for (double* x :
+       {&s.palm_thickness_wrist, &s.palm_thickness_knuckles, &s.wrist_width,
+        &s.forearm_length, &s.forearm_width_wrist, &s.forearm_thickness_wrist,
+        &s.forearm_width_far, &s.forearm_thickness_far, &s.blend_palm,
+        &s.blend_digit, &s.blend_forearm}) {
     *x *= k;
   }
   for (auto& d : s.digits) {

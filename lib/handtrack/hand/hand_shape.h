@@ -12,7 +12,8 @@ namespace handtrack {
 // One digit of a procedural hand: where it attaches, which way it points in
 // the rest pose, its three bone lengths and its radius at each joint.
 struct DigitShape {
-  Eigen::Vector3d base = Eigen::Vector3d::Zero();  // first joint, model frame, m
+  Eigen::Vector3d base =
+      Eigen::Vector3d::Zero();  // first joint, model frame, m
   // Rest orientation of the first joint relative to the palm frame, degrees
   // (flexion, abduction, twist; JointRotation order). Fingers use only
   // abduction for their splay; the thumb uses all three.
@@ -33,15 +34,15 @@ struct HandShape {
   double palm_thickness_knuckles = 0.024;
   double wrist_width = 0.060;
   // Forearm, from the wrist (origin) along -y.
-  double forearm_length = 0.22;        // >= 0.15
-  double forearm_width_wrist = 0.058;  // x extent at the wrist
+  double forearm_length = 0.22;            // >= 0.15
+  double forearm_width_wrist = 0.058;      // x extent at the wrist
   double forearm_thickness_wrist = 0.040;  // z extent at the wrist
-  double forearm_width_far = 0.075;    // x extent at the far end
+  double forearm_width_far = 0.075;        // x extent at the far end
   double forearm_thickness_far = 0.060;
   // Blend radii of the implicit surface.
-  double blend_palm = 0.010;    // between palm primitives
-  double blend_digit = 0.006;   // between a digit and the palm
-  double blend_forearm = 0.015; // between forearm and palm
+  double blend_palm = 0.010;         // between palm primitives
+  double blend_digit = 0.006;        // between a digit and the palm
+  double blend_forearm = 0.015;      // between forearm and palm
   std::array<DigitShape, 5> digits;  // DigitNames() order
 
   // Empty if valid, else the first problem (naming the field).

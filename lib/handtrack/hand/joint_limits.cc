@@ -45,8 +45,8 @@ bool JointLimits::Contains(const PoseLayout& layout,
 
 void JointLimits::Validate(const std::string& source) const {
   const auto& defs = HandJointDefs();
-  HT_CHECK(ranges.size() == defs.size(), source, ": limits for ",
-           ranges.size(), " joints, expected ", defs.size());
+  HT_CHECK(ranges.size() == defs.size(), source, ": limits for ", ranges.size(),
+           " joints, expected ", defs.size());
   for (size_t j = 0; j < defs.size(); ++j) {
     if (!defs[j].articulated) continue;
     for (int d = 0; d < kNumJointDofs; ++d) {

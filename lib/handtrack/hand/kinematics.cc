@@ -25,15 +25,13 @@ std::vector<Eigen::Affine3d> ForwardKinematics(const Skeleton& skeleton,
     Eigen::Affine3d local = parent_from_joint_rest;
     const int offset = layout.JointOffset(j);
     if (offset >= 0) {
-      const Eigen::Matrix3d r =
-          JointRotation(theta[offset + kDofFlexion],
-                        theta[offset + kDofAbduction],
-                        theta[offset + kDofTwist]);
+      const Eigen::Matrix3d r = JointRotation(theta[offset + kDofFlexion],
+                                              theta[offset + kDofAbduction],
+                                              theta[offset + kDofTwist]);
       if (j == anchor) anchor_rotation = r;
       local.linear() = local.linear() * r * theta[offset + kDofScale];
     }
-    model_from_joint[j] =
-        parent < 0 ? local : model_from_joint[parent] * local;
+    model_from_joint[j] = parent < 0 ? local : model_from_joint[parent] * local;
   }
 
   // Re-anchor: undo the anchor's rotation about its rest frame, then apply
@@ -44,10 +42,9 @@ std::vector<Eigen::Affine3d> ForwardKinematics(const Skeleton& skeleton,
   camera_from_model.scale(PoseLayout::GlobalScale(theta));
   Eigen::Affine3d unrotate_anchor = Eigen::Affine3d::Identity();
   unrotate_anchor.linear() = anchor_rotation.transpose();
-  const Eigen::Affine3d correction = camera_from_model *
-                                     Eigen::Affine3d(rest[anchor]) *
-                                     unrotate_anchor *
-                                     Eigen::Affine3d(rest[anchor].inverse());
+  const Eigen::Affine3d correction =
+      camera_from_model * Eigen::Affine3d(rest[anchor]) * unrotate_anchor *
+      Eigen::Affine3d(rest[anchor].inverse());
   std::vector<Eigen::Affine3d> camera_from_joint(n);
   for (int j = 0; j < n; ++j) {
     camera_from_joint[j] = correction * model_from_joint[j];
@@ -80,8 +77,8 @@ Eigen::Matrix3Xf LinearBlendSkin(const HandMesh& mesh,
       const float w = mesh.weights(k, v);
       if (w != 0.0f) blended += w * matrices[mesh.joints(k, v)];
     }
-    out.col(v) = blended.leftCols<3>() * mesh.rest_vertices.col(v) +
-                 blended.col(3);
+    out.col(v) =
+        blended.leftCols<3>() * mesh.rest_vertices.col(v) + blended.col(3);
   }
   return out;
 }

@@ -35,8 +35,7 @@ TEST_F(KinematicsTest, LayoutHasPaperParameterization) {
 TEST_F(KinematicsTest, RestPoseGivesRestFrames) {
   const auto frames = ForwardKinematics(skeleton, layout, theta);
   for (int j = 0; j < skeleton.NumJoints(); ++j) {
-    EXPECT_LT((frames[j].matrix() -
-               skeleton.model_from_joint_rest[j].matrix())
+    EXPECT_LT((frames[j].matrix() - skeleton.model_from_joint_rest[j].matrix())
                   .norm(),
               1e-12)
         << skeleton.joints[j].name;
@@ -60,7 +59,8 @@ TEST_F(KinematicsTest, PipFlexionRotatesDistalJointsAboutPip) {
 
 TEST_F(KinematicsTest, GlobalTransformMovesWristAndScales) {
   const Vector3d t(0.1, -0.05, 0.6);
-  const Eigen::Quaterniond q(Eigen::AngleAxisd(0.7, Vector3d(1, 2, 3).normalized()));
+  const Eigen::Quaterniond q(
+      Eigen::AngleAxisd(0.7, Vector3d(1, 2, 3).normalized()));
   const Vector3d rest_mcp = Joint("index_mcp");
   theta.segment<3>(PoseLayout::kTranslation) = t;
   PoseLayout::SetRotation(q, &theta);
@@ -141,9 +141,9 @@ TEST_F(KinematicsTest, BlendSkinningMatchesHandComputedVertices) {
   EXPECT_LT((skinned.col(1).cast<double>() - moved).norm(), 1e-6);
   // Vertex 2 is the average of its two rigidly moved copies.
   const Vector3d v2 = mesh.rest_vertices.col(2).cast<double>();
-  const Vector3d by_mcp = rest * (JointRotation(M_PI / 2, 0, 0) *
-                                  (rest.inverse() * v2)) +
-                          Vector3d(0, 0, 0.5);
+  const Vector3d by_mcp =
+      rest * (JointRotation(M_PI / 2, 0, 0) * (rest.inverse() * v2)) +
+      Vector3d(0, 0, 0.5);
   const Vector3d by_wrist = v2 + Vector3d(0, 0, 0.5);
   EXPECT_LT((skinned.col(2).cast<double>() - 0.5 * (by_mcp + by_wrist)).norm(),
             1e-6);

@@ -1,5 +1,6 @@
 #include "handtrack/hand/mesh_builder.h"
 
+#include <meshoptimizer.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tools/VolumeToMesh.h>
@@ -105,10 +106,9 @@ ImplicitHand MakeImplicitHand(const HandShape& shape,
     Capsule c;
     const double r_near = 0.5 * shape.forearm_thickness_wrist;
     const double r_far = 0.5 * shape.forearm_thickness_far;
-    const double squash = 0.5 * (shape.forearm_thickness_wrist /
-                                     shape.forearm_width_wrist +
-                                 shape.forearm_thickness_far /
-                                     shape.forearm_width_far);
+    const double squash =
+        0.5 * (shape.forearm_thickness_wrist / shape.forearm_width_wrist +
+               shape.forearm_thickness_far / shape.forearm_width_far);
     c.a = Vector3d(0, -0.3 * r_near, 0);
     c.b = Vector3d(0, -shape.forearm_length + r_far, 0);
     c.ra = r_near;
@@ -226,11 +226,45 @@ openvdb::FloatGrid::Ptr SampleLevelSet(const ImplicitHand& hand,
   return grid;
 }
 
+// Quadric edge-collapse simplification to about `target` triangles, then
+// vertex-cache and vertex-fetch reordering for the renderers. Keeps the
+// surface closed (meshoptimizer collapses only edges that keep topology).
+void Simplify(int target, HandMesh* mesh) {
+  std::vector<unsigned> indices;
+  indices.reserve(3 * mesh->triangles.size());
+  for (const auto& t : mesh->triangles) {
+    for (int k = 0; k < 3; ++k) indices.push_back(unsigned(t[k]));
+  }
+  const size_t num_vertices = size_t(mesh->NumVertices());
+  std::vector<unsigned> simplified(indices.size());
+  const size_t count = meshopt_simplify(
+      simplified.data(), indices.data(), indices.size(),
+      mesh->rest_vertices.data(), num_vertices, 3 * sizeof(float),
+      size_t(target) * 3, /*target_error=*/1.0f, /*options=*/0, nullptr);
+  simplified.resize(count);
+  meshopt_optimizeVertexCache(simplified.data(), simplified.data(), count,
+                              num_vertices);
+  std::vector<float> positions(3 * num_vertices);
+  const size_t kept = meshopt_optimizeVertexFetch(
+      positions.data(), simplified.data(), count, mesh->rest_vertices.data(),
+      num_vertices, 3 * sizeof(float));
+  mesh->rest_vertices =
+      Eigen::Map<Eigen::Matrix3Xf>(positions.data(), 3, long(kept));
+  mesh->triangles.resize(count / 3);
+  for (size_t t = 0; t < count / 3; ++t) {
+    mesh->triangles[t] =
+        Eigen::Vector3i(int(simplified[3 * t]), int(simplified[3 * t + 1]),
+                        int(simplified[3 * t + 2]));
+  }
+}
+
 }  // namespace
 
 std::string MeshBuildOptions::Validate() const {
   if (!(voxel_size > 0)) return "voxel_size must be positive";
-  if (!(adaptivity >= 0 && adaptivity <= 1)) return "adaptivity must be in [0, 1]";
+  if (!(adaptivity >= 0 && adaptivity <= 1))
+    return "adaptivity must be in [0, 1]";
+  if (target_triangles < 0) return "target_triangles must be >= 0";
   if (band_voxels < 2) return "band_voxels must be at least 2";
   if (!(weight_falloff > 0)) return "weight_falloff must be positive";
   if (num_threads < 0) return "num_threads must be >= 0";
@@ -280,7 +314,8 @@ HandModel BuildHandModel(const HandShape& shape_in,
     const auto p = [&](unsigned i) {
       return mesh.rest_vertices.col(i).cast<double>();
     };
-    if ((p(q[0]) - p(q[2])).squaredNorm() <= (p(q[1]) - p(q[3])).squaredNorm()) {
+    if ((p(q[0]) - p(q[2])).squaredNorm() <=
+        (p(q[1]) - p(q[3])).squaredNorm()) {
       mesh.triangles.emplace_back(int(q[0]), int(q[1]), int(q[2]));
       mesh.triangles.emplace_back(int(q[0]), int(q[2]), int(q[3]));
     } else {
@@ -291,6 +326,10 @@ HandModel BuildHandModel(const HandShape& shape_in,
   if (SignedVolume(mesh) < 0) {
     for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
   }
+  if (options.target_triangles > 0 &&
+      mesh.NumTriangles() > options.target_triangles) {
+    Simplify(options.target_triangles, &mesh);
+  }
 
   // Skin weights and labels from the distance to each joint's primitives.
   const int m = mesh.NumVertices();
@@ -298,36 +337,39 @@ HandModel BuildHandModel(const HandShape& shape_in,
   mesh.joints.setZero(kMaxInfluences, m);
   mesh.weights.setZero(kMaxInfluences, m);
   mesh.vertex_labels.assign(m, kLabelBackground);
-  ParallelFor(0, m, options.num_threads, [&](long v, int) {
-    const Vector3d p = mesh.rest_vertices.col(v).cast<double>();
-    std::vector<double> dist(num_joints, 1e9);
-    double best = 1e9;
-    int best_label = kLabelPalm;
-    for (const Capsule& c : hand.capsules) {
-      const double d = c.Distance(p);
-      dist[c.joint] = std::min(dist[c.joint], d);
-      if (d < best) {
-        best = d;
-        best_label = c.label;
-      }
-    }
-    std::vector<int> order(num_joints);
-    std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(),
-                     [&](int a, int b) { return dist[a] < dist[b]; });
-    double sum = 0.0;
-    double w[kMaxInfluences] = {};
-    for (int k = 0; k < kMaxInfluences; ++k) {
-      w[k] = std::exp(-(dist[order[k]] - best) / options.weight_falloff);
-      if (w[k] < 1e-3) w[k] = 0.0;
-      sum += w[k];
-    }
-    for (int k = 0; k < kMaxInfluences; ++k) {
-      mesh.joints(k, v) = w[k] > 0 ? order[k] : 0;
-      mesh.weights(k, v) = static_cast<float>(w[k] / sum);
-    }
-    mesh.vertex_labels[v] = static_cast<uint8_t>(best_label);
-  }, 256);
+  ParallelFor(
+      0, m, options.num_threads,
+      [&](long v, int) {
+        const Vector3d p = mesh.rest_vertices.col(v).cast<double>();
+        std::vector<double> dist(num_joints, 1e9);
+        double best = 1e9;
+        int best_label = kLabelPalm;
+        for (const Capsule& c : hand.capsules) {
+          const double d = c.Distance(p);
+          dist[c.joint] = std::min(dist[c.joint], d);
+          if (d < best) {
+            best = d;
+            best_label = c.label;
+          }
+        }
+        std::vector<int> order(num_joints);
+        std::iota(order.begin(), order.end(), 0);
+        std::stable_sort(order.begin(), order.end(),
+                         [&](int a, int b) { return dist[a] < dist[b]; });
+        double sum = 0.0;
+        double w[kMaxInfluences] = {};
+        for (int k = 0; k < kMaxInfluences; ++k) {
+          w[k] = std::exp(-(dist[order[k]] - best) / options.weight_falloff);
+          if (w[k] < 1e-3) w[k] = 0.0;
+          sum += w[k];
+        }
+        for (int k = 0; k < kMaxInfluences; ++k) {
+          mesh.joints(k, v) = w[k] > 0 ? order[k] : 0;
+          mesh.weights(k, v) = static_cast<float>(w[k] / sum);
+        }
+        mesh.vertex_labels[v] = static_cast<uint8_t>(best_label);
+      },
+      256);
   mesh.ComputeTriangleLabels();
   model.Validate("hand shape '" + shape.name + "'");
 
@@ -335,9 +377,9 @@ HandModel BuildHandModel(const HandShape& shape_in,
     summary->num_vertices = mesh.NumVertices();
     summary->num_triangles = mesh.NumTriangles();
     summary->num_voxels = num_voxels;
-    summary->seconds = std::chrono::duration<double>(
-                           std::chrono::steady_clock::now() - start)
-                           .count();
+    summary->seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+            .count();
   }
   return model;
 }

@@ -10,8 +10,13 @@
 namespace handtrack {
 
 // Degrees of freedom of an articulated joint, in pose-vector order.
-enum JointDof { kDofScale = 0, kDofFlexion = 1, kDofAbduction = 2,
-                kDofTwist = 3, kNumJointDofs = 4 };
+enum JointDof {
+  kDofScale = 0,
+  kDofFlexion = 1,
+  kDofAbduction = 2,
+  kDofTwist = 3,
+  kNumJointDofs = 4
+};
 
 // The pose vector theta as data (the paper's parameterization): global scale
 // (3), global translation (3, metres, the wrist position in the camera

@@ -84,9 +84,9 @@ const std::vector<int>& KeypointJoints() {
 }
 
 void Skeleton::Validate() const {
-  HT_CHECK(model_from_joint_rest.size() == joints.size(),
-           "skeleton has ", joints.size(), " joints but ",
-           model_from_joint_rest.size(), " rest frames");
+  HT_CHECK(model_from_joint_rest.size() == joints.size(), "skeleton has ",
+           joints.size(), " joints but ", model_from_joint_rest.size(),
+           " rest frames");
   for (int j = 0; j < NumJoints(); ++j) {
     HT_CHECK(joints[j].parent < j, "joint ", joints[j].name,
              ": parent must come before the joint");

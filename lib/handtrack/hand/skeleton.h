@@ -17,11 +17,11 @@ inline constexpr int kLabelFirstDigitSegment = 3;
 // Topology of one joint of the hand skeleton.
 struct JointDef {
   std::string name;
-  int parent = -1;        // index into the joint list; -1 for the root
+  int parent = -1;           // index into the joint list; -1 for the root
   bool articulated = false;  // has pose parameters (scale + 3 Euler angles)
-  int digit = -1;         // 0 = thumb .. 4 = little; -1 for forearm / wrist
-  int segment = -1;       // 0..2 within the digit; 3 for the tip end point
-  int part_label = 0;     // label of the bone from this joint to its child
+  int digit = -1;            // 0 = thumb .. 4 = little; -1 for forearm / wrist
+  int segment = -1;          // 0..2 within the digit; 3 for the tip end point
+  int part_label = 0;        // label of the bone from this joint to its child
 };
 
 // The fixed joint topology: forearm (root), wrist, then for each digit (thumb,

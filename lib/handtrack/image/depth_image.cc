@@ -15,8 +15,8 @@ long SanitizeDepth(DepthImage& depth, float z_bg, double max_depth) {
   return replaced;
 }
 
-DepthImage CropNearest(const DepthImage& image, const Box2d& box,
-                       int out_width, int out_height, float outside) {
+DepthImage CropNearest(const DepthImage& image, const Box2d& box, int out_width,
+                       int out_height, float outside) {
   HT_CHECK(box.IsValid(), "crop box must have positive size");
   DepthImage out(out_width, out_height, outside);
   const double sx = box.Width() / out_width;

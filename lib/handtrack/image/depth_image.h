@@ -18,8 +18,8 @@ long SanitizeDepth(DepthImage& depth, float z_bg, double max_depth);
 // of `image` into an out_width x out_height image: output pixel (a, b)
 // takes the source pixel containing the box point at the output pixel's
 // centre. Source pixels outside the image read as `outside`.
-DepthImage CropNearest(const DepthImage& image, const Box2d& box,
-                       int out_width, int out_height, float outside);
+DepthImage CropNearest(const DepthImage& image, const Box2d& box, int out_width,
+                       int out_height, float outside);
 
 // Camera-frame points of all pixels with depth < z_bg (3 x N).
 Eigen::Matrix3Xd BackProjectValid(const DepthImage& depth,

@@ -13,7 +13,8 @@ class Image {
  public:
   Image() = default;
   Image(int width, int height, T fill = T())
-      : width_(width), height_(height),
+      : width_(width),
+        height_(height),
         data_(static_cast<size_t>(CheckedSize(width, height)), fill) {}
 
   int width() const { return width_; }
@@ -34,8 +35,8 @@ class Image {
 
  private:
   static long CheckedSize(int width, int height) {
-    HT_CHECK(width >= 0 && height >= 0, "image size must be >= 0, got ",
-             width, "x", height);
+    HT_CHECK(width >= 0 && height >= 0, "image size must be >= 0, got ", width,
+             "x", height);
     return long(width) * height;
   }
   int width_ = 0;

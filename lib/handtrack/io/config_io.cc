@@ -19,7 +19,8 @@ YAML::Node LoadYamlDocument(const std::string& path, const std::string& format,
     HT_THROW(path, ": invalid YAML: ", e.what());
   }
   if (!doc.IsMap()) HT_THROW(path, ": expected a YAML mapping");
-  if (!doc["format"]) HT_THROW(path, ": missing field 'format' (expected ", format, ")");
+  if (!doc["format"])
+    HT_THROW(path, ": missing field 'format' (expected ", format, ")");
   const std::string got = doc["format"].as<std::string>();
   if (got != format) {
     HT_THROW(path, ": format is '", got, "', expected '", format, "'");
@@ -97,7 +98,8 @@ HandShape LoadHandShape(const fs::path& path) {
   map.Get<std::string>("description", "");
   if (map.Has("palm")) {
     YamlMap palm = map.Sub("palm");
-    s.palm_thickness_wrist = GetPositive(palm, "thickness_wrist", s.palm_thickness_wrist);
+    s.palm_thickness_wrist =
+        GetPositive(palm, "thickness_wrist", s.palm_thickness_wrist);
     s.palm_thickness_knuckles =
         GetPositive(palm, "thickness_knuckles", s.palm_thickness_knuckles);
     s.wrist_width = GetPositive(palm, "wrist_width", s.wrist_width);
@@ -106,7 +108,8 @@ HandShape LoadHandShape(const fs::path& path) {
   if (map.Has("forearm")) {
     YamlMap f = map.Sub("forearm");
     s.forearm_length = GetPositive(f, "length", s.forearm_length);
-    s.forearm_width_wrist = GetPositive(f, "width_wrist", s.forearm_width_wrist);
+    s.forearm_width_wrist =
+        GetPositive(f, "width_wrist", s.forearm_width_wrist);
     s.forearm_thickness_wrist =
         GetPositive(f, "thickness_wrist", s.forearm_thickness_wrist);
     s.forearm_width_far = GetPositive(f, "width_far", s.forearm_width_far);
@@ -161,10 +164,9 @@ JointLimits LoadJointLimits(const fs::path& path) {
     std::vector<int> targets;
     for (size_t j = 0; j < defs.size(); ++j) {
       if (!defs[j].articulated) continue;
-      const bool match =
-          key.starts_with("*")
-              ? defs[j].name.ends_with(key.substr(1))
-              : defs[j].name == key;
+      const bool match = key.starts_with("*")
+                             ? defs[j].name.ends_with(key.substr(1))
+                             : defs[j].name == key;
       if (match) targets.push_back(int(j));
     }
     if (targets.empty()) {
@@ -180,7 +182,8 @@ JointLimits LoadJointLimits(const fs::path& path) {
                  " must be [min, max] with min <= max");
       }
       const double unit = d == kDofScale ? 1.0 : M_PI / 180.0;
-      for (int j : targets) limits.ranges[j][d] = {range[0] * unit, range[1] * unit};
+      for (int j : targets)
+        limits.ranges[j][d] = {range[0] * unit, range[1] * unit};
     }
     m.Finish();
   }
@@ -195,7 +198,8 @@ JointLimits DefaultJointLimits() {
 }
 
 RigMap LoadRigMap(const fs::path& path) {
-  YamlMap map(LoadYamlDocument(path, "handtrack.rig_map", 1), path.string(), "");
+  YamlMap map(LoadYamlDocument(path, "handtrack.rig_map", 1), path.string(),
+              "");
   map.Get<std::string>("format");
   map.Get<int>("version");
   RigMap rig;
@@ -205,7 +209,8 @@ RigMap LoadRigMap(const fs::path& path) {
   map.Get<std::string>("description", "");
   const YAML::Node joints = map.Raw("joints");
   if (!joints || !joints.IsMap()) {
-    HT_THROW(path.string(), ": missing mapping 'joints' (skeleton joint: node name)");
+    HT_THROW(path.string(),
+             ": missing mapping 'joints' (skeleton joint: node name)");
   }
   for (const auto& kv : joints) {
     const std::string joint = kv.first.as<std::string>();

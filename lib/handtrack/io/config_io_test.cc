@@ -46,11 +46,13 @@ TEST_F(ConfigIoTest, ShippedCameraIsKinectV2) {
 TEST_F(ConfigIoTest, ShippedHandShapesLoadAndAdultMediumIsTheDefault) {
   for (const char* name :
        {"adult_large", "adult_medium", "adult_small", "slender", "child"}) {
-    const HandShape s = LoadHandShape(DataDir() / "configs/hands" / (std::string(name) + ".yaml"));
+    const HandShape s = LoadHandShape(DataDir() / "configs/hands" /
+                                      (std::string(name) + ".yaml"));
     EXPECT_EQ(s.name, name);
     EXPECT_TRUE(s.Validate().empty());
   }
-  const HandShape medium = LoadHandShape(DataDir() / "configs/hands/adult_medium.yaml");
+  const HandShape medium =
+      LoadHandShape(DataDir() / "configs/hands/adult_medium.yaml");
   const HandShape def = DefaultHandShape();
   for (int d = 0; d < 5; ++d) {
     EXPECT_LT((medium.digits[d].base - def.digits[d].base).norm(), 1e-12);
@@ -66,7 +68,8 @@ TEST_F(ConfigIoTest, JointLimitsExpandWildcards) {
   const int pip = FindJoint("ring_pip");
   EXPECT_NEAR(limits.ranges[pip][kDofFlexion].max, 110 * M_PI / 180, 1e-12);
   const int thumb_mcp = FindJoint("thumb_mcp");
-  EXPECT_NEAR(limits.ranges[thumb_mcp][kDofFlexion].max, 70 * M_PI / 180, 1e-12);
+  EXPECT_NEAR(limits.ranges[thumb_mcp][kDofFlexion].max, 70 * M_PI / 180,
+              1e-12);
 }
 
 TEST_F(ConfigIoTest, BadFilesNameFileAndField) {
@@ -75,13 +78,16 @@ TEST_F(ConfigIoTest, BadFilesNameFileAndField) {
                           "height: 4\nfx: 1\nfy: 1\ncx: 1\ncy: 1\nfocal: 3\n");
   EXPECT_NE(ErrorOf([&] { LoadCamera(typo); }).find("unknown field 'focal'"),
             std::string::npos);
-  const auto version = Write("v.yaml", "format: handtrack.camera\nversion: 7\n");
+  const auto version =
+      Write("v.yaml", "format: handtrack.camera\nversion: 7\n");
   const std::string v = ErrorOf([&] { LoadCamera(version); });
   EXPECT_NE(v.find("version 7"), std::string::npos) << v;
   EXPECT_NE(v.find(version.string()), std::string::npos);
-  const auto wrong = Write("w.yaml", "format: handtrack.hand_shape\nversion: 1\n");
-  EXPECT_NE(ErrorOf([&] { LoadCamera(wrong); }).find("expected 'handtrack.camera'"),
-            std::string::npos);
+  const auto wrong =
+      Write("w.yaml", "format: handtrack.hand_shape\nversion: 1\n");
+  EXPECT_NE(
+      ErrorOf([&] { LoadCamera(wrong); }).find("expected 'handtrack.camera'"),
+      std::string::npos);
   const auto type = Write("t.yaml",
                           "format: handtrack.hand_shape\nversion: 1\n"
                           "digits: {index: {lengths: [0.1, 0.2]}}\n");

@@ -8,10 +8,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <vector>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
@@ -27,10 +27,11 @@ void WriteDepthExr(const fs::path& path, const DepthImage& depth) {
       header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
       Imf::OutputFile file(tmp.c_str(), header);
       Imf::FrameBuffer fb;
-      fb.insert("Z", Imf::Slice(Imf::FLOAT,
-                                reinterpret_cast<char*>(
-                                    const_cast<float*>(depth.data())),
-                                sizeof(float), sizeof(float) * depth.width()));
+      fb.insert(
+          "Z",
+          Imf::Slice(Imf::FLOAT,
+                     reinterpret_cast<char*>(const_cast<float*>(depth.data())),
+                     sizeof(float), sizeof(float) * depth.width()));
       file.setFrameBuffer(fb);
       file.writePixels(depth.height());
     } catch (const std::exception& e) {
@@ -47,15 +48,16 @@ DepthImage ReadDepthExr(const fs::path& path) {
     const int width = dw.max.x - dw.min.x + 1;
     const int height = dw.max.y - dw.min.y + 1;
     const Imf::ChannelList& channels = file.header().channels();
-    const char* name = channels.findChannel("Z") ? "Z"
+    const char* name = channels.findChannel("Z")   ? "Z"
                        : channels.findChannel("R") ? "R"
                        : channels.findChannel("Y") ? "Y"
                                                    : nullptr;
     if (!name) HT_THROW("has no Z, R or Y channel");
     DepthImage depth(width, height);
     Imf::FrameBuffer fb;
-    char* base = reinterpret_cast<char*>(depth.data()) -
-                 (long(dw.min.x) + long(dw.min.y) * width) * long(sizeof(float));
+    char* base =
+        reinterpret_cast<char*>(depth.data()) -
+        (long(dw.min.x) + long(dw.min.y) * width) * long(sizeof(float));
     fb.insert(name, Imf::Slice(Imf::FLOAT, base, sizeof(float),
                                sizeof(float) * width));
     file.setFrameBuffer(fb);
@@ -90,7 +92,8 @@ void WriteDepthPng16(const fs::path& path, const DepthImage& depth,
 DepthImage ReadDepthPng16(const fs::path& path, float z_bg) {
   CheckFileExists(path, "depth image");
   const cv::Mat mm = cv::imread(path.string(), cv::IMREAD_ANYDEPTH);
-  if (mm.empty()) HT_THROW("cannot read PNG ", path.string(), ": not a valid image");
+  if (mm.empty())
+    HT_THROW("cannot read PNG ", path.string(), ": not a valid image");
   if (mm.type() != CV_16UC1) {
     HT_THROW("depth PNG ", path.string(),
              " must be 16-bit single-channel (millimetres)");
@@ -139,7 +142,8 @@ void WriteDepthFalseColour(const fs::path& path, const DepthImage& depth,
   cv::Mat out(colour.size(), colour.type(), cv::Scalar::all(0));
   colour.copyTo(out, mask);
   WriteFileAtomically(path, [&](const fs::path& tmp) {
-    if (!cv::imwrite(tmp.string(), out)) HT_THROW("cannot write PNG ", path.string());
+    if (!cv::imwrite(tmp.string(), out))
+      HT_THROW("cannot write PNG ", path.string());
   });
 }
 
@@ -147,7 +151,8 @@ void WriteLabelPng(const fs::path& path, const LabelImage& labels) {
   cv::Mat m(labels.height(), labels.width(), CV_8UC1,
             const_cast<uint8_t*>(labels.data()));
   WriteFileAtomically(path, [&](const fs::path& tmp) {
-    if (!cv::imwrite(tmp.string(), m)) HT_THROW("cannot write PNG ", path.string());
+    if (!cv::imwrite(tmp.string(), m))
+      HT_THROW("cannot write PNG ", path.string());
   });
 }
 
@@ -156,9 +161,8 @@ void WriteLabelColourPng(const fs::path& path, const LabelImage& labels) {
   static const std::vector<cv::Vec3b> palette = [] {
     cv::Mat hsv(1, 256, CV_8UC3);
     for (int l = 0; l < 256; ++l) {
-      hsv.at<cv::Vec3b>(0, l) =
-          cv::Vec3b(uint8_t(std::fmod(l * 137.508, 360.0) / 2.0), 200,
-                    l % 2 ? 255 : 190);
+      hsv.at<cv::Vec3b>(0, l) = cv::Vec3b(
+          uint8_t(std::fmod(l * 137.508, 360.0) / 2.0), 200, l % 2 ? 255 : 190);
     }
     cv::Mat bgr;
     cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
@@ -173,7 +177,8 @@ void WriteLabelColourPng(const fs::path& path, const LabelImage& labels) {
     }
   }
   WriteFileAtomically(path, [&](const fs::path& tmp) {
-    if (!cv::imwrite(tmp.string(), out)) HT_THROW("cannot write PNG ", path.string());
+    if (!cv::imwrite(tmp.string(), out))
+      HT_THROW("cannot write PNG ", path.string());
   });
 }
 

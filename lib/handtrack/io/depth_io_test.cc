@@ -20,7 +20,8 @@ class DepthIoTest : public ::testing::Test {
     fs::create_directories(dir_);
     depth_ = DepthImage(17, 9, 10.0f);
     for (int y = 2; y < 7; ++y)
-      for (int x = 3; x < 12; ++x) depth_(x, y) = 0.5f + 0.0123f * x + 0.001f * y;
+      for (int x = 3; x < 12; ++x)
+        depth_(x, y) = 0.5f + 0.0123f * x + 0.001f * y;
   }
   void TearDown() override { fs::remove_all(dir_); }
   // Throws and names the file in the message.

@@ -1,8 +1,7 @@
 #include "handtrack/io/pose_io.h"
 
-#include <nlohmann/json.hpp>
-
 #include <cmath>
+#include <nlohmann/json.hpp>
 
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
@@ -83,7 +82,8 @@ std::vector<Eigen::VectorXd> LoadPoses(const fs::path& path) {
     }
   }
   std::vector<Eigen::VectorXd> poses;
-  if (doc.contains("pose")) poses.push_back(ParsePose(doc["pose"], file + ": pose", unit));
+  if (doc.contains("pose"))
+    poses.push_back(ParsePose(doc["pose"], file + ": pose", unit));
   if (doc.contains("poses")) {
     if (!doc["poses"].is_array()) HT_THROW(file, ": poses must be an array");
     for (size_t i = 0; i < doc["poses"].size(); ++i) {
@@ -91,13 +91,16 @@ std::vector<Eigen::VectorXd> LoadPoses(const fs::path& path) {
           ParsePose(doc["poses"][i], StrCat(file, ": poses[", i, "]"), unit));
     }
   }
-  if (poses.empty()) HT_THROW(file, ": no pose given (expected 'pose' or 'poses')");
+  if (poses.empty())
+    HT_THROW(file, ": no pose given (expected 'pose' or 'poses')");
   return poses;
 }
 
-void WritePoses(const fs::path& path, const std::vector<Eigen::VectorXd>& poses) {
+void WritePoses(const fs::path& path,
+                const std::vector<Eigen::VectorXd>& poses) {
   const PoseLayout& layout = PoseLayout::Hand();
-  json doc = {{"format", "handtrack.pose"}, {"version", 1}, {"angles", "radians"}};
+  json doc = {
+      {"format", "handtrack.pose"}, {"version", 1}, {"angles", "radians"}};
   json list = json::array();
   for (const auto& theta : poses) {
     HT_CHECK(theta.size() == layout.Size(), "WritePoses: pose has ",

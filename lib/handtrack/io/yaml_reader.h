@@ -50,7 +50,8 @@ class YamlMap {
   void Finish() const {
     for (const auto& kv : node_) {
       const std::string key = kv.first.as<std::string>();
-      if (!read_.count(key)) HT_THROW(file_, ": unknown field '", Field(key), "'");
+      if (!read_.count(key))
+        HT_THROW(file_, ": unknown field '", Field(key), "'");
     }
   }
 
@@ -60,7 +61,9 @@ class YamlMap {
   const std::string& file() const { return file_; }
 
  private:
-  std::string Where() const { return prefix_.empty() ? "the document" : prefix_; }
+  std::string Where() const {
+    return prefix_.empty() ? "the document" : prefix_;
+  }
   YAML::Node node_;
   std::string file_;
   std::string prefix_;

@@ -34,7 +34,8 @@ TEST(GoldenEnergy, RendererEnergiesMatchReferenceOnHand) {
     theta.segment<3>(PoseLayout::kTranslation) =
         Eigen::Vector3d(0.01 * i, 0, 0.5 + 0.01 * i);
     batch.Append(SkinningMatrices(
-        model.skeleton, ForwardKinematics(model.skeleton, model.layout(), theta)));
+        model.skeleton,
+        ForwardKinematics(model.skeleton, model.layout(), theta)));
   }
   const RenderView view{CameraIntrinsics(), {180, 100, 308, 228}, 64, 64};
   std::vector<DepthImage> depths;

@@ -32,13 +32,13 @@ std::string StrCat(const Args&... args) {
 
 // Throws handtrack::Error when `condition` is false. The message operands are
 // streamed, e.g. HT_CHECK(n > 0, "file ", path, ": expected n > 0, got ", n).
-#define HT_CHECK(condition, ...)                                        \
-  do {                                                                  \
-    if (!(condition)) {                                                 \
-      ::handtrack::internal::ThrowCheckFailure(                         \
-          __FILE__, __LINE__, #condition,                               \
-          ::handtrack::StrCat("" __VA_OPT__(, ) __VA_ARGS__));          \
-    }                                                                   \
+#define HT_CHECK(condition, ...)                               \
+  do {                                                         \
+    if (!(condition)) {                                        \
+      ::handtrack::internal::ThrowCheckFailure(                \
+          __FILE__, __LINE__, #condition,                      \
+          ::handtrack::StrCat("" __VA_OPT__(, ) __VA_ARGS__)); \
+    }                                                          \
   } while (false)
 
 // Throws handtrack::Error with the streamed message (input errors: the

@@ -1,9 +1,10 @@
 #include "handtrack/util/file_util.h"
 
+#include <unistd.h>
+
 #include <atomic>
 #include <fstream>
 #include <sstream>
-#include <unistd.h>
 
 #include "handtrack/util/error.h"
 

@@ -21,6 +21,7 @@ std::string ReadTextFile(const std::filesystem::path& path);
 void WriteTextFile(const std::filesystem::path& path, const std::string& text);
 
 // Throws "<what> not found: <path>" unless the path is an existing file.
-void CheckFileExists(const std::filesystem::path& path, const std::string& what);
+void CheckFileExists(const std::filesystem::path& path,
+                     const std::string& what);
 
 }  // namespace handtrack

@@ -1,10 +1,11 @@
 #include "handtrack/util/parallel.h"
-#include "handtrack/util/error.h"
 
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <vector>
+
+#include "handtrack/util/error.h"
 
 namespace handtrack {
 namespace {

@@ -24,8 +24,8 @@ double Rng::Normal(double mean, double sigma) {
   // Box-Muller; u1 in (0, 1].
   const double u1 = 1.0 - Uniform();
   const double u2 = Uniform();
-  return mean + sigma * std::sqrt(-2.0 * std::log(u1)) *
-                    std::cos(2.0 * M_PI * u2);
+  return mean +
+         sigma * std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
 }
 
 int Rng::UniformInt(int n) {

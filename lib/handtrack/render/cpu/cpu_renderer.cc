@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 
 #include "handtrack/util/error.h"
 #include "handtrack/util/parallel.h"
@@ -10,12 +11,79 @@
 namespace handtrack {
 namespace {
 
+// floor() for |x| < 2^30 without a libm call.
+inline int FloorToInt(float x) {
+  const int i = static_cast<int>(x);
+  return i - (float(i) > x);
+}
+
+// Narrows [lo, hi] to where a * (x - x0) + c >= 0 (r = 1 / a, or 0 when
+// a = 0); false when that is empty.
+inline bool ClipSpan(float a, float c, float r, float x0, float* lo,
+                     float* hi) {
+  if (a > 0.0f) {
+    *lo = std::max(*lo, x0 - c * r);
+  } else if (a < 0.0f) {
+    *hi = std::min(*hi, x0 - c * r);
+  } else if (c < 0.0f) {
+    return false;
+  }
+  return *lo <= *hi + 1.0f;
+}
+
+// Four floats in one SSE register (GCC / Clang vector extension).
+typedef float Vec4 __attribute__((vector_size(16)));
+typedef int32_t Vec4i __attribute__((vector_size(16)));
+
+inline int min(int a, int b, int c) { return std::min(a, std::min(b, c)); }
+inline int max(int a, int b, int c) { return std::max(a, std::max(b, c)); }
+
+// Golden energy of a rendered 1/z buffer (0 = empty) against observed depth.
+// Four float lanes, each summing at most a quarter of the pixels, then
+// added in double: the order is fixed, so results do not depend on threads.
+float TileEnergy(const float* observed, const float* inv_depth, size_t n,
+                 float z_bg, float tau) {
+  Vec4 sum = {0.0f, 0.0f, 0.0f, 0.0f};
+  size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    Vec4 w, z;
+    std::memcpy(&w, inv_depth + i, sizeof(w));
+    std::memcpy(&z, observed + i, sizeof(z));
+    const Vec4i covered = w > 0.0f;
+    const Vec4 depth = covered ? 1.0f / (covered ? w : 1.0f) : Vec4{} + z_bg;
+    const Vec4 d = (Vec4)((Vec4i)(z - depth) & 0x7fffffff);  // |z - r|
+    sum += d < tau ? d : Vec4{} + tau;
+  }
+  double e = double(sum[0]) + double(sum[1]) + double(sum[2]) + double(sum[3]);
+  for (; i < n; ++i) {
+    const float r = inv_depth[i] > 0.0f ? 1.0f / inv_depth[i] : z_bg;
+    e += std::min(std::abs(observed[i] - r), tau);
+  }
+  return static_cast<float>(e);
+}
+
+// A triangle whose bounding box holds pixel centres, and that range.
+struct Candidate {
+  int triangle;
+  float area;  // signed, pixels^2
+  int16_t x_min, x_max, y_min, y_max;
+};
+
 // Per-thread working memory, reused across poses and calls.
 struct Scratch {
   std::vector<float> sx, sy, inv_z;  // projected vertices (inv_z < 0: culled)
-  std::vector<float> depth;          // 1/z per pixel, 0 = empty
+  // Per vertex, the first pixel centre at or right of / below it (ceil) and
+  // the last at or left of / above it (floor), so a triangle's sample range
+  // is a few integer min/max operations.
+  struct SampleRange {
+    int16_t x_ceil, x_floor, y_ceil, y_floor;
+  };
+  std::vector<SampleRange> range;
+  std::vector<Candidate> candidates;
+  std::vector<float> depth;  // 1/z per pixel, 0 = empty
   std::vector<uint8_t> label;
-  std::vector<Eigen::Matrix<float, 3, 4>> projection;  // K * M_j per joint
+  // K * M_j per joint, as four columns (x, y, z, translation) of 4 floats.
+  std::vector<Vec4> projection;
 };
 
 class CpuRenderer final : public DepthRenderer {
@@ -39,8 +107,9 @@ class CpuRenderer final : public DepthRenderer {
       for (int k = 0; k < kMaxInfluences; ++k) {
         infl[k] = {mesh.weights(k, v), mesh.joints(k, v)};
       }
-      std::stable_sort(infl.begin(), infl.end(),
-                       [](const auto& a, const auto& b) { return a.first > b.first; });
+      std::stable_sort(
+          infl.begin(), infl.end(),
+          [](const auto& a, const auto& b) { return a.first > b.first; });
       int n = 0;
       for (const auto& [w, j] : infl) {
         if (w <= 0.0f) break;
@@ -78,13 +147,13 @@ class CpuRenderer final : public DepthRenderer {
       DepthImage& out = (*depths)[p];
       out = DepthImage(view.width, view.height);
       float* z = out.data();
-      for (size_t i = 0; i < s.depth.size(); ++i) {
+      for (size_t i = 0; i < out.size(); ++i) {
         z[i] = s.depth[i] > 0.0f ? 1.0f / s.depth[i] : z_bg;
       }
       if (labels) {
         LabelImage& l = (*labels)[p];
         l = LabelImage(view.width, view.height);
-        std::copy(s.label.begin(), s.label.end(), l.data());
+        std::copy(s.label.begin(), s.label.begin() + l.size(), l.data());
       }
     });
   }
@@ -105,13 +174,8 @@ class CpuRenderer final : public DepthRenderer {
     ParallelFor(0, batch.num_poses, options_.num_threads, [&](long p, int t) {
       Scratch& s = scratch_[t];
       RenderOne(camera, batch.Pose(int(p)), false, s);
-      const float* z = observed.data();
-      double e = 0.0;
-      for (size_t i = 0; i < s.depth.size(); ++i) {
-        const float r = s.depth[i] > 0.0f ? 1.0f / s.depth[i] : z_bg;
-        e += std::min(std::abs(z[i] - r), tau);
-      }
-      (*energies)[p] = static_cast<float>(e);
+      (*energies)[p] = TileEnergy(observed.data(), s.depth.data(),
+                                  observed.size(), z_bg, tau);
     });
   }
 
@@ -120,6 +184,8 @@ class CpuRenderer final : public DepthRenderer {
     HT_CHECK(num_vertices_ > 0, "cpu renderer: SetMesh was not called");
     const std::string problem = view.Validate();
     HT_CHECK(problem.empty(), "render view: ", problem);
+    HT_CHECK(view.width <= 32767 && view.height <= 32767,
+             "cpu renderer: images are limited to 32767 pixels a side");
     HT_CHECK(batch.num_joints > max_joint_, "pose batch has ", batch.num_joints,
              " joints but the mesh uses joint ", max_joint_);
     HT_CHECK(batch.matrices.size() ==
@@ -135,8 +201,10 @@ class CpuRenderer final : public DepthRenderer {
       s.sx.resize(num_vertices_);
       s.sy.resize(num_vertices_);
       s.inv_z.resize(num_vertices_);
-      s.depth.resize(pixels);
-      s.label.resize(pixels);
+      s.range.resize(num_vertices_);
+      s.candidates.resize(triangles_.size() / 3);
+      s.depth.resize(pixels + 4);  // padding for 4-wide row access
+      s.label.resize(pixels + 4);
     }
     width_ = view.width;
     height_ = view.height;
@@ -151,28 +219,45 @@ class CpuRenderer final : public DepthRenderer {
     k(1, 1) = float(camera.fy);
     k(0, 2) = float(camera.cx);
     k(1, 2) = float(camera.cy);
-    s.projection.resize(max_joint_ + 1);
-    for (int j = 0; j <= max_joint_; ++j) s.projection[j] = k * matrices[j];
+    s.projection.resize(4 * size_t(max_joint_ + 1));
+    for (int j = 0; j <= max_joint_; ++j) {
+      const Eigen::Matrix<float, 3, 4> p = k * matrices[j];
+      for (int c = 0; c < 4; ++c) {
+        s.projection[4 * j + c] = Vec4{p(0, c), p(1, c), p(2, c), 0.0f};
+      }
+    }
 
     constexpr float kMinZ = 1e-6f;
+    // Projected coordinates are clamped outside any image (at most 32767
+    // pixels a side) so that they fit the 16-bit sample ranges.
+    constexpr float kClamp = 32000.0f;
+    constexpr int16_t kFar = 32700;
     for (int v = 0; v < num_vertices_; ++v) {
+      // Transform by each influence and blend: sum_k w_k (K M_k) v.
       const size_t base = size_t(v) * kMaxInfluences;
-      Eigen::Matrix<float, 3, 4> m =
-          weights_[base] * s.projection[joints_[base]];
-      for (int i = 1; i < influence_count_[v]; ++i) {
-        m += weights_[base + i] * s.projection[joints_[base + i]];
+      const float vx = rest_[3 * v], vy = rest_[3 * v + 1],
+                  vz = rest_[3 * v + 2];
+      Vec4 acc = {0.0f, 0.0f, 0.0f, 0.0f};
+      for (int i = 0; i < influence_count_[v]; ++i) {
+        const Vec4* c = &s.projection[4 * size_t(joints_[base + i])];
+        acc += weights_[base + i] * (vx * c[0] + vy * c[1] + vz * c[2] + c[3]);
       }
-      const Eigen::Vector3f p =
-          m.leftCols<3>() * Eigen::Map<const Eigen::Vector3f>(&rest_[3 * v]) +
-          m.col(3);
+      const Eigen::Vector3f p(acc[0], acc[1], acc[2]);
       if (p.z() <= kMinZ) {
+        // Behind the camera: an empty range drops its triangles.
         s.inv_z[v] = -1.0f;
+        s.range[v] = {kFar, -kFar, kFar, -kFar};  // empty
         continue;
       }
       const float w = 1.0f / p.z();
       s.inv_z[v] = w;
-      s.sx[v] = p.x() * w;
-      s.sy[v] = p.y() * w;
+      const float x = std::clamp(p.x() * w, -kClamp, kClamp);
+      const float y = std::clamp(p.y() * w, -kClamp, kClamp);
+      s.sx[v] = x;
+      s.sy[v] = y;
+      const int fx = FloorToInt(x), fy = FloorToInt(y);
+      s.range[v] = {int16_t(fx + (float(fx) < x)), int16_t(fx),
+                    int16_t(fy + (float(fy) < y)), int16_t(fy)};
     }
 
     std::fill(s.depth.begin(), s.depth.end(), 0.0f);
@@ -181,9 +266,36 @@ class CpuRenderer final : public DepthRenderer {
     const float far_w = float(1.0 / camera.max_depth);
     const bool cull = options_.cull_back_faces;
     const int num_triangles = static_cast<int>(triangles_.size() / 3);
-    const float max_x = float(width_ - 1), max_y = float(height_ - 1);
+    const int max_x = width_ - 1, max_y = height_ - 1;
 
+    // Pass 1, branch-free: keep the triangles whose bounding box contains a
+    // pixel centre of the image. At RoI resolution most triangles of a
+    // detailed mesh contain none, and a data-dependent branch per triangle
+    // would cost more than the test.
+    int num_candidates = 0;
     for (int t = 0; t < num_triangles; ++t) {
+      const int i0 = triangles_[3 * t], i1 = triangles_[3 * t + 1],
+                i2 = triangles_[3 * t + 2];
+      const auto& r0 = s.range[i0];
+      const auto& r1 = s.range[i1];
+      const auto& r2 = s.range[i2];
+      const int xa = std::max(0, min(r0.x_ceil, r1.x_ceil, r2.x_ceil));
+      const int xb = std::min(max_x, max(r0.x_floor, r1.x_floor, r2.x_floor));
+      const int ya = std::max(0, min(r0.y_ceil, r1.y_ceil, r2.y_ceil));
+      const int yb = std::min(max_y, max(r0.y_floor, r1.y_floor, r2.y_floor));
+      const float area = (s.sx[i1] - s.sx[i0]) * (s.sy[i2] - s.sy[i0]) -
+                         (s.sx[i2] - s.sx[i0]) * (s.sy[i1] - s.sy[i0]);
+      // Front faces have negative area in y-down pixel coordinates.
+      const bool facing = cull ? area < 0.0f : area != 0.0f;
+      s.candidates[num_candidates] = {t,           area,        int16_t(xa),
+                                      int16_t(xb), int16_t(ya), int16_t(yb)};
+      num_candidates += (xa <= xb) & (ya <= yb) & facing;
+    }
+
+    // Pass 2: rasterize the candidates.
+    for (int c = 0; c < num_candidates; ++c) {
+      const Candidate& cand = s.candidates[c];
+      const int t = cand.triangle;
       const int i0 = triangles_[3 * t], i1 = triangles_[3 * t + 1],
                 i2 = triangles_[3 * t + 2];
       const float w0 = s.inv_z[i0], w1 = s.inv_z[i1], w2 = s.inv_z[i2];
@@ -191,38 +303,71 @@ class CpuRenderer final : public DepthRenderer {
       const float x0 = s.sx[i0], y0 = s.sy[i0];
       const float x1 = s.sx[i1], y1 = s.sy[i1];
       const float x2 = s.sx[i2], y2 = s.sy[i2];
-      // Sample points are pixel centres at integer coordinates.
-      const float fx_min = std::max(0.0f, std::ceil(std::min({x0, x1, x2})));
-      const float fx_max = std::min(max_x, std::floor(std::max({x0, x1, x2})));
-      if (fx_min > fx_max) continue;
-      const float fy_min = std::max(0.0f, std::ceil(std::min({y0, y1, y2})));
-      const float fy_max = std::min(max_y, std::floor(std::max({y0, y1, y2})));
-      if (fy_min > fy_max) continue;
-      float area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0);
-      // Front faces have negative area in y-down pixel coordinates.
-      if (cull ? !(area < 0.0f) : area == 0.0f) continue;
+      const float area = cand.area;
+      const int xa = cand.x_min, xb = cand.x_max;
+      const int ya = cand.y_min, yb = cand.y_max;
+      const uint8_t label = triangle_labels_[t];
       const float inv_area = 1.0f / area;
       // Edge functions E_ab(p) = (xb - xa)(py - ya) - (yb - ya)(px - xa),
-      // normalized so that they are barycentric coordinates.
+      // normalized so that they are barycentric coordinates; each is
+      // evaluated relative to a vertex of its edge for precision.
       const float a12 = -(y2 - y1) * inv_area, b12 = (x2 - x1) * inv_area;
       const float a20 = -(y0 - y2) * inv_area, b20 = (x0 - x2) * inv_area;
       const float a01 = -(y1 - y0) * inv_area, b01 = (x1 - x0) * inv_area;
-      const int xa = int(fx_min), xb = int(fx_max);
-      const int ya = int(fy_min), yb = int(fy_max);
-      const uint8_t label = triangle_labels_[t];
+      // Shades pixels [x_begin, x_end] of row y four at a time, without
+      // data-dependent branches (the depth buffer has 4 floats of padding).
+      const Vec4 lane = {0.0f, 1.0f, 2.0f, 3.0f};
+      auto shade = [&](int x_begin, int x_end, int y, float c0, float c1,
+                       float c2) {
+        float* row = s.depth.data() + size_t(y) * width_;
+        for (int x = x_begin; x <= x_end; x += 4) {
+          const Vec4 px = float(x) + lane;
+          const Vec4 l0 = a12 * (px - x1) + c0;
+          const Vec4 l1 = a20 * (px - x2) + c1;
+          const Vec4 l2 = a01 * (px - x0) + c2;
+          const Vec4 w = l0 * w0 + l1 * w1 + l2 * w2;
+          Vec4 dst;
+          std::memcpy(&dst, row + x, sizeof(dst));
+          const Vec4i mask = (l0 >= 0.0f) & (l1 >= 0.0f) & (l2 >= 0.0f) &
+                             (px <= float(x_end)) & (w <= near_w) &
+                             (w >= far_w) & (w > dst);
+          const Vec4 out = mask ? w : dst;
+          std::memcpy(row + x, &out, sizeof(out));
+          if (want_labels) {
+            for (int k = 0; k < 4; ++k) {
+              if (mask[k]) s.label[size_t(y) * width_ + x + k] = label;
+            }
+          }
+        }
+      };
+      const bool small = (xb - xa) < 8;
+      // Reciprocals of the x slopes bound each row's span analytically, so
+      // long thin triangles do not scan their whole bounding box; narrow
+      // boxes are cheaper to test pixel by pixel.
+      const float r12 = small || a12 == 0.0f ? 0.0f : 1.0f / a12;
+      const float r20 = small || a20 == 0.0f ? 0.0f : 1.0f / a20;
+      const float r01 = small || a01 == 0.0f ? 0.0f : 1.0f / a01;
       for (int y = ya; y <= yb; ++y) {
         const float py = float(y);
-        float l0 = a12 * (fx_min - x1) + b12 * (py - y1);
-        float l1 = a20 * (fx_min - x2) + b20 * (py - y2);
-        float l2 = a01 * (fx_min - x0) + b01 * (py - y0);
-        float* row = s.depth.data() + size_t(y) * width_;
-        for (int x = xa; x <= xb; ++x, l0 += a12, l1 += a20, l2 += a01) {
-          if (l0 < 0.0f || l1 < 0.0f || l2 < 0.0f) continue;
-          const float w = l0 * w0 + l1 * w1 + l2 * w2;
-          if (w > near_w || w < far_w || w <= row[x]) continue;
-          row[x] = w;
-          if (want_labels) s.label[size_t(y) * width_ + x] = label;
+        // lambda_k(px) = a_k * (px - x_k) + c_k on this row.
+        const float c0 = b12 * (py - y1);
+        const float c1 = b20 * (py - y2);
+        const float c2 = b01 * (py - y0);
+        if (small) {
+          shade(xa, xb, y, c0, c1, c2);
+          continue;
         }
+        float lo = float(xa), hi = float(xb);
+        if (!ClipSpan(a12, c0, r12, x1, &lo, &hi) ||
+            !ClipSpan(a20, c1, r20, x2, &lo, &hi) ||
+            !ClipSpan(a01, c2, r01, x0, &lo, &hi)) {
+          continue;
+        }
+        // One pixel of slack each side absorbs the bounds' rounding; the
+        // per-pixel test decides coverage.
+        const int x_begin = std::max(xa, FloorToInt(lo));
+        const int x_end = std::min(xb, FloorToInt(hi) + 1);
+        shade(x_begin, x_end, y, c0, c1, c2);
       }
     }
   }

@@ -148,8 +148,9 @@ class HandRenderTest : public ::testing::Test {
   std::vector<SkinMatrix> RandomPose(Rng& rng) const {
     Eigen::VectorXd theta = model_->layout().RestPose();
     PoseLayout::SetRotation(UniformRandomRotation(rng), &theta);
-    theta.segment<3>(PoseLayout::kTranslation) = Eigen::Vector3d(
-        rng.Uniform(-0.2, 0.2), rng.Uniform(-0.15, 0.15), rng.Uniform(0.5, 0.7));
+    theta.segment<3>(PoseLayout::kTranslation) =
+        Eigen::Vector3d(rng.Uniform(-0.2, 0.2), rng.Uniform(-0.15, 0.15),
+                        rng.Uniform(0.5, 0.7));
     for (int j = 0; j < model_->skeleton.NumJoints(); ++j) {
       const int offset = model_->layout().JointOffset(j);
       if (offset >= 0) theta[offset + kDofFlexion] = rng.Uniform(0.0, 1.2);
@@ -179,13 +180,13 @@ TEST_F(HandRenderTest, OffCentreRoiMatchesCropOfFullRender) {
                      &full_labels);
     // A 64 x 64 box at an integer offset around the wrist, which sits
     // anywhere in the image.
-    const Eigen::Vector2d wrist =
-        camera_.Project(batch.Pose(0)[FindJoint("wrist")].col(3).cast<double>());
+    const Eigen::Vector2d wrist = camera_.Project(
+        batch.Pose(0)[FindJoint("wrist")].col(3).cast<double>());
     const int x0 = int(std::floor(wrist.x())) - 32;
     const int y0 = int(std::floor(wrist.y())) - 32;
     long covered = 0;
-    const RenderView view{camera_, {double(x0), double(y0), x0 + 64.0, y0 + 64.0},
-                          64, 64};
+    const RenderView view{
+        camera_, {double(x0), double(y0), x0 + 64.0, y0 + 64.0}, 64, 64};
     renderer->Render(view, batch, &tile, &tile_labels);
     for (int y = 0; y < 64; ++y) {
       for (int x = 0; x < 64; ++x) {
