@@ -1,6 +1,5 @@
-handtrack_add_library(NAME geometry SOURCES camera.cc rotation.cc PUBLIC_LIBS
-                          handtrack_util Eigen3::Eigen)
-    handtrack_add_test(NAME geometry /
-                       camera SOURCES camera_test.cc LIBS handtrack_geometry)
-        handtrack_add_test(NAME geometry / rotation SOURCES rotation_test
-                                               .cc LIBS handtrack_geometry)
+handtrack_add_library(NAME geometry
+  SOURCES camera.cc rotation.cc
+  PUBLIC_LIBS handtrack_util Eigen3::Eigen)
+handtrack_add_test(NAME geometry/camera SOURCES camera_test.cc LIBS handtrack_geometry)
+handtrack_add_test(NAME geometry/rotation SOURCES rotation_test.cc LIBS handtrack_geometry)

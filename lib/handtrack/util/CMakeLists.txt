@@ -1,9 +1,6 @@
-handtrack_add_library(NAME util SOURCES error.cc file_util.cc logging
-                          .cc parallel.cc random.cc PUBLIC_LIBS
-                              TBB::tbb Threads::Threads)
-    handtrack_add_test(NAME util /
-                       parallel SOURCES parallel_test.cc LIBS handtrack_util)
-        handtrack_add_test(NAME util /
-                           random SOURCES random_test.cc LIBS handtrack_util)
-            handtrack_add_test(NAME util / file_util SOURCES file_util_test
-                                               .cc LIBS handtrack_util)
+handtrack_add_library(NAME util
+  SOURCES error.cc file_util.cc logging.cc parallel.cc random.cc
+  PUBLIC_LIBS TBB::tbb Threads::Threads)
+handtrack_add_test(NAME util/parallel SOURCES parallel_test.cc LIBS handtrack_util)
+handtrack_add_test(NAME util/random SOURCES random_test.cc LIBS handtrack_util)
+handtrack_add_test(NAME util/file_util SOURCES file_util_test.cc LIBS handtrack_util)
