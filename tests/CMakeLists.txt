@@ -1,1 +1,53 @@
+# End-to-end tests of the command-line tools on tiny inputs.
+set(RUN_CLI ${CMAKE_CURRENT_SOURCE_DIR}/run_cli.sh)
+set(DATA ${PROJECT_SOURCE_DIR})
+set(WORK ${PROJECT_BINARY_DIR}/cli_test_work)
+set(MESH $<TARGET_FILE:handtrack-mesh>)
+set(RENDER $<TARGET_FILE:handtrack-render>)
 
+# cli_test(NAME EXPECT REGEX COMMAND...) registers cli/NAME.
+function(cli_test name expect regex)
+  add_test(NAME cli/${name}
+    COMMAND ${RUN_CLI} ${expect} "${regex}" ${WORK}/${name} -- ${ARGN})
+  set_tests_properties(cli/${name} PROPERTIES TIMEOUT 120
+    ENVIRONMENT "HANDTRACK_DATA_DIR=${DATA}")
+endfunction()
+
+file(WRITE ${PROJECT_BINARY_DIR}/cli_test_inputs/bad_pose.json
+  "{\"format\": \"handtrack.pose\", \"version\": 1, \"pose\": {\"index_pip_flex\": 1.0}}\n")
+file(WRITE ${PROJECT_BINARY_DIR}/cli_test_inputs/truncated_pose.json
+  "{\"format\": \"handtrack.pose\", \"version\": 1, \"pose\": {\"transl")
+set(INPUTS ${PROJECT_BINARY_DIR}/cli_test_inputs)
+
+cli_test(mesh_help ok "--shape" ${MESH} --help)
+cli_test(mesh_coarse ok "triangles" ${MESH} --shape child --voxel-size 0.002
+  --output ${WORK}/mesh_coarse/child.glb)
+cli_test(mesh_unknown_shape fail "unknown hand shape 'octopus'.*adult_medium"
+  ${MESH} --shape octopus --output ${WORK}/mesh_unknown_shape/x.glb)
+cli_test(mesh_bad_option fail "adaptivity" ${MESH} --adaptivity 3
+  --output ${WORK}/mesh_bad_option/x.glb)
+
+cli_test(render_help ok "--pose" ${RENDER} --help)
+cli_test(render_demo ok "rendered 4 pose" ${RENDER} --pose ${DATA}/configs/poses/demo.json
+  --labels --backend cpu --output-dir ${WORK}/render_demo)
+cli_test(render_roi ok "rendered 4 pose" ${RENDER} --pose ${DATA}/configs/poses/demo.json
+  --box 180,60,308,188 --size 64 --backend cpu --output-dir ${WORK}/render_roi)
+cli_test(render_wrong_pose fail "bad_pose.json.*unknown pose parameter 'index_pip_flex'"
+  ${RENDER} --pose ${INPUTS}/bad_pose.json --output-dir ${WORK}/render_wrong_pose)
+cli_test(render_truncated_pose fail "truncated_pose.json.*invalid JSON"
+  ${RENDER} --pose ${INPUTS}/truncated_pose.json --output-dir ${WORK}/render_truncated_pose)
+cli_test(render_missing_pose fail "not found.*nope.json"
+  ${RENDER} --pose ${WORK}/nope.json --output-dir ${WORK}/render_missing_pose)
+cli_test(render_missing_mesh fail "hand mesh not found.*missing.glb"
+  ${RENDER} --pose ${DATA}/configs/poses/demo.json --hand ${WORK}/missing.glb
+  --output-dir ${WORK}/render_missing_mesh)
+cli_test(render_unknown_camera fail "unknown camera 'kinect_v9'.*kinect_v2"
+  ${RENDER} --pose ${DATA}/configs/poses/demo.json --camera kinect_v9
+  --output-dir ${WORK}/render_unknown_camera)
+cli_test(render_rig_absent_bones fail "mixamorig:"
+  ${RENDER} --pose ${DATA}/configs/poses/demo.json
+  --hand ${DATA}/models/hands/adult_medium.glb --rig-map ${CMAKE_CURRENT_SOURCE_DIR}/data/absent_bones_rig.yaml
+  --output-dir ${WORK}/render_rig_absent_bones)
+cli_test(render_unknown_backend fail "unknown render backend 'vulkan'"
+  ${RENDER} --pose ${DATA}/configs/poses/demo.json --backend vulkan
+  --output-dir ${WORK}/render_unknown_backend)

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -324,9 +325,19 @@ TEST_F(MeshIoTest, UnmappedBoneFoldsIntoNearestMappedAncestor) {
             scene->mRootNode->FindNode("wrist"));
   WriteScene(*scene, Path("helper.glb"));
   const HandModel loaded = LoadHandModel(Path("helper.glb"));
-  EXPECT_LT((loaded.mesh.weights - model().mesh.weights).cwiseAbs().maxCoeff(),
-            1e-6f);
-  EXPECT_EQ(loaded.mesh.joints, model().mesh.joints);
+  // Each vertex has the same weight per joint (equal weights may sit in
+  // either order).
+  for (int v = 0; v < loaded.mesh.NumVertices(); ++v) {
+    std::map<int, float> a, b;
+    for (int k = 0; k < kMaxInfluences; ++k) {
+      if (loaded.mesh.weights(k, v) > 0)
+        a[loaded.mesh.joints(k, v)] += loaded.mesh.weights(k, v);
+      if (model().mesh.weights(k, v) > 0)
+        b[model().mesh.joints(k, v)] += model().mesh.weights(k, v);
+    }
+    ASSERT_EQ(a.size(), b.size()) << v;
+    for (const auto& [j, w] : b) ASSERT_NEAR(a[j], w, 1e-6f) << v;
+  }
   EXPECT_LT(MaxSkinDifference(loaded, model()), 1e-5);
 }
 

@@ -53,6 +53,7 @@ Eigen::VectorXd ParsePose(const json& j, const std::string& where,
 }  // namespace
 
 std::vector<Eigen::VectorXd> LoadPoses(const fs::path& path) {
+  CheckFileExists(path, "pose file");
   const std::string text = ReadTextFile(path);
   json doc;
   try {

@@ -9,7 +9,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <limits>
 #include <memory>
 #include <thread>
 #include <vector>
@@ -125,23 +124,19 @@ Box2d ProjectedBox(const CameraIntrinsics& camera,
 // accumulated over images.
 //
 // Energies: the GPU reduction must equal the golden energy of the GPU's own
-// render, and each pose's energy must match the CPU's to 0.5% plus the cost
-// of the pixels already counted as disagreeing (coverage flips and depth
-// errors over 1 mm, each costing at most tau). The allowance is needed
-// because GL snaps vertices to a subpixel grid (1/256 pixel on llvmpipe and
-// most GPUs) while the CPU reference does not, so a pixel centre within
-// ~0.002 px of the silhouette can flip; in a low-energy tile (E ~ 10) one
-// flip alone moves E by tau = 0.1, i.e. 1%. The sum over all poses must
-// agree to 0.5% without allowance.
+// render, and each pose's energy must match the CPU's to 0.5%. This holds
+// because the CPU rasterizer snaps vertices to the same 1/256-pixel grid as
+// GL; without the snap, pixel centres within ~0.002 px of the silhouette
+// flip, and in a low-energy tile (E ~ 10) one flip costs tau = 0.1, i.e. 1%.
 struct Agreement {
   long pixels = 0;
   long coverage_mismatch = 0;
   long both_covered = 0;
   long depth_within_1mm = 0;
+  long labels_compared = 0;
   long labels_equal = 0;
   double max_depth_error = 0.0;  // over pixels both cover, metres
   double max_energy_rel_diff = 0.0;
-  double max_energy_excess = 0.0;    // beyond 0.5% + disagreeing pixels
   double max_reduction_error = 0.0;  // GPU energy vs golden of GPU render
   double cpu_energy_sum = 0.0;
   double egl_energy_sum = 0.0;
@@ -160,9 +155,9 @@ struct Agreement {
       const double error = std::abs(double(cpu.data()[i]) - egl.data()[i]);
       max_depth_error = std::max(max_depth_error, error);
       if (error <= 1e-3) ++depth_within_1mm;
-      if (cpu_labels && egl_labels &&
-          cpu_labels->data()[i] == egl_labels->data()[i]) {
-        ++labels_equal;
+      if (cpu_labels && egl_labels) {
+        ++labels_compared;
+        if (cpu_labels->data()[i] == egl_labels->data()[i]) ++labels_equal;
       }
     }
   }
@@ -173,17 +168,9 @@ struct Agreement {
     const double golden = GoldenEnergy(observed, egl_render, truncation);
     max_reduction_error = std::max(
         max_reduction_error, std::abs(egl - golden) / std::max(golden, 1e-9));
-    double disagreeing_cost = 0.0;
-    for (size_t i = 0; i < cpu_render.size(); ++i) {
-      const double d =
-          std::abs(double(cpu_render.data()[i]) - egl_render.data()[i]);
-      if (d > 1e-3) disagreeing_cost += std::min(d, double(truncation));
-    }
     const double diff = std::abs(double(cpu) - egl);
     max_energy_rel_diff =
         std::max(max_energy_rel_diff, diff / std::max(double(cpu), 1e-9));
-    max_energy_excess = std::max(max_energy_excess,
-                                 diff - 5e-3 * cpu - disagreeing_cost - 1e-4);
     cpu_energy_sum += cpu;
     egl_energy_sum += egl;
   }
@@ -192,7 +179,9 @@ struct Agreement {
   double DepthAgreement() const {
     return double(depth_within_1mm) / both_covered;
   }
-  double LabelAgreement() const { return double(labels_equal) / both_covered; }
+  double LabelAgreement() const {
+    return double(labels_equal) / labels_compared;
+  }
   double EnergySumRelDiff() const {
     return std::abs(cpu_energy_sum - egl_energy_sum) / cpu_energy_sum;
   }
@@ -200,10 +189,13 @@ struct Agreement {
   void Report(const char* what) const {
     std::printf(
         "[%s] %ld pixels, %ld both covered: coverage mismatch %.4f%%, depth "
-        "within 1 mm %.4f%% (max error %.3g mm), labels equal %.4f%%\n",
+        "within 1 mm %.4f%% (max error %.3g mm)\n",
         what, pixels, both_covered, 100.0 * CoverageMismatch(),
-        100.0 * DepthAgreement(), 1e3 * max_depth_error,
-        100.0 * LabelAgreement());
+        100.0 * DepthAgreement(), 1e3 * max_depth_error);
+    if (labels_compared > 0) {
+      std::printf("[%s] labels equal on %.4f%% of pixels both cover\n", what,
+                  100.0 * LabelAgreement());
+    }
     if (cpu_energy_sum > 0.0) {
       std::printf(
           "[%s] energies: max relative difference %.3f%%, of the sum "
@@ -218,10 +210,11 @@ struct Agreement {
     EXPECT_LT(CoverageMismatch(), 1e-3);
     EXPECT_GE(DepthAgreement(), 0.999);
     if (with_labels) {
+      EXPECT_EQ(labels_compared, both_covered);
       EXPECT_GE(LabelAgreement(), 0.995);
     }
     EXPECT_LE(max_reduction_error, 1e-5);
-    EXPECT_LE(max_energy_excess, 0.0);
+    EXPECT_LE(max_energy_rel_diff, 5e-3);
     EXPECT_LE(EnergySumRelDiff(), 5e-3);
   }
 };

@@ -17,6 +17,11 @@ inline int FloorToInt(float x) {
   return i - (float(i) > x);
 }
 
+// Rounds to the nearest multiple of 1/256 (|x| <= 32000).
+inline float SnapToSubpixel(float x) {
+  return float(FloorToInt(x * 256.0f + 0.5f)) * (1.0f / 256.0f);
+}
+
 // Narrows [lo, hi] to where a * (x - x0) + c >= 0 (r = 1 / a, or 0 when
 // a = 0); false when that is empty.
 inline bool ClipSpan(float a, float c, float r, float x0, float* lo,
@@ -251,8 +256,10 @@ class CpuRenderer final : public DepthRenderer {
       }
       const float w = 1.0f / p.z();
       s.inv_z[v] = w;
-      const float x = std::clamp(p.x() * w, -kClamp, kClamp);
-      const float y = std::clamp(p.y() * w, -kClamp, kClamp);
+      // Snap to the 1/256-pixel grid of hardware rasterizers (8 bits of
+      // subpixel precision), so both backends cover the same pixels.
+      const float x = SnapToSubpixel(std::clamp(p.x() * w, -kClamp, kClamp));
+      const float y = SnapToSubpixel(std::clamp(p.y() * w, -kClamp, kClamp));
       s.sx[v] = x;
       s.sy[v] = y;
       const int fx = FloorToInt(x), fy = FloorToInt(y);

@@ -9,11 +9,11 @@ namespace handtrack {
 
 // What a headless EGL probe found. Never throws.
 struct EglProbe {
-  bool available = false;  // a context with OpenGL 4.5 core could be made
-  bool hardware = false;   // the device is a hardware GPU (not llvmpipe /
-                           // softpipe / swrast)
-  std::string platform;    // "device" or "surfaceless"
-  std::string description; // GL_VENDOR / GL_RENDERER, or why unavailable
+  bool available = false;   // a context with OpenGL 4.5 core could be made
+  bool hardware = false;    // the device is a hardware GPU (not llvmpipe /
+                            // softpipe / swrast)
+  std::string platform;     // "device" or "surfaceless"
+  std::string description;  // GL_VENDOR / GL_RENDERER, or why unavailable
 };
 EglProbe ProbeEgl();
 
