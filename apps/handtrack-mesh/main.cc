@@ -17,6 +17,13 @@ using namespace handtrack;
 
 namespace {
 
+// Paths inside the data directory are recorded relative to it, so shipped
+// outputs do not name the machine they were built on.
+fs::path RelativeToDataDir(const fs::path& path) {
+  const fs::path rel = fs::absolute(path).lexically_relative(fs::absolute(DataDir()));
+  return !rel.empty() && *rel.begin() != ".." ? rel : path;
+}
+
 void BuildOne(const fs::path& shape_path, const fs::path& output,
               const MeshBuildOptions& options) {
   const HandShape shape = LoadHandShape(shape_path);
@@ -24,7 +31,7 @@ void BuildOne(const fs::path& shape_path, const fs::path& output,
   const HandModel model = BuildHandModel(shape, options, &summary);
   ExportGlb(model, output);
   nlohmann::json config = {{"tool", "handtrack-mesh"},
-                           {"shape_file", shape_path.string()},
+                           {"shape_file", RelativeToDataDir(shape_path).string()},
                            {"shape", shape.name},
                            {"voxel_size", options.voxel_size},
                            {"adaptivity", options.adaptivity},

@@ -6,3 +6,4 @@ handtrack_add_library(NAME hand
 handtrack_add_test(NAME hand/kinematics SOURCES kinematics_test.cc LIBS handtrack_hand)
 handtrack_add_test(NAME hand/mesh_builder SOURCES mesh_builder_test.cc LIBS handtrack_hand)
 handtrack_add_test(NAME hand/mesh_io SOURCES mesh_io_test.cc LIBS handtrack_hand)
+handtrack_add_test(NAME hand/shipped_models SOURCES shipped_models_test.cc LIBS handtrack_hand)

@@ -6,6 +6,8 @@
 #include <openvdb/tools/VolumeToMesh.h>
 
 #include <algorithm>
+#include <array>
+#include <map>
 #include <chrono>
 #include <cmath>
 #include <mutex>
@@ -237,11 +239,31 @@ void Simplify(int target, HandMesh* mesh) {
   }
   const size_t num_vertices = size_t(mesh->NumVertices());
   std::vector<unsigned> simplified(indices.size());
-  const size_t count = meshopt_simplify(
+  size_t count = meshopt_simplify(
       simplified.data(), indices.data(), indices.size(),
       mesh->rest_vertices.data(), num_vertices, 3 * sizeof(float),
       size_t(target) * 3, /*target_error=*/1.0f, /*options=*/0, nullptr);
   simplified.resize(count);
+  // Edge collapse occasionally leaves a "fin": two triangles on the same
+  // three vertices, facing each other, whose edges are then used four times.
+  // They enclose nothing; dropping both keeps the surface manifold.
+  std::map<std::array<unsigned, 3>, int> uses;
+  auto key = [&](size_t t) {
+    std::array<unsigned, 3> k = {simplified[3 * t], simplified[3 * t + 1],
+                                 simplified[3 * t + 2]};
+    std::sort(k.begin(), k.end());
+    return k;
+  };
+  for (size_t t = 0; t < count / 3; ++t) uses[key(t)]++;
+  size_t kept_indices = 0;
+  for (size_t t = 0; t < count / 3; ++t) {
+    if (uses[key(t)] > 1) continue;
+    for (int k = 0; k < 3; ++k) {
+      simplified[kept_indices++] = simplified[3 * t + k];
+    }
+  }
+  simplified.resize(kept_indices);
+  count = kept_indices;
   meshopt_optimizeVertexCache(simplified.data(), simplified.data(), count,
                               num_vertices);
   std::vector<float> positions(3 * num_vertices);

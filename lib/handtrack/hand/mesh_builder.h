@@ -13,7 +13,7 @@ struct MeshBuildOptions {
   double adaptivity = 0.0;    // OpenVDB volumeToMesh adaptivity, [0, 1]
   // Triangles after simplification (meshoptimizer's quadric edge collapse);
   // 0 keeps the polygonizer's full detail.
-  int target_triangles = 3000;
+  int target_triangles = 2000;
   int band_voxels = 3;            // narrow-band half width, voxels
   double weight_falloff = 0.004;  // metres; skin-weight blend distance
   int num_threads = 0;            // 0 = all cores

@@ -76,3 +76,22 @@ TEST(MeshBuilder, FlexedFingertipVerticesFollowTheirBone) {
 
 }  // namespace
 }  // namespace handtrack
+
+namespace handtrack {
+namespace {
+
+TEST(MeshBuilder, SimplifiedMeshesStayClosedAtEveryDetail) {
+  for (int target : {0, 1000, 5000, 20000}) {
+    MeshBuildOptions options;
+    options.voxel_size = 0.002;
+    options.target_triangles = target;
+    const HandModel model = BuildHandModel(DefaultHandShape(), options);
+    EXPECT_EQ(CountNonManifoldEdges(model.mesh), 0) << target;
+    if (target > 0 && target < 20000) {
+      EXPECT_NEAR(model.mesh.NumTriangles(), target, 0.01 * target);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace handtrack

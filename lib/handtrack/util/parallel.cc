@@ -31,8 +31,7 @@ void ParallelFor(long begin, long end, int num_threads,
     for (long i = begin; i < end; ++i) fn(i, 0);
     return;
   }
-  tbb::task_arena arena(threads);
-  arena.execute([&] {
+  auto run = [&] {
     // Threads of an arena have distinct slot indices in [0, threads).
     tbb::parallel_for(tbb::blocked_range<long>(begin, end, std::max(1L, grain)),
                       [&](const tbb::blocked_range<long>& range) {
@@ -43,7 +42,15 @@ void ParallelFor(long begin, long end, int num_threads,
                           fn(i, slot);
                         }
                       });
-  });
+  };
+  // The calling arena already has the right size when all cores are asked
+  // for; creating an arena per call costs tens of microseconds.
+  if (threads == tbb::this_task_arena::max_concurrency()) {
+    run();
+    return;
+  }
+  tbb::task_arena arena(threads);
+  arena.execute(run);
 }
 
 }  // namespace handtrack

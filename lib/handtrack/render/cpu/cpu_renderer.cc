@@ -11,15 +11,49 @@
 namespace handtrack {
 namespace {
 
+// Four floats in one SSE register (GCC / Clang vector extension).
+typedef float Vec4 __attribute__((vector_size(16)));
+typedef int32_t Vec4i __attribute__((vector_size(16)));
+
+inline Vec4 Abs(Vec4 v) { return (Vec4)((Vec4i)v & 0x7fffffff); }
+
 // floor() for |x| < 2^30 without a libm call.
 inline int FloorToInt(float x) {
   const int i = static_cast<int>(x);
   return i - (float(i) > x);
 }
 
-// Rounds to the nearest multiple of 1/256 (|x| <= 32000).
-inline float SnapToSubpixel(float x) {
-  return float(FloorToInt(x * 256.0f + 0.5f)) * (1.0f / 256.0f);
+// Barycentric coordinates closer to 0 than this may have the wrong sign in
+// float; such pixels are decided by ExactlyInside.
+constexpr float kEdgeEpsilon = 1e-4f;
+
+// Whether pixel centre (px, py) is covered by the triangle, in exact
+// arithmetic: the coordinates are multiples of 1/256 below 2^15, so every
+// product fits a double's mantissa. A centre exactly on an edge belongs to
+// the triangle only if that is a top or left edge (the rule of hardware
+// rasterizers; with y down, "top" means the interior lies below the edge),
+// so a centre on an edge shared by two triangles is covered once.
+inline bool ExactlyInside(double x0, double y0, double x1, double y1, double x2,
+                          double y2, float area, double px, double py) {
+  const double sign = area < 0.0f ? -1.0 : 1.0;
+  auto covered = [&](double xa, double ya, double xb, double yb) {
+    const double e = sign * ((xb - xa) * (py - ya) - (yb - ya) * (px - xa));
+    if (e != 0.0) return e > 0.0;
+    // Interior normal of the edge.
+    const double nx = -sign * (yb - ya), ny = sign * (xb - xa);
+    return nx > 0.0 || (nx == 0.0 && ny > 0.0);
+  };
+  return covered(x1, y1, x2, y2) && covered(x2, y2, x0, y0) &&
+         covered(x0, y0, x1, y1);
+}
+
+// Any lane set.
+inline bool Any(Vec4i mask) {
+#if defined(__SSE__)
+  return __builtin_ia32_movmskps((Vec4)mask) != 0;
+#else
+  return (mask[0] | mask[1] | mask[2] | mask[3]) != 0;
+#endif
 }
 
 // Narrows [lo, hi] to where a * (x - x0) + c >= 0 (r = 1 / a, or 0 when
@@ -35,10 +69,6 @@ inline bool ClipSpan(float a, float c, float r, float x0, float* lo,
   }
   return *lo <= *hi + 1.0f;
 }
-
-// Four floats in one SSE register (GCC / Clang vector extension).
-typedef float Vec4 __attribute__((vector_size(16)));
-typedef int32_t Vec4i __attribute__((vector_size(16)));
 
 inline int min(int a, int b, int c) { return std::min(a, std::min(b, c)); }
 inline int max(int a, int b, int c) { return std::max(a, std::max(b, c)); }
@@ -238,12 +268,14 @@ class CpuRenderer final : public DepthRenderer {
     constexpr float kClamp = 32000.0f;
     constexpr int16_t kFar = 32700;
     for (int v = 0; v < num_vertices_; ++v) {
-      // Transform by each influence and blend: sum_k w_k (K M_k) v.
+      // Transform by each influence and blend: sum_k w_k (K M_k) v. All
+      // slots are processed (unused ones have weight 0): a fixed trip count
+      // costs less than the mispredicted branches of a variable one.
       const size_t base = size_t(v) * kMaxInfluences;
       const float vx = rest_[3 * v], vy = rest_[3 * v + 1],
                   vz = rest_[3 * v + 2];
       Vec4 acc = {0.0f, 0.0f, 0.0f, 0.0f};
-      for (int i = 0; i < influence_count_[v]; ++i) {
+      for (int i = 0; i < kMaxInfluences; ++i) {
         const Vec4* c = &s.projection[4 * size_t(joints_[base + i])];
         acc += weights_[base + i] * (vx * c[0] + vy * c[1] + vz * c[2] + c[3]);
       }
@@ -257,14 +289,16 @@ class CpuRenderer final : public DepthRenderer {
       const float w = 1.0f / p.z();
       s.inv_z[v] = w;
       // Snap to the 1/256-pixel grid of hardware rasterizers (8 bits of
-      // subpixel precision), so both backends cover the same pixels.
-      const float x = SnapToSubpixel(std::clamp(p.x() * w, -kClamp, kClamp));
-      const float y = SnapToSubpixel(std::clamp(p.y() * w, -kClamp, kClamp));
-      s.sx[v] = x;
-      s.sy[v] = y;
-      const int fx = FloorToInt(x), fy = FloorToInt(y);
-      s.range[v] = {int16_t(fx + (float(fx) < x)), int16_t(fx),
-                    int16_t(fy + (float(fy) < y)), int16_t(fy)};
+      // subpixel precision), so both backends cover the same pixels. In
+      // 1/256 units, floor and ceil of the pixel coordinate are shifts.
+      const int qx =
+          FloorToInt(std::clamp(p.x() * w, -kClamp, kClamp) * 256.0f + 0.5f);
+      const int qy =
+          FloorToInt(std::clamp(p.y() * w, -kClamp, kClamp) * 256.0f + 0.5f);
+      s.sx[v] = float(qx) * (1.0f / 256.0f);
+      s.sy[v] = float(qy) * (1.0f / 256.0f);
+      s.range[v] = {int16_t((qx + 255) >> 8), int16_t(qx >> 8),
+                    int16_t((qy + 255) >> 8), int16_t(qy >> 8)};
     }
 
     std::fill(s.depth.begin(), s.depth.end(), 0.0f);
@@ -333,10 +367,25 @@ class CpuRenderer final : public DepthRenderer {
           const Vec4 l1 = a20 * (px - x2) + c1;
           const Vec4 l2 = a01 * (px - x0) + c2;
           const Vec4 w = l0 * w0 + l1 * w1 + l2 * w2;
+          Vec4i inside = (l0 >= 0.0f) & (l1 >= 0.0f) & (l2 >= 0.0f);
+          // Within float round-off of an edge, decide exactly: snapped
+          // coordinates make the unnormalized edge functions exact in double.
+          const Vec4i near_edge = (Abs(l0) < kEdgeEpsilon) |
+                                  (Abs(l1) < kEdgeEpsilon) |
+                                  (Abs(l2) < kEdgeEpsilon);
+          if (Any(near_edge)) {
+            for (int k = 0; k < 4; ++k) {
+              if (near_edge[k]) {
+                inside[k] =
+                    ExactlyInside(x0, y0, x1, y1, x2, y2, area, px[k], float(y))
+                        ? -1
+                        : 0;
+              }
+            }
+          }
           Vec4 dst;
           std::memcpy(&dst, row + x, sizeof(dst));
-          const Vec4i mask = (l0 >= 0.0f) & (l1 >= 0.0f) & (l2 >= 0.0f) &
-                             (px <= float(x_end)) & (w <= near_w) &
+          const Vec4i mask = inside & (px <= float(x_end)) & (w <= near_w) &
                              (w >= far_w) & (w > dst);
           const Vec4 out = mask ? w : dst;
           std::memcpy(row + x, &out, sizeof(out));
