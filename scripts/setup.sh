@@ -6,7 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake pkg-config git
   libeigen3-dev libopencv-dev libassimp-dev libopenexr-dev libtbb-dev
-  libegl-dev libgl-dev libegl1-mesa-dev libgl1-mesa-dri libhdf5-dev
+  libegl-dev libgl-dev libegl1-mesa-dev libegl-mesa0 libgl1-mesa-dri libhdf5-dev
   libcxxopts-dev libgtest-dev libbenchmark-dev libyaml-cpp-dev
   nlohmann-json3-dev libopenvdb-dev libboost-dev libmeshoptimizer-dev
 )

@@ -67,7 +67,8 @@ TEST(MeshBuilder, FlexedFingertipVerticesFollowTheirBone) {
     const Eigen::Vector3d dip = frames[FindJoint("index_dip")].translation();
     const Eigen::Vector3d p = skinned.col(v).cast<double>();
     const Eigen::Vector3d axis = (tip - dip).normalized();
-    const double along = std::clamp((p - dip).dot(axis), 0.0, (tip - dip).norm());
+    const double along =
+        std::clamp((p - dip).dot(axis), 0.0, (tip - dip).norm());
     EXPECT_LT((p - (dip + along * axis)).norm(), 0.013);
     ++checked;
   }
@@ -91,6 +92,25 @@ TEST(MeshBuilder, SimplifiedMeshesStayClosedAtEveryDetail) {
       EXPECT_NEAR(model.mesh.NumTriangles(), target, 0.01 * target);
     }
   }
+}
+
+}  // namespace
+}  // namespace handtrack
+
+namespace handtrack {
+namespace {
+
+TEST(MeshBuilder, SameMeshWhateverTheThreadCount) {
+  MeshBuildOptions options;
+  options.voxel_size = 0.002;
+  options.num_threads = 1;
+  const HandModel one = BuildHandModel(DefaultHandShape(), options);
+  options.num_threads = 2;
+  const HandModel two = BuildHandModel(DefaultHandShape(), options);
+  EXPECT_EQ(one.mesh.rest_vertices, two.mesh.rest_vertices);
+  EXPECT_EQ(one.mesh.triangles, two.mesh.triangles);
+  EXPECT_EQ(one.mesh.weights, two.mesh.weights);
+  EXPECT_EQ(one.mesh.vertex_labels, two.mesh.vertex_labels);
 }
 
 }  // namespace

@@ -17,7 +17,8 @@ const fs::path kModels = fs::path(HANDTRACK_SOURCE_DIR) / "models" / "hands";
 class ShippedModelTest : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(ShippedModelTest, IsClosedSkinnedAndHasAForearm) {
-  const HandModel model = LoadHandModel(kModels / (std::string(GetParam()) + ".glb"));
+  const HandModel model =
+      LoadHandModel(kModels / (std::string(GetParam()) + ".glb"));
   const HandMesh& mesh = model.mesh;
   EXPECT_EQ(CountNonManifoldEdges(mesh), 0);
   EXPECT_GT(SignedVolume(mesh), 0.0);
@@ -35,8 +36,8 @@ TEST_P(ShippedModelTest, IsClosedSkinnedAndHasAForearm) {
     }
   }
   EXPECT_GE(reach, 0.15f);
-  const auto frames =
-      ForwardKinematics(model.skeleton, model.layout(), model.layout().RestPose());
+  const auto frames = ForwardKinematics(model.skeleton, model.layout(),
+                                        model.layout().RestPose());
   const Eigen::Matrix3Xf bind =
       LinearBlendSkin(mesh, SkinningMatrices(model.skeleton, frames));
   EXPECT_LT((bind - mesh.rest_vertices).cwiseAbs().maxCoeff(), 1e-6f);
@@ -49,7 +50,8 @@ INSTANTIATE_TEST_SUITE_P(AllShapes, ShippedModelTest,
 
 TEST(ShippedModels, DefaultMeshIsWhatTheBuilderMakes) {
   const HandModel shipped = LoadHandModel(kModels / "adult_medium.glb");
-  const HandModel built = BuildHandModel(DefaultHandShape(), MeshBuildOptions());
+  const HandModel built =
+      BuildHandModel(DefaultHandShape(), MeshBuildOptions());
   ASSERT_EQ(shipped.mesh.NumVertices(), built.mesh.NumVertices())
       << "rebuild models/hands with handtrack-mesh --all";
   ASSERT_EQ(shipped.mesh.triangles, built.mesh.triangles);

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <thread>
 #include <vector>
@@ -22,12 +23,6 @@
 #include "handtrack/util/random.h"
 
 namespace handtrack {
-namespace internal {
-// Defined in gl/gl_renderer.cc: the EGL renderer with its atlas side capped,
-// so that small batches exercise the split into several draws.
-std::unique_ptr<DepthRenderer> CreateEglRendererWithAtlasLimit(
-    const RendererOptions& options, int max_atlas_size);
-}  // namespace internal
 namespace {
 
 constexpr int kNumPoses = 100;
@@ -243,8 +238,14 @@ class BackendAgreementTest : public ::testing::Test {
   }
   void SetUp() override {
     // Without an EGL display (e.g. no libEGL vendor library) there is
-    // nothing to compare; CI has Mesa's llvmpipe, so there it runs.
+    // nothing to compare. CI has Mesa's llvmpipe and sets
+    // HANDTRACK_REQUIRE_EGL, so there a missing context fails instead.
     if (egl_ == nullptr) {
+      if (std::getenv("HANDTRACK_REQUIRE_EGL")) {
+        FAIL() << "HANDTRACK_REQUIRE_EGL is set but there is no EGL OpenGL "
+                  "4.5 context: "
+               << *probe_description_;
+      }
       GTEST_SKIP() << "no EGL OpenGL 4.5 context: " << *probe_description_;
     }
   }

@@ -131,7 +131,6 @@ class CpuRenderer final : public DepthRenderer {
   void SetMesh(const HandMesh& mesh) override {
     const int m = mesh.NumVertices();
     rest_.resize(3 * size_t(m));
-    influence_count_.assign(m, 0);
     joints_.assign(size_t(m) * kMaxInfluences, 0);
     weights_.assign(size_t(m) * kMaxInfluences, 0.0f);
     max_joint_ = 0;
@@ -154,7 +153,6 @@ class CpuRenderer final : public DepthRenderer {
         ++n;
       }
       HT_CHECK(n > 0, "cpu renderer: vertex ", v, " has no skin weight");
-      influence_count_[v] = static_cast<uint8_t>(n);
     }
     triangles_.resize(3 * mesh.triangles.size());
     for (size_t t = 0; t < mesh.triangles.size(); ++t) {
@@ -430,7 +428,6 @@ class CpuRenderer final : public DepthRenderer {
 
   // Mesh in structure-of-arrays form.
   std::vector<float> rest_;
-  std::vector<uint8_t> influence_count_;
   std::vector<int> joints_;
   std::vector<float> weights_;
   std::vector<int> triangles_;

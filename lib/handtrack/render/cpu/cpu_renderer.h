@@ -12,7 +12,8 @@ namespace handtrack {
 // hardware rasterizers. Depth is interpolated perspective-correctly (1/z
 // linear in screen space); triangles with a vertex at or behind the camera
 // plane are dropped, other fragments nearer than camera.min_depth or farther
-// than camera.max_depth are discarded.
+// than camera.max_depth are discarded. One call at a time per renderer
+// (the calls parallelize internally).
 std::unique_ptr<DepthRenderer> CreateCpuRenderer(
     const RendererOptions& options);
 

@@ -879,9 +879,6 @@ std::unique_ptr<DepthRenderer> CreateEglRenderer(
 
 namespace internal {
 
-// For tests (declared where used): the EGL renderer with its atlas side
-// capped at max_atlas_size pixels, so that small batches split into several
-// draws.
 std::unique_ptr<DepthRenderer> CreateEglRendererWithAtlasLimit(
     const RendererOptions& options, int max_atlas_size) {
   return std::make_unique<EglRenderer>(options, max_atlas_size);

@@ -25,4 +25,11 @@ EglProbe ProbeEgl();
 std::unique_ptr<DepthRenderer> CreateEglRenderer(
     const RendererOptions& options);
 
+namespace internal {
+// For tests: an EGL renderer whose atlas side is capped at max_atlas_size
+// pixels, to exercise batches split over several draws.
+std::unique_ptr<DepthRenderer> CreateEglRendererWithAtlasLimit(
+    const RendererOptions& options, int max_atlas_size);
+}  // namespace internal
+
 }  // namespace handtrack
