@@ -91,7 +91,9 @@ void RunBenchmark(benchmark::State& state, DepthRenderer& renderer,
   }
   state.SetItemsProcessed(state.iterations() * kPosesPerBatch);
   state.counters["triangles"] = scene.model.mesh.NumTriangles();
-  state.counters["threads"] = NumThreads(renderer.options().num_threads);
+  if (renderer.Name() == "cpu") {
+    state.counters["threads"] = NumThreads(renderer.options().num_threads);
+  }
 }
 
 void BM_CpuEnergies(benchmark::State& state) {
@@ -116,7 +118,8 @@ BENCHMARK(BM_CpuRender)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
-void BM_EglEnergies(benchmark::State& state) {
+// The EGL backend on whatever device EGL offers (llvmpipe here).
+void RunEglBenchmark(benchmark::State& state, bool energies) {
   const EglProbe probe = ProbeEgl();
   if (!probe.available) {
     state.SkipWithError(("EGL unavailable: " + probe.description).c_str());
@@ -124,24 +127,17 @@ void BM_EglEnergies(benchmark::State& state) {
   }
   auto renderer = CreateEglRenderer({});
   state.SetLabel(probe.description);
-  RunBenchmark(state, *renderer, true);
+  RunBenchmark(state, *renderer, energies);
 }
+
+void BM_EglEnergies(benchmark::State& state) { RunEglBenchmark(state, true); }
 BENCHMARK(BM_EglEnergies)
     ->Arg(64)
     ->Arg(128)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
-void BM_EglRender(benchmark::State& state) {
-  const EglProbe probe = ProbeEgl();
-  if (!probe.available) {
-    state.SkipWithError(("EGL unavailable: " + probe.description).c_str());
-    return;
-  }
-  auto renderer = CreateEglRenderer({});
-  state.SetLabel(probe.description);
-  RunBenchmark(state, *renderer, false);
-}
+void BM_EglRender(benchmark::State& state) { RunEglBenchmark(state, false); }
 BENCHMARK(BM_EglRender)
     ->Arg(64)
     ->Arg(128)

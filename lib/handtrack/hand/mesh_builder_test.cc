@@ -3,22 +3,13 @@
 #include <gtest/gtest.h>
 
 #include "handtrack/hand/kinematics.h"
+#include "handtrack/hand/test_hand.h"
 
 namespace handtrack {
 namespace {
 
-// A coarse build keeps the test fast; the shipped mesh uses 1 mm voxels.
-const HandModel& CoarseHand() {
-  static const HandModel model = [] {
-    MeshBuildOptions options;
-    options.voxel_size = 0.002;
-    return BuildHandModel(DefaultHandShape(), options);
-  }();
-  return model;
-}
-
 TEST(MeshBuilder, IsClosedOutwardAndSkinned) {
-  const HandModel& model = CoarseHand();
+  const HandModel& model = CoarseTestHand();
   const HandMesh& mesh = model.mesh;
   EXPECT_GT(mesh.NumTriangles(), 1000);
   EXPECT_EQ(CountNonManifoldEdges(mesh), 0);
@@ -30,7 +21,7 @@ TEST(MeshBuilder, IsClosedOutwardAndSkinned) {
 }
 
 TEST(MeshBuilder, HasForearmOfAtLeast15cmAndEveryPart) {
-  const HandMesh& mesh = CoarseHand().mesh;
+  const HandMesh& mesh = CoarseTestHand().mesh;
   const float min_y = mesh.rest_vertices.row(1).minCoeff();
   EXPECT_LT(min_y, -0.15f);
   std::vector<int> counts(NumPartLabels(), 0);
@@ -42,7 +33,7 @@ TEST(MeshBuilder, HasForearmOfAtLeast15cmAndEveryPart) {
 }
 
 TEST(MeshBuilder, BindPoseReproducesRestMesh) {
-  const HandModel& model = CoarseHand();
+  const HandModel& model = CoarseTestHand();
   const auto frames = ForwardKinematics(model.skeleton, model.layout(),
                                         model.layout().RestPose());
   const Eigen::Matrix3Xf skinned =
@@ -51,7 +42,7 @@ TEST(MeshBuilder, BindPoseReproducesRestMesh) {
 }
 
 TEST(MeshBuilder, FlexedFingertipVerticesFollowTheirBone) {
-  const HandModel& model = CoarseHand();
+  const HandModel& model = CoarseTestHand();
   Eigen::VectorXd theta = model.layout().RestPose();
   const int pip = FindJoint("index_pip");
   theta[model.layout().JointOffset(pip) + kDofFlexion] = M_PI / 2;

@@ -17,6 +17,7 @@
 #include "handtrack/geometry/rotation.h"
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/hand/mesh_builder.h"
+#include "handtrack/hand/test_hand.h"
 #include "handtrack/render/cpu/cpu_renderer.h"
 #include "handtrack/render/depth_renderer.h"
 #include "handtrack/render/gl/gl_renderer.h"
@@ -28,16 +29,6 @@ namespace {
 constexpr int kNumPoses = 100;
 constexpr int kTileSize = 64;
 
-// A coarse build keeps the test fast; the shipped mesh uses 1 mm voxels.
-const HandModel& CoarseHand() {
-  static const HandModel model = [] {
-    MeshBuildOptions options;
-    options.voxel_size = 0.002;
-    return BuildHandModel(DefaultHandShape(), options);
-  }();
-  return model;
-}
-
 CameraIntrinsics KinectLikeCamera() {
   CameraIntrinsics camera;  // defaults: 512x424, fx = fy = 365
   camera.name = "kinect_v2_like";
@@ -45,14 +36,14 @@ CameraIntrinsics KinectLikeCamera() {
 }
 
 std::vector<SkinMatrix> PoseMatrices(const Eigen::VectorXd& theta) {
-  const HandModel& model = CoarseHand();
+  const HandModel& model = CoarseTestHand();
   return SkinningMatrices(
       model.skeleton, ForwardKinematics(model.skeleton, model.layout(), theta));
 }
 
 // Sets the flexion of every articulated digit joint uniformly in [lo, hi].
 void RandomFlexions(Rng& rng, double lo, double hi, Eigen::VectorXd* theta) {
-  const HandModel& model = CoarseHand();
+  const HandModel& model = CoarseTestHand();
   for (int j = 0; j < model.skeleton.NumJoints(); ++j) {
     const JointDef& def = model.skeleton.joints[j];
     if (!def.articulated || def.digit < 0) continue;
@@ -63,7 +54,7 @@ void RandomFlexions(Rng& rng, double lo, double hi, Eigen::VectorXd* theta) {
 // A random pose: uniform global rotation, the wrist 0.4-0.8 m in front of
 // the camera and projecting well inside the image, flexions in [0, 1.2].
 Eigen::VectorXd RandomPose(const CameraIntrinsics& camera, Rng& rng) {
-  const HandModel& model = CoarseHand();
+  const HandModel& model = CoarseTestHand();
   Eigen::VectorXd theta = model.layout().RestPose();
   PoseLayout::SetRotation(UniformRandomRotation(rng), &theta);
   const double z = rng.Uniform(0.4, 0.8);
@@ -77,7 +68,7 @@ Eigen::VectorXd RandomPose(const CameraIntrinsics& camera, Rng& rng) {
 // A nearby pose: a few millimetres and hundredths of a radian away.
 Eigen::VectorXd Perturbed(const Eigen::VectorXd& theta, double translation,
                           double angle, Rng& rng) {
-  const HandModel& model = CoarseHand();
+  const HandModel& model = CoarseTestHand();
   Eigen::VectorXd out = theta;
   for (int k = 0; k < 3; ++k) {
     out[PoseLayout::kTranslation + k] += rng.Uniform(-translation, translation);
@@ -101,7 +92,7 @@ Eigen::VectorXd Perturbed(const Eigen::VectorXd& theta, double translation,
 // 5% larger on each side (the RoI tile of the tracker).
 Box2d ProjectedBox(const CameraIntrinsics& camera,
                    const std::vector<SkinMatrix>& matrices) {
-  const Eigen::Matrix3Xf x = LinearBlendSkin(CoarseHand().mesh, matrices);
+  const Eigen::Matrix3Xf x = LinearBlendSkin(CoarseTestHand().mesh, matrices);
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e30);
   Eigen::Vector2d hi = -lo;
   for (int i = 0; i < x.cols(); ++i) {
@@ -225,8 +216,8 @@ class BackendAgreementTest : public ::testing::Test {
     RendererOptions options;
     cpu_ = CreateCpuRenderer(options).release();
     egl_ = CreateEglRenderer(options).release();
-    cpu_->SetMesh(CoarseHand().mesh);
-    egl_->SetMesh(CoarseHand().mesh);
+    cpu_->SetMesh(CoarseTestHand().mesh);
+    egl_->SetMesh(CoarseTestHand().mesh);
   }
   static void TearDownTestSuite() {
     delete egl_;
@@ -370,7 +361,8 @@ TEST_F(BackendAgreementTest, BatchOf100TilesAgreesAndStaysInItsCells) {
   std::printf(
       "100 tiles of 64x64, %d triangles: egl Render %.2f ms, egl Energies "
       "%.2f ms, cpu Energies %.2f ms\n",
-      CoarseHand().mesh.NumTriangles(), egl_render, egl_energies, cpu_energies);
+      CoarseTestHand().mesh.NumTriangles(), egl_render, egl_energies,
+      cpu_energies);
 }
 
 // A batch larger than one row of cells and not a multiple of it, in a
@@ -416,13 +408,13 @@ TEST_F(BackendAgreementTest, BackFacesRenderWithoutCulling) {
   options.cull_back_faces = false;
   std::unique_ptr<DepthRenderer> cpu = CreateCpuRenderer(options);
   std::unique_ptr<DepthRenderer> egl = CreateEglRenderer(options);
-  cpu->SetMesh(CoarseHand().mesh);
-  egl->SetMesh(CoarseHand().mesh);
+  cpu->SetMesh(CoarseTestHand().mesh);
+  egl->SetMesh(CoarseTestHand().mesh);
   const Eigen::VectorXd theta = RandomPose(camera, rng);
   const std::vector<SkinMatrix> matrices = PoseMatrices(theta);
   RenderView view{camera, ProjectedBox(camera, matrices), kTileSize, kTileSize};
   // Push the near plane into the hand so back faces show through the cut.
-  const Eigen::Matrix3Xf x = LinearBlendSkin(CoarseHand().mesh, matrices);
+  const Eigen::Matrix3Xf x = LinearBlendSkin(CoarseTestHand().mesh, matrices);
   view.camera.min_depth = 0.5 * (x.row(2).minCoeff() + x.row(2).maxCoeff());
   PoseBatch batch;
   batch.Append(matrices);
@@ -457,7 +449,7 @@ TEST_F(BackendAgreementTest, BatchSplitIntoSeveralDrawsAgrees) {
   std::unique_ptr<DepthRenderer> split =
       internal::CreateEglRendererWithAtlasLimit(RendererOptions(),
                                                 3 * kTileSize + 10);
-  split->SetMesh(CoarseHand().mesh);
+  split->SetMesh(CoarseTestHand().mesh);
   PoseBatch batch;
   for (int p = 0; p < 14; ++p) {
     batch.Append(PoseMatrices(Perturbed(reference, 0.02, 0.3, rng)));
@@ -493,7 +485,7 @@ TEST_F(BackendAgreementTest, RejectsBadInput) {
   const CameraIntrinsics camera = KinectLikeCamera();
   const RenderView view = RenderView::FullImage(camera);
   PoseBatch batch;
-  batch.Append(PoseMatrices(CoarseHand().layout().RestPose()));
+  batch.Append(PoseMatrices(CoarseTestHand().layout().RestPose()));
   DepthImage wrong_size(10, 10);
   std::vector<float> energies;
   EXPECT_THROW(egl_->Energies(view, batch, wrong_size, &energies), Error);

@@ -2,6 +2,7 @@
 
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/hand/mesh_builder.h"
+#include "handtrack/hand/test_hand.h"
 #include "handtrack/render/cpu/cpu_renderer.h"
 #include "handtrack/render/depth_renderer.h"
 
@@ -22,9 +23,7 @@ TEST(GoldenEnergy, ZeroForIdenticalAndTauWhereOneIsBackground) {
 }
 
 TEST(GoldenEnergy, RendererEnergiesMatchReferenceOnHand) {
-  MeshBuildOptions mesh_options;
-  mesh_options.voxel_size = 0.002;
-  const HandModel model = BuildHandModel(DefaultHandShape(), mesh_options);
+  const HandModel& model = CoarseTestHand();
   RendererOptions options;
   auto renderer = CreateCpuRenderer(options);
   renderer->SetMesh(model.mesh);

@@ -5,6 +5,7 @@
 #include "handtrack/geometry/rotation.h"
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/hand/mesh_builder.h"
+#include "handtrack/hand/test_hand.h"
 #include "handtrack/util/random.h"
 
 namespace handtrack {
@@ -137,12 +138,7 @@ TEST(CpuRenderer, NearAndFarPlanesDiscardFragments) {
 
 class HandRenderTest : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    MeshBuildOptions options;
-    options.voxel_size = 0.002;
-    model_ = new HandModel(BuildHandModel(DefaultHandShape(), options));
-  }
-  static void TearDownTestSuite() { delete model_; }
+  static void SetUpTestSuite() { model_ = &CoarseTestHand(); }
 
   // A hand 0.5-0.7 m in front of the camera, randomly rotated and flexed.
   std::vector<SkinMatrix> RandomPose(Rng& rng) const {
@@ -160,10 +156,10 @@ class HandRenderTest : public ::testing::Test {
         ForwardKinematics(model_->skeleton, model_->layout(), theta));
   }
 
-  static HandModel* model_;
+  static const HandModel* model_;
   CameraIntrinsics camera_;
 };
-HandModel* HandRenderTest::model_ = nullptr;
+const HandModel* HandRenderTest::model_ = nullptr;
 
 TEST_F(HandRenderTest, OffCentreRoiMatchesCropOfFullRender) {
   RendererOptions options;
