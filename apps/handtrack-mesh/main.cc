@@ -20,7 +20,8 @@ namespace {
 // Paths inside the data directory are recorded relative to it, so shipped
 // outputs do not name the machine they were built on.
 fs::path RelativeToDataDir(const fs::path& path) {
-  const fs::path rel = fs::absolute(path).lexically_relative(fs::absolute(DataDir()));
+  const fs::path rel =
+      fs::absolute(path).lexically_relative(fs::absolute(DataDir()));
   return !rel.empty() && *rel.begin() != ".." ? rel : path;
 }
 
@@ -30,16 +31,17 @@ void BuildOne(const fs::path& shape_path, const fs::path& output,
   MeshBuildSummary summary;
   const HandModel model = BuildHandModel(shape, options, &summary);
   ExportGlb(model, output);
-  nlohmann::json config = {{"tool", "handtrack-mesh"},
-                           {"shape_file", RelativeToDataDir(shape_path).string()},
-                           {"shape", shape.name},
-                           {"voxel_size", options.voxel_size},
-                           {"adaptivity", options.adaptivity},
-                           {"target_triangles", options.target_triangles},
-                           {"band_voxels", options.band_voxels},
-                           {"weight_falloff", options.weight_falloff},
-                           {"vertices", summary.num_vertices},
-                           {"triangles", summary.num_triangles}};
+  nlohmann::json config = {
+      {"tool", "handtrack-mesh"},
+      {"shape_file", RelativeToDataDir(shape_path).string()},
+      {"shape", shape.name},
+      {"voxel_size", options.voxel_size},
+      {"adaptivity", options.adaptivity},
+      {"target_triangles", options.target_triangles},
+      {"band_voxels", options.band_voxels},
+      {"weight_falloff", options.weight_falloff},
+      {"vertices", summary.num_vertices},
+      {"triangles", summary.num_triangles}};
   fs::path config_path = output;
   config_path.replace_extension(".mesh.json");
   WriteTextFile(config_path, config.dump(2) + "\n");
@@ -54,31 +56,28 @@ int main(int argc, char** argv) {
                          "Build a skinned hand mesh with forearm from a hand "
                          "shape (configs/hands/*.yaml) and write it as GLB.");
     MeshBuildOptions options;
-    cli.add_options()(
-        "s,shape", "Hand shape: a name in configs/hands/ or a YAML path",
-        cxxopts::value<std::string>()->default_value("adult_medium"))(
-        "o,output", "Output .glb (default models/hands/<shape>.glb)",
-        cxxopts::value<std::string>())(
-        "all", "Build every shape in configs/hands/ into --output-dir")(
-        "output-dir", "Directory for --all",
-        cxxopts::value<std::string>()->default_value("models/hands"))(
-        "suffix", "Appended to output names with --all (e.g. _hd)",
-        cxxopts::value<std::string>()->default_value(""))(
-        "voxel-size", "Level-set voxel size, metres",
-        cxxopts::value<double>()->default_value(
-            std::to_string(options.voxel_size)))(
-        "adaptivity", "Polygonization adaptivity in [0, 1] (0 = most detail)",
-        cxxopts::value<double>()->default_value(
-            std::to_string(options.adaptivity)))(
-        "triangles",
-        "Target triangle count after simplification (0 = full detail)",
-        cxxopts::value<int>()->default_value(
-            std::to_string(options.target_triangles)))(
-        "weight-falloff", "Skin-weight blend distance, metres",
-        cxxopts::value<double>()->default_value(
-            std::to_string(options.weight_falloff)))(
-        "threads", "Worker threads (0 = all cores)",
-        cxxopts::value<int>()->default_value("0"));
+    // clang-format off
+    cli.add_options()
+        ("s,shape", "Hand shape: a name in configs/hands/ or a YAML path",
+         cxxopts::value<std::string>()->default_value("adult_medium"))
+        ("o,output", "Output .glb (default models/hands/<shape>.glb)",
+         cxxopts::value<std::string>())
+        ("all", "Build every shape in configs/hands/ into --output-dir")
+        ("output-dir", "Directory for --all",
+         cxxopts::value<std::string>()->default_value("models/hands"))
+        ("suffix", "Appended to output names with --all (e.g. _hd)",
+         cxxopts::value<std::string>()->default_value(""))
+        ("voxel-size", "Level-set voxel size, metres",
+         cxxopts::value<double>()->default_value(std::to_string(options.voxel_size)))
+        ("adaptivity", "Polygonization adaptivity in [0, 1] (0 = most detail)",
+         cxxopts::value<double>()->default_value(std::to_string(options.adaptivity)))
+        ("triangles", "Target triangle count after simplification (0 = full detail)",
+         cxxopts::value<int>()->default_value(std::to_string(options.target_triangles)))
+        ("weight-falloff", "Skin-weight blend distance, metres",
+         cxxopts::value<double>()->default_value(std::to_string(options.weight_falloff)))
+        ("threads", "Worker threads (0 = all cores)",
+         cxxopts::value<int>()->default_value("0"));
+    // clang-format on
     cxxopts::ParseResult args;
     if (!ParseOrHelp(cli, argc, argv, &args)) return;
     options.voxel_size = args["voxel-size"].as<double>();

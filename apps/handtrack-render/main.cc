@@ -56,32 +56,38 @@ int main(int argc, char** argv) {
     cxxopts::Options cli("handtrack-render",
                          "Render hand poses (JSON) into depth images.");
     RendererOptions render_options;
-    cli.add_options()("p,pose", "Pose file (JSON, format handtrack.pose)",
-                      cxxopts::value<std::string>())(
-        "hand", "Hand mesh: a .glb/.fbx/.dae path or a name in models/hands/",
-        cxxopts::value<std::string>()->default_value("adult_medium"))(
-        "rig-map", "Rig map YAML for a rigged mesh not made by handtrack-mesh",
-        cxxopts::value<std::string>())(
-        "c,camera", "Camera: a name in configs/cameras/ or a YAML path",
-        cxxopts::value<std::string>()->default_value("kinect_v2"))(
-        "o,output-dir", "Output directory",
-        cxxopts::value<std::string>()->default_value("out/render"))(
-        "name", "Output file prefix",
-        cxxopts::value<std::string>()->default_value("pose"))(
-        "box", "Render only this region x_min,y_min,x_max,y_max (pixels)",
-        cxxopts::value<std::string>())(
-        "size", "Output size S of a --box render (S x S pixels)",
-        cxxopts::value<int>()->default_value("64"))(
-        "labels", "Also write part-label images")(
-        "backend", "Renderer: cpu, egl or auto",
-        cxxopts::value<std::string>()->default_value(render_options.backend))(
-        "z-bg", "Background depth z_bg, metres",
-        cxxopts::value<float>()->default_value("10"));
+    // clang-format off
+    cli.add_options()
+        ("p,pose", "Pose file (JSON, format handtrack.pose)",
+         cxxopts::value<std::string>())
+        ("hand", "Hand mesh: a .glb/.fbx/.dae path or a name in models/hands/",
+         cxxopts::value<std::string>()->default_value("adult_medium"))
+        ("rig-map", "Rig map YAML for a rigged mesh not made by handtrack-mesh",
+         cxxopts::value<std::string>())
+        ("c,camera", "Camera: a name in configs/cameras/ or a YAML path",
+         cxxopts::value<std::string>()->default_value("kinect_v2"))
+        ("o,output-dir", "Output directory",
+         cxxopts::value<std::string>()->default_value("out/render"))
+        ("name", "Output file prefix",
+         cxxopts::value<std::string>()->default_value("pose"))
+        ("box", "Render only this region x_min,y_min,x_max,y_max (pixels)",
+         cxxopts::value<std::string>())
+        ("size", "Output size S of a --box render (S x S pixels)",
+         cxxopts::value<int>()->default_value("64"))
+        ("labels", "Also write part-label images")
+        ("backend", "Renderer: cpu, egl or auto",
+         cxxopts::value<std::string>()->default_value(render_options.backend))
+        ("threads", "CPU renderer threads (0 = all cores)",
+         cxxopts::value<int>()->default_value("0"))
+        ("z-bg", "Background depth z_bg, metres",
+         cxxopts::value<float>()->default_value("10"));
+    // clang-format on
     cxxopts::ParseResult args;
     if (!ParseOrHelp(cli, argc, argv, &args)) return;
     if (!args.count("pose")) HT_THROW("--pose is required");
     render_options.backend = args["backend"].as<std::string>();
     render_options.background_depth = args["z-bg"].as<float>();
+    render_options.num_threads = args["threads"].as<int>();
     const std::string problem = render_options.Validate();
     if (!problem.empty()) HT_THROW(problem);
 

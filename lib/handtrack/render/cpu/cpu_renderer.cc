@@ -156,12 +156,19 @@ class CpuRenderer final : public DepthRenderer {
     }
     triangles_.resize(3 * mesh.triangles.size());
     for (size_t t = 0; t < mesh.triangles.size(); ++t) {
-      for (int k = 0; k < 3; ++k) triangles_[3 * t + k] = mesh.triangles[t][k];
+      for (int k = 0; k < 3; ++k) {
+        const int index = mesh.triangles[t][k];
+        HT_CHECK(index >= 0 && index < m, "cpu renderer: triangle ", t,
+                 " uses vertex ", index, " of ", m);
+        triangles_[3 * t + k] = index;
+      }
     }
+    HT_CHECK(mesh.triangle_labels.empty() ||
+                 mesh.triangle_labels.size() == mesh.triangles.size(),
+             "cpu renderer: ", mesh.triangle_labels.size(),
+             " triangle labels for ", mesh.triangles.size(), " triangles");
     triangle_labels_ = mesh.triangle_labels;
-    if (triangle_labels_.size() != mesh.triangles.size()) {
-      triangle_labels_.assign(mesh.triangles.size(), 0);
-    }
+    triangle_labels_.resize(mesh.triangles.size(), 0);  // none: all 0
     num_vertices_ = m;
   }
 
