@@ -22,13 +22,12 @@
 // then restores whatever was current there, so consecutive calls may come
 // from different threads.
 //
-// Known differences from the CPU reference (see backend_agreement_test.cc):
-// GL snaps vertices to its subpixel grid (1/256 pixel on llvmpipe and most
-// GPUs), so pixel centres within ~0.002 pixel of a silhouette edge can flip
-// coverage; GL's top-left fill rule decides pixel centres exactly on an
-// edge, which the CPU counts as inside; and a triangle with a vertex at or
-// behind the camera plane is clipped at min_depth here but dropped whole by
-// the CPU renderer.
+// Differences from the CPU reference (see backend_agreement_test.cc): both
+// snap vertices to a 1/256-pixel grid and apply the top-left rule to pixel
+// centres exactly on an edge, so coverage agrees except where GL's own float
+// round-off moves a snapped vertex (a cell's position in the atlas changes
+// it); a triangle with a vertex at or behind the camera plane is clipped at
+// min_depth here but dropped whole by the CPU renderer.
 
 #define GL_GLEXT_PROTOTYPES 1
 #include "handtrack/render/gl/gl_renderer.h"
