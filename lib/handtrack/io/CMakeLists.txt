@@ -7,3 +7,4 @@ target_compile_definitions(handtrack_io PRIVATE
   HANDTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 handtrack_add_test(NAME io/depth_io SOURCES depth_io_test.cc LIBS handtrack_io)
 handtrack_add_test(NAME io/config_io SOURCES config_io_test.cc LIBS handtrack_io)
+handtrack_add_test(NAME io/protoposes SOURCES protoposes_test.cc LIBS handtrack_io)

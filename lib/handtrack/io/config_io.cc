@@ -1,5 +1,6 @@
 #include "handtrack/io/config_io.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "handtrack/io/data_path.h"
@@ -146,6 +147,14 @@ HandShape LoadHandShape(const fs::path& path) {
   return s;
 }
 
+bool JointKeyMatches(const std::string& key, const std::string& joint) {
+  if (key.size() > 1 && key.front() == '*') return joint.ends_with(key.substr(1));
+  if (key.size() > 1 && key.back() == '*') {
+    return joint.starts_with(key.substr(0, key.size() - 1));
+  }
+  return joint == key;
+}
+
 JointLimits LoadJointLimits(const fs::path& path) {
   YamlMap map(LoadYamlDocument(path, "handtrack.joint_limits", 1),
               path.string(), "");
@@ -226,6 +235,117 @@ RigMap LoadRigMap(const fs::path& path) {
   const std::string problem = rig.Validate();
   if (!problem.empty()) HT_THROW(path.string(), ": ", problem);
   return rig;
+}
+
+}  // namespace handtrack
+
+namespace handtrack {
+
+ProtoPose LoadProtoPose(const fs::path& path) {
+  YamlMap map(LoadYamlDocument(path, "handtrack.protopose", 1), path.string(),
+              "");
+  map.Get<std::string>("format");
+  map.Get<int>("version");
+  ProtoPose proto;
+  proto.name = map.Get<std::string>("name", path.stem().string());
+  proto.id = map.Get<int>("id");
+  proto.pinch = map.Get<bool>("pinch", false);
+  map.Get<std::string>("description", "");
+  const auto& defs = HandJointDefs();
+  constexpr double kDeg = M_PI / 180.0;
+  static const char* angles[3] = {"flexion", "abduction", "twist"};
+  const YAML::Node joints = map.Raw("joints");
+  if (joints) {
+    if (!joints.IsMap()) HT_THROW(path.string(), ": 'joints' must be a mapping");
+    for (const auto& kv : joints) {
+      const std::string key = kv.first.as<std::string>();
+      std::vector<int> targets;
+      for (size_t j = 0; j < defs.size(); ++j) {
+        if (defs[j].digit >= 0 && defs[j].articulated &&
+            JointKeyMatches(key, defs[j].name)) {
+          targets.push_back(int(j));
+        }
+      }
+      if (targets.empty()) {
+        HT_THROW(path.string(), ": joints.", key,
+                 " names no articulated digit joint");
+      }
+      YamlMap m(kv.second, path.string(), "joints." + key);
+      for (int k = 0; k < 3; ++k) {
+        if (!m.Has(angles[k])) continue;
+        const auto rule = m.Get<std::vector<double>>(angles[k]);
+        if (rule.size() != 2 || !(rule[1] >= 0)) {
+          HT_THROW(path.string(), ": joints.", key, ".", angles[k],
+                   " must be [mean, jitter] in degrees with jitter >= 0");
+        }
+        for (int j : targets) proto.joints[j][k] = {rule[0] * kDeg, rule[1] * kDeg};
+      }
+      m.Finish();
+    }
+  }
+  const YAML::Node curl = map.Raw("curl");
+  if (curl) {
+    if (!curl.IsMap()) HT_THROW(path.string(), ": 'curl' must be a mapping");
+    const auto& digits = DigitNames();
+    for (const auto& kv : curl) {
+      const std::string key = kv.first.as<std::string>();
+      std::vector<int> targets;
+      for (int d = 0; d < int(digits.size()); ++d) {
+        if (key == digits[d] || (key == "fingers" && d > 0) || key == "all") {
+          targets.push_back(d);
+        }
+      }
+      if (targets.empty()) {
+        HT_THROW(path.string(), ": curl.", key,
+                 " is not a digit (thumb, index, middle, ring, little, fingers, all)");
+      }
+      YamlMap m(kv.second, path.string(), "curl." + key);
+      const auto range = m.Get<std::vector<double>>("range");
+      const auto flexion = m.Get<std::vector<double>>("flexion");
+      if (range.size() != 2 || !(range[0] <= range[1])) {
+        HT_THROW(path.string(), ": curl.", key, ".range must be [min, max]");
+      }
+      if (flexion.size() != 3) {
+        HT_THROW(path.string(), ": curl.", key,
+                 ".flexion must give 3 angles (degrees, per segment)");
+      }
+      for (int d : targets) {
+        proto.curl[d] = {range[0], range[1],
+                         {flexion[0] * kDeg, flexion[1] * kDeg, flexion[2] * kDeg}};
+      }
+      m.Finish();
+    }
+  }
+  map.Finish();
+  const std::string problem = proto.Validate();
+  if (!problem.empty()) HT_THROW(path.string(), ": ", problem);
+  return proto;
+}
+
+std::vector<ProtoPose> LoadProtoPoses(const fs::path& dir) {
+  if (!fs::is_directory(dir)) HT_THROW("proto-pose directory not found: ", dir.string());
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().extension() == ".yaml") files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  std::vector<ProtoPose> protos;
+  for (const auto& f : files) protos.push_back(LoadProtoPose(f));
+  std::sort(protos.begin(), protos.end(),
+            [](const ProtoPose& a, const ProtoPose& b) { return a.id < b.id; });
+  if (protos.empty()) HT_THROW(dir.string(), ": no proto-pose files (*.yaml)");
+  for (int i = 0; i < int(protos.size()); ++i) {
+    if (protos[i].id != i) {
+      HT_THROW(dir.string(), ": proto-pose ids must be 0..", protos.size() - 1,
+               " without gaps or repeats; '", protos[i].name, "' has id ",
+               protos[i].id);
+    }
+  }
+  return protos;
+}
+
+std::vector<ProtoPose> DefaultProtoPoses() {
+  return LoadProtoPoses(DataDir() / "protoposes");
 }
 
 }  // namespace handtrack

@@ -6,6 +6,7 @@
 #include "handtrack/hand/hand_shape.h"
 #include "handtrack/hand/joint_limits.h"
 #include "handtrack/hand/mesh_io.h"
+#include "handtrack/hand/proto_pose.h"
 
 namespace handtrack {
 
@@ -30,6 +31,19 @@ HandShape LoadHandShape(const std::filesystem::path& path);
 JointLimits LoadJointLimits(const std::filesystem::path& path);
 // DataDir()/configs/joint_limits.yaml.
 JointLimits DefaultJointLimits();
+
+// protoposes/*.yaml (format handtrack.protopose): mean angles and jitter
+// per joint (degrees; keys as for joint limits, plus "prefix_*"), curl
+// rules per digit ("fingers" = index to little), and `pinch`.
+ProtoPose LoadProtoPose(const std::filesystem::path& path);
+// Every protoposes/*.yaml of the data directory, ordered by id; ids must
+// be 0..n-1 without gaps or repeats.
+std::vector<ProtoPose> LoadProtoPoses(const std::filesystem::path& dir);
+std::vector<ProtoPose> DefaultProtoPoses();
+
+// True when a joint name matches a config key: the name itself, "*suffix"
+// or "prefix*".
+bool JointKeyMatches(const std::string& key, const std::string& joint);
 
 // Rig maps (format handtrack.rig_map): which node of a rigged file is which
 // skeleton joint. Every joint of the skeleton must be named.
