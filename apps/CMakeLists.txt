@@ -8,3 +8,5 @@ handtrack_add_app(NAME handtrack-mesh SOURCES handtrack-mesh/main.cc
   LIBS handtrack_app_common handtrack_io handtrack_hand nlohmann_json::nlohmann_json)
 handtrack_add_app(NAME handtrack-render SOURCES handtrack-render/main.cc
   LIBS handtrack_app_common handtrack_io handtrack_render nlohmann_json::nlohmann_json)
+handtrack_add_app(NAME handtrack-sample-poses SOURCES handtrack-sample-poses/main.cc
+  LIBS handtrack_app_common handtrack_io handtrack_hand)

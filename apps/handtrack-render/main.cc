@@ -77,6 +77,12 @@ int main(int argc, char** argv) {
         ("labels", "Also write part-label images")
         ("backend", "Renderer: cpu, egl or auto",
          cxxopts::value<std::string>()->default_value(render_options.backend))
+        ("sheet", "Also write a contact sheet PNG of all poses",
+         cxxopts::value<std::string>())
+        ("sheet-columns", "Contact sheet columns",
+         cxxopts::value<int>()->default_value("8"))
+        ("sheet-cell", "Contact sheet cell size, pixels",
+         cxxopts::value<int>()->default_value("128"))
         ("threads", "CPU renderer threads (0 = all cores)",
          cxxopts::value<int>()->default_value("0"))
         ("z-bg", "Background depth z_bg, metres",
@@ -118,9 +124,11 @@ int main(int argc, char** argv) {
           ForwardKinematics(model.skeleton, model.layout(), theta)));
     }
     const bool labels = args.count("labels") > 0;
+    const bool sheet = args.count("sheet") > 0;
     std::vector<DepthImage> depths;
     std::vector<LabelImage> label_images;
-    renderer->Render(view, batch, &depths, labels ? &label_images : nullptr);
+    renderer->Render(view, batch, &depths,
+                     labels || sheet ? &label_images : nullptr);
 
     const fs::path dir = args["output-dir"].as<std::string>();
     const std::string name = args["name"].as<std::string>();
@@ -137,6 +145,11 @@ int main(int argc, char** argv) {
         WriteLabelColourPng(dir / (stem + "_labels_colour.png"),
                             label_images[i]);
       }
+    }
+    if (sheet) {
+      WriteContactSheet(args["sheet"].as<std::string>(), depths, &label_images, z_bg,
+                        args["sheet-columns"].as<int>(),
+                        args["sheet-cell"].as<int>());
     }
     const nlohmann::json config = {
         {"tool", "handtrack-render"},

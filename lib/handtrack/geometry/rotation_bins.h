@@ -12,7 +12,7 @@ namespace handtrack {
 // (Alexa, "Super-Fibonacci Spirals", CVPR 2022) gives a near-uniform start,
 // refined by Lloyd iterations on SO(3) against a fixed, seeded sample of
 // uniform rotations; each bin is the normalized, sign-aligned mean of the
-// rotations nearest to it, with w >= 0. See docs/rotation_bins.md.
+// rotations nearest to it, with w >= 0. See docs/protoposes.md.
 class RotationBins {
  public:
   // The paper's 128 bins (computed once, then shared).

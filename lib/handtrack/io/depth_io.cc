@@ -116,8 +116,10 @@ DepthImage ReadDepthImage(const fs::path& path, float z_bg) {
            " (expected .exr or .png)");
 }
 
-void WriteDepthFalseColour(const fs::path& path, const DepthImage& depth,
-                           float z_bg) {
+namespace {
+
+// Near = warm, far = cool, background black, over the valid depth range.
+cv::Mat FalseColour(const DepthImage& depth, float z_bg) {
   float lo = 1e30f, hi = -1e30f;
   for (float z : depth.pixels()) {
     if (std::isfinite(z) && z > 0 && z < z_bg) {
@@ -141,10 +143,60 @@ void WriteDepthFalseColour(const fs::path& path, const DepthImage& depth,
   cv::applyColorMap(grey, colour, cv::COLORMAP_JET);
   cv::Mat out(colour.size(), colour.type(), cv::Scalar::all(0));
   colour.copyTo(out, mask);
+  return out;
+}
+
+void WritePng(const fs::path& path, const cv::Mat& image) {
   WriteFileAtomically(path, [&](const fs::path& tmp) {
-    if (!cv::imwrite(tmp.string(), out))
-      HT_THROW("cannot write PNG ", path.string());
+    if (!cv::imwrite(tmp.string(), image)) HT_THROW("cannot write PNG ", path.string());
   });
+}
+
+}  // namespace
+
+void WriteDepthFalseColour(const fs::path& path, const DepthImage& depth,
+                           float z_bg) {
+  WritePng(path, FalseColour(depth, z_bg));
+}
+
+void WriteContactSheet(const fs::path& path,
+                       const std::vector<DepthImage>& depths,
+                       const std::vector<LabelImage>* labels, float z_bg,
+                       int columns, int cell) {
+  HT_CHECK(!depths.empty(), "contact sheet ", path.string(), ": no images");
+  HT_CHECK(columns > 0 && cell > 0, "contact sheet: columns and cell size must be positive");
+  const int n = static_cast<int>(depths.size());
+  const int cols = std::min(columns, n);
+  const int rows = (n + cols - 1) / cols;
+  cv::Mat sheet(rows * cell, cols * cell, CV_8UC3, cv::Scalar::all(0));
+  for (int i = 0; i < n; ++i) {
+    const cv::Mat colour = FalseColour(depths[i], z_bg);
+    cv::Mat mask;
+    if (labels) {
+      const LabelImage& l = (*labels)[i];
+      cv::Mat(l.height(), l.width(), CV_8UC1, const_cast<uint8_t*>(l.data()))
+          .copyTo(mask);
+      mask = mask >= 2;  // hand parts, not the forearm
+    } else {
+      cv::cvtColor(colour, mask, cv::COLOR_BGR2GRAY);
+    }
+    std::vector<cv::Point> points;
+    cv::findNonZero(mask, points);
+    if (points.empty()) continue;
+    const cv::Rect box = cv::boundingRect(points);
+    const int side = int(1.4 * std::max(box.width, box.height)) + 2;
+    const int cx = box.x + box.width / 2, cy = box.y + box.height / 2;
+    cv::Mat square(side, side, CV_8UC3, cv::Scalar::all(0));
+    const cv::Rect src = cv::Rect(cx - side / 2, cy - side / 2, side, side) &
+                         cv::Rect(0, 0, colour.cols, colour.rows);
+    colour(src).copyTo(square(cv::Rect(src.x - (cx - side / 2),
+                                       src.y - (cy - side / 2), src.width,
+                                       src.height)));
+    cv::Mat scaled;
+    cv::resize(square, scaled, cv::Size(cell, cell), 0, 0, cv::INTER_AREA);
+    scaled.copyTo(sheet(cv::Rect((i % cols) * cell, (i / cols) * cell, cell, cell)));
+  }
+  WritePng(path, sheet);
 }
 
 void WriteLabelPng(const fs::path& path, const LabelImage& labels) {

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <filesystem>
+#include <vector>
 
 #include "handtrack/image/image.h"
 
@@ -27,6 +28,15 @@ DepthImage ReadDepthImage(const std::filesystem::path& path, float z_bg);
 // The colour range spans the valid depths of the image.
 void WriteDepthFalseColour(const std::filesystem::path& path,
                            const DepthImage& depth, float z_bg);
+
+// A contact sheet for people: each depth image in false colour, cropped to a
+// square around its valid pixels (around its hand pixels, label >= 2, when
+// `labels` is given), with a 20% margin, scaled to cell x cell pixels, laid
+// out `columns` to a row. Empty images give black cells.
+void WriteContactSheet(const std::filesystem::path& path,
+                       const std::vector<DepthImage>& depths,
+                       const std::vector<LabelImage>* labels, float z_bg,
+                       int columns, int cell);
 
 // Part labels as an 8-bit single-channel PNG of label indices, and as a
 // colour PNG with a fixed palette (background black).
