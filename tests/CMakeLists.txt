@@ -4,6 +4,7 @@ set(DATA ${PROJECT_SOURCE_DIR})
 set(WORK ${PROJECT_BINARY_DIR}/cli_test_work)
 set(MESH $<TARGET_FILE:handtrack-mesh>)
 set(RENDER $<TARGET_FILE:handtrack-render>)
+set(SAMPLE $<TARGET_FILE:handtrack-sample-poses>)
 
 # cli_test(NAME EXPECT REGEX COMMAND...) registers cli/NAME.
 function(cli_test name expect regex)
@@ -51,3 +52,13 @@ cli_test(render_rig_absent_bones fail "mixamorig:"
 cli_test(render_unknown_backend fail "unknown render backend 'vulkan'"
   ${RENDER} --pose ${DATA}/configs/poses/demo.json --backend vulkan
   --output-dir ${WORK}/render_unknown_backend)
+
+cli_test(sample_prior ok "wrote 5 poses" ${SAMPLE} --count 5 --output ${WORK}/sample_prior/p.json)
+cli_test(sample_protopose_sheet ok "rendered 4 pose" sh -c
+  "${SAMPLE} --protopose pinching --count 4 --output ${WORK}/sample_protopose_sheet/p.json && ${RENDER} --pose ${WORK}/sample_protopose_sheet/p.json --backend cpu --sheet ${WORK}/sample_protopose_sheet/sheet.png --output-dir ${WORK}/sample_protopose_sheet/r && test -s ${WORK}/sample_protopose_sheet/sheet.png")
+cli_test(sample_unknown_protopose fail "unknown proto-pose 'fist'.*closed"
+  ${SAMPLE} --protopose fist --output ${WORK}/sample_unknown_protopose/p.json)
+cli_test(sample_bad_range fail "far_depth" ${SAMPLE} --near 2 --far 1
+  --output ${WORK}/sample_bad_range/p.json)
+cli_test(sample_bad_count fail "count must be positive" ${SAMPLE} --count -3
+  --output ${WORK}/sample_bad_count/p.json)
