@@ -62,3 +62,7 @@ cli_test(sample_bad_range fail "far_depth" ${SAMPLE} --near 2 --far 1
   --output ${WORK}/sample_bad_range/p.json)
 cli_test(sample_bad_count fail "count must be positive" ${SAMPLE} --count -3
   --output ${WORK}/sample_bad_count/p.json)
+cli_test(render_noise ok "rendered 4 pose" ${RENDER} --pose ${DATA}/configs/poses/demo.json
+  --noise camera --camera vga_structured_light --backend cpu --output-dir ${WORK}/render_noise)
+cli_test(render_bad_noise fail "--noise must be none or camera" ${RENDER}
+  --pose ${DATA}/configs/poses/demo.json --noise gaussian --output-dir ${WORK}/render_bad_noise)

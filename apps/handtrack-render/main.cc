@@ -83,6 +83,9 @@ int main(int argc, char** argv) {
          cxxopts::value<int>()->default_value("8"))
         ("sheet-cell", "Contact sheet cell size, pixels",
          cxxopts::value<int>()->default_value("128"))
+        ("noise", "Sensor noise: none, or camera (the camera file's model)",
+         cxxopts::value<std::string>()->default_value("none"))
+        ("seed", "Noise seed", cxxopts::value<uint64_t>()->default_value("1"))
         ("threads", "CPU renderer threads (0 = all cores)",
          cxxopts::value<int>()->default_value("0"))
         ("z-bg", "Background depth z_bg, metres",
@@ -100,8 +103,16 @@ int main(int argc, char** argv) {
     // Read and check every input before writing anything.
     const std::vector<Eigen::VectorXd> poses =
         LoadPoses(args["pose"].as<std::string>());
-    const CameraIntrinsics camera =
-        ResolveCamera(args["camera"].as<std::string>());
+    const fs::path camera_path = ResolveConfig(
+        args["camera"].as<std::string>(), "configs/cameras", "camera");
+    const CameraIntrinsics camera = LoadCamera(camera_path);
+    const std::string noise_mode = args["noise"].as<std::string>();
+    if (noise_mode != "none" && noise_mode != "camera") {
+      HT_THROW("--noise must be none or camera, got '", noise_mode, "'");
+    }
+    const SensorNoise noise = noise_mode == "camera"
+                                  ? LoadSensorNoise(camera_path)
+                                  : SensorNoise::None();
     const fs::path hand_path = ResolveHand(args["hand"].as<std::string>());
     const HandModel model =
         args.count("rig-map")
@@ -130,6 +141,11 @@ int main(int argc, char** argv) {
     renderer->Render(view, batch, &depths,
                      labels || sheet ? &label_images : nullptr);
 
+    const uint64_t seed = args["seed"].as<uint64_t>();
+    for (size_t i = 0; i < depths.size(); ++i) {
+      ApplySensorNoise(noise, view.OutputCamera(),
+                       render_options.background_depth, seed, i, &depths[i]);
+    }
     const fs::path dir = args["output-dir"].as<std::string>();
     const std::string name = args["name"].as<std::string>();
     const float z_bg = render_options.background_depth;
@@ -147,8 +163,8 @@ int main(int argc, char** argv) {
       }
     }
     if (sheet) {
-      WriteContactSheet(args["sheet"].as<std::string>(), depths, &label_images, z_bg,
-                        args["sheet-columns"].as<int>(),
+      WriteContactSheet(args["sheet"].as<std::string>(), depths, &label_images,
+                        z_bg, args["sheet-columns"].as<int>(),
                         args["sheet-cell"].as<int>());
     }
     const nlohmann::json config = {
@@ -163,6 +179,8 @@ int main(int argc, char** argv) {
         {"width", view.width},
         {"height", view.height},
         {"labels", labels},
+        {"noise", noise_mode},
+        {"seed", seed},
         {"poses", poses.size()}};
     WriteTextFile(dir / (name + "_render.json"), config.dump(2) + "\n");
     std::cout << "rendered " << depths.size() << " pose(s) with the "

@@ -78,10 +78,33 @@ CameraIntrinsics LoadCamera(const fs::path& path) {
   c.min_depth = map.Get<double>("min_depth", c.min_depth);
   c.max_depth = map.Get<double>("max_depth", c.max_depth);
   map.Get<std::string>("description", "");
+  map.Raw("noise");  // read by LoadSensorNoise
   map.Finish();
   const std::string problem = c.Validate();
   if (!problem.empty()) HT_THROW(path.string(), ": ", problem);
   return c;
+}
+
+SensorNoise LoadSensorNoise(const fs::path& path) {
+  YamlMap doc(LoadYamlDocument(path, "handtrack.camera", 1), path.string(), "");
+  if (!doc.Has("noise")) return SensorNoise::None();
+  YamlMap m = doc.Sub("noise");
+  SensorNoise n;
+  n.sigma_0 = m.Get<double>("sigma_0", n.sigma_0);
+  n.sigma_1 = m.Get<double>("sigma_1", n.sigma_1);
+  n.sigma_2 = m.Get<double>("sigma_2", n.sigma_2);
+  n.quantization = m.Get<double>("quantization", n.quantization);
+  n.edge_threshold = m.Get<double>("edge_threshold", n.edge_threshold);
+  n.flying_pixel_probability =
+      m.Get<double>("flying_pixel_probability", n.flying_pixel_probability);
+  n.grazing_start_deg = m.Get<double>("grazing_start_deg", n.grazing_start_deg);
+  n.dropout_probability =
+      m.Get<double>("dropout_probability", n.dropout_probability);
+  m.Get<std::string>("model", "");
+  m.Finish();
+  const std::string problem = n.Validate();
+  if (!problem.empty()) HT_THROW(path.string(), ": ", problem);
+  return n;
 }
 
 CameraIntrinsics ResolveCamera(const std::string& name_or_path) {
@@ -148,7 +171,8 @@ HandShape LoadHandShape(const fs::path& path) {
 }
 
 bool JointKeyMatches(const std::string& key, const std::string& joint) {
-  if (key.size() > 1 && key.front() == '*') return joint.ends_with(key.substr(1));
+  if (key.size() > 1 && key.front() == '*')
+    return joint.ends_with(key.substr(1));
   if (key.size() > 1 && key.back() == '*') {
     return joint.starts_with(key.substr(0, key.size() - 1));
   }
@@ -256,7 +280,8 @@ ProtoPose LoadProtoPose(const fs::path& path) {
   static const char* angles[3] = {"flexion", "abduction", "twist"};
   const YAML::Node joints = map.Raw("joints");
   if (joints) {
-    if (!joints.IsMap()) HT_THROW(path.string(), ": 'joints' must be a mapping");
+    if (!joints.IsMap())
+      HT_THROW(path.string(), ": 'joints' must be a mapping");
     for (const auto& kv : joints) {
       const std::string key = kv.first.as<std::string>();
       std::vector<int> targets;
@@ -278,7 +303,8 @@ ProtoPose LoadProtoPose(const fs::path& path) {
           HT_THROW(path.string(), ": joints.", key, ".", angles[k],
                    " must be [mean, jitter] in degrees with jitter >= 0");
         }
-        for (int j : targets) proto.joints[j][k] = {rule[0] * kDeg, rule[1] * kDeg};
+        for (int j : targets)
+          proto.joints[j][k] = {rule[0] * kDeg, rule[1] * kDeg};
       }
       m.Finish();
     }
@@ -297,7 +323,8 @@ ProtoPose LoadProtoPose(const fs::path& path) {
       }
       if (targets.empty()) {
         HT_THROW(path.string(), ": curl.", key,
-                 " is not a digit (thumb, index, middle, ring, little, fingers, all)");
+                 " is not a digit (thumb, index, middle, ring, little, "
+                 "fingers, all)");
       }
       YamlMap m(kv.second, path.string(), "curl." + key);
       const auto range = m.Get<std::vector<double>>("range");
@@ -310,8 +337,10 @@ ProtoPose LoadProtoPose(const fs::path& path) {
                  ".flexion must give 3 angles (degrees, per segment)");
       }
       for (int d : targets) {
-        proto.curl[d] = {range[0], range[1],
-                         {flexion[0] * kDeg, flexion[1] * kDeg, flexion[2] * kDeg}};
+        proto.curl[d] = {
+            range[0],
+            range[1],
+            {flexion[0] * kDeg, flexion[1] * kDeg, flexion[2] * kDeg}};
       }
       m.Finish();
     }
@@ -323,7 +352,8 @@ ProtoPose LoadProtoPose(const fs::path& path) {
 }
 
 std::vector<ProtoPose> LoadProtoPoses(const fs::path& dir) {
-  if (!fs::is_directory(dir)) HT_THROW("proto-pose directory not found: ", dir.string());
+  if (!fs::is_directory(dir))
+    HT_THROW("proto-pose directory not found: ", dir.string());
   std::vector<fs::path> files;
   for (const auto& e : fs::directory_iterator(dir)) {
     if (e.path().extension() == ".yaml") files.push_back(e.path());

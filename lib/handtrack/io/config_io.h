@@ -7,6 +7,7 @@
 #include "handtrack/hand/joint_limits.h"
 #include "handtrack/hand/mesh_io.h"
 #include "handtrack/hand/proto_pose.h"
+#include "handtrack/image/sensor_noise.h"
 
 namespace handtrack {
 
@@ -17,6 +18,9 @@ namespace handtrack {
 
 // configs/cameras/*.yaml (format handtrack.camera).
 CameraIntrinsics LoadCamera(const std::filesystem::path& path);
+// The camera file's `noise:` section (SensorNoise defaults for fields not
+// given; SensorNoise::None() if the file has no section).
+SensorNoise LoadSensorNoise(const std::filesystem::path& path);
 // A camera by name (configs/cameras/<name>.yaml) or path.
 CameraIntrinsics ResolveCamera(const std::string& name_or_path);
 

@@ -43,6 +43,29 @@ TEST_F(ConfigIoTest, ShippedCameraIsKinectV2) {
             std::string::npos);
 }
 
+TEST_F(ConfigIoTest, ShippedCamerasCarryNoiseModels) {
+  const auto tof =
+      LoadSensorNoise(DataDir() / "configs/cameras/kinect_v2.yaml");
+  EXPECT_TRUE(tof.enabled);
+  EXPECT_GT(tof.sigma_1, 0.0);
+  const CameraIntrinsics vga = ResolveCamera("vga_structured_light");
+  EXPECT_EQ(vga.width, 640);
+  EXPECT_EQ(vga.height, 480);
+  const auto sl =
+      LoadSensorNoise(DataDir() / "configs/cameras/vga_structured_light.yaml");
+  EXPECT_GT(sl.sigma_2, 0.0);
+  const auto bad = Write("n.yaml",
+                         "format: handtrack.camera\nversion: 1\nwidth: 4\n"
+                         "height: 4\nfx: 1\nfy: 1\ncx: 1\ncy: 1\n"
+                         "noise: {dropout_probability: 2}\n");
+  EXPECT_NE(ErrorOf([&] { LoadSensorNoise(bad); }).find("probabilities"),
+            std::string::npos);
+  const auto none = Write("none.yaml",
+                          "format: handtrack.camera\nversion: 1\nwidth: 4\n"
+                          "height: 4\nfx: 1\nfy: 1\ncx: 1\ncy: 1\n");
+  EXPECT_FALSE(LoadSensorNoise(none).enabled);
+}
+
 TEST_F(ConfigIoTest, ShippedHandShapesLoadAndAdultMediumIsTheDefault) {
   for (const char* name :
        {"adult_large", "adult_medium", "adult_small", "slender", "child"}) {
