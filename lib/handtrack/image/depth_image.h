@@ -1,5 +1,7 @@
 #pragma once
 
+#include <cmath>
+
 #include "handtrack/geometry/box.h"
 #include "handtrack/geometry/camera.h"
 #include "handtrack/image/image.h"
@@ -18,8 +20,24 @@ long SanitizeDepth(DepthImage& depth, float z_bg, double max_depth);
 // of `image` into an out_width x out_height image: output pixel (a, b)
 // takes the source pixel containing the box point at the output pixel's
 // centre. Source pixels outside the image read as `outside`.
-DepthImage CropNearest(const DepthImage& image, const Box2d& box, int out_width,
-                       int out_height, float outside);
+template <typename T>
+Image<T> CropNearest(const Image<T>& image, const Box2d& box, int out_width,
+                     int out_height, T outside) {
+  HT_CHECK(box.IsValid(), "crop box must have positive size");
+  Image<T> out(out_width, out_height, outside);
+  const double sx = box.Width() / out_width;
+  const double sy = box.Height() / out_height;
+  for (int b = 0; b < out_height; ++b) {
+    const int y = static_cast<int>(std::floor(box.y_min + (b + 0.5) * sy));
+    if (y < 0 || y >= image.height()) continue;
+    for (int a = 0; a < out_width; ++a) {
+      const int x = static_cast<int>(std::floor(box.x_min + (a + 0.5) * sx));
+      if (x < 0 || x >= image.width()) continue;
+      out(a, b) = image(x, y);
+    }
+  }
+  return out;
+}
 
 // Camera-frame points of all pixels with depth < z_bg (3 x N).
 Eigen::Matrix3Xd BackProjectValid(const DepthImage& depth,

@@ -1,0 +1,189 @@
+#include "handtrack/dataset/generator.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "handtrack/hand/kinematics.h"
+#include "handtrack/image/depth_image.h"
+#include "handtrack/util/error.h"
+#include "handtrack/util/parallel.h"
+#include "handtrack/util/random.h"
+
+namespace handtrack {
+namespace {
+
+// What is drawn for one attempt at one sample, before rendering.
+struct Draw {
+  long index = 0;
+  int attempt = 0;
+  PoseSample pose;
+  std::vector<SkinMatrix> matrices;
+  double expand[4] = {0, 0, 0, 0};  // left, top, right, bottom, pixels
+};
+
+Draw MakeDraw(const GeneratorInputs& in, const GeneratorOptions& options,
+              long index, int attempt) {
+  Draw d;
+  d.index = index;
+  d.attempt = attempt;
+  Rng rng(options.seed,
+          uint64_t(index) * uint64_t(options.max_attempts) + uint64_t(attempt));
+  d.pose = SamplePosePrior(options.prior, in.camera, in.model.skeleton,
+                           in.limits, in.proto_poses, rng);
+  for (double& e : d.expand) e = rng.Uniform(0.0, options.box_expand_px);
+  d.matrices = SkinningMatrices(
+      in.model.skeleton,
+      ForwardKinematics(in.model.skeleton, in.model.layout(), d.pose.theta));
+  return d;
+}
+
+}  // namespace
+
+std::string GeneratorOptions::Validate(int num_proto_poses) const {
+  if (count < 0) return StrCat("count must be >= 0, got ", count);
+  if (roi_size <= 0) return StrCat("roi_size must be positive, got ", roi_size);
+  if (!(box_expand_px >= 0)) return "box_expand_px must be >= 0";
+  if (min_hand_pixels < 1) return "min_hand_pixels must be >= 1";
+  if (max_attempts < 1) return "max_attempts must be >= 1";
+  if (batch_size < 1) return "batch_size must be >= 1";
+  return prior.Validate(num_proto_poses);
+}
+
+std::string GeneratorSummary::BriefReport() const {
+  return StrCat(samples, " samples in ", seconds, " s (",
+                seconds > 0 ? samples / seconds : 0.0, " samples/s), ", redraws,
+                " poses redrawn");
+}
+
+GeneratorSummary GenerateSamples(
+    const GeneratorInputs& in, const GeneratorOptions& options, long begin,
+    long end,
+    const std::function<void(long, const std::vector<TrainingSample>&)>& sink,
+    const ProgressFn& progress) {
+  const std::string problem = options.Validate(int(in.proto_poses.size()));
+  HT_CHECK(problem.empty(), "generator options: ", problem);
+  HT_CHECK(0 <= begin && begin <= end, "generator: bad sample range [", begin,
+           ", ", end, ")");
+  const auto start = std::chrono::steady_clock::now();
+  GeneratorSummary summary;
+  auto renderer = CreateDepthRenderer(in.render);
+  renderer->SetMesh(in.model.mesh);
+  const RenderView view = RenderView::FullImage(in.camera);
+  const float z_bg = in.render.background_depth;
+  const RotationBins& bins = RotationBins::Default();
+  const int threads = in.render.num_threads;
+  const int s = options.roi_size;
+
+  for (long first = begin; first < end; first += options.batch_size) {
+    const long n = std::min<long>(options.batch_size, end - first);
+    std::vector<TrainingSample> samples(n);
+    std::vector<long> pending(n);
+    std::vector<int> attempts(n, 0);
+    for (long i = 0; i < n; ++i) pending[i] = i;
+    while (!pending.empty()) {
+      std::vector<Draw> draws(pending.size());
+      ParallelFor(0, long(pending.size()), threads, [&](long k, int) {
+        const long i = pending[k];
+        draws[k] = MakeDraw(in, options, first + i, attempts[i]);
+      });
+      PoseBatch batch;
+      for (const Draw& d : draws) batch.Append(d.matrices);
+      std::vector<DepthImage> depths;
+      std::vector<LabelImage> labels;
+      renderer->Render(view, batch, &depths, &labels);
+      std::vector<char> accepted(draws.size(), 0);
+      ParallelFor(0, long(draws.size()), threads, [&](long k, int) {
+        const Draw& d = draws[k];
+        const LabelImage& l = labels[k];
+        int x0 = l.width(), y0 = l.height(), x1 = -1, y1 = -1;
+        long hand = 0;
+        for (int y = 0; y < l.height(); ++y) {
+          for (int x = 0; x < l.width(); ++x) {
+            if (l(x, y) < kLabelPalm) continue;  // background or forearm
+            ++hand;
+            x0 = std::min(x0, x);
+            y0 = std::min(y0, y);
+            x1 = std::max(x1, x);
+            y1 = std::max(y1, y);
+          }
+        }
+        if (hand < options.min_hand_pixels) return;
+        accepted[k] = 1;
+        DepthImage& depth = depths[k];
+        ApplySensorNoise(in.noise, in.camera, z_bg, options.seed,
+                         uint64_t(d.index), &depth);
+        Box2d box{x0 - d.expand[0], y0 - d.expand[1], x1 + 1 + d.expand[2],
+                  y1 + 1 + d.expand[3]};
+        const double side = std::max(box.Width(), box.Height());
+        const double cx = 0.5 * (box.x_min + box.x_max);
+        const double cy = 0.5 * (box.y_min + box.y_max);
+        box = {cx - 0.5 * side, cy - 0.5 * side, cx + 0.5 * side,
+               cy + 0.5 * side};
+        TrainingSample& t = samples[d.index - first];
+        t.box = box;
+        t.roi_depth = CropNearest(depth, box, s, s, z_bg);
+        t.roi_labels = CropNearest(l, box, s, s, uint8_t(0));
+        t.theta = d.pose.theta;
+        t.proto_pose = d.pose.proto_pose;
+        t.rotation_bin = bins.Nearest(PoseLayout::Rotation(d.pose.theta));
+        t.joints = KeypointPositions(ForwardKinematics(in.model.skeleton,
+                                                       in.model.layout(),
+                                                       d.pose.theta))
+                       .cast<float>();
+      });
+      std::vector<long> retry;
+      for (size_t k = 0; k < draws.size(); ++k) {
+        if (accepted[k]) continue;
+        const long i = draws[k].index - first;
+        ++summary.redraws;
+        if (++attempts[i] >= options.max_attempts) {
+          HT_THROW("generator: sample ", draws[k].index, " shows fewer than ",
+                   options.min_hand_pixels, " hand pixels in ",
+                   options.max_attempts,
+                   " draws; is the camera's depth range within near/far?");
+        }
+        retry.push_back(i);
+      }
+      pending = retry;
+    }
+    sink(first, samples);
+    summary.samples += n;
+    if (progress) progress(first + n - begin, end - begin);
+  }
+  summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  return summary;
+}
+
+GeneratorSummary GenerateTrainingSet(const GeneratorInputs& in,
+                                     const GeneratorOptions& options,
+                                     const std::string& config_json,
+                                     const std::filesystem::path& path,
+                                     const ProgressFn& progress) {
+  const std::string problem = options.Validate(int(in.proto_poses.size()));
+  HT_CHECK(problem.empty(), "generator options: ", problem);
+  TrainingSetInfo info;
+  info.roi_size = options.roi_size;
+  info.count = options.count;
+  info.camera = in.camera;
+  info.background_depth = in.render.background_depth;
+  info.pose_names = PoseLayout::Hand().Names();
+  for (const auto& q : RotationBins::Default().bins()) {
+    info.rotation_bins.emplace_back(q.w(), q.x(), q.y(), q.z());
+  }
+  info.proto_pose_names.resize(in.proto_poses.size());
+  for (const auto& p : in.proto_poses) info.proto_pose_names.at(p.id) = p.name;
+  info.config_json = config_json;
+  TrainingSetWriter writer(path, info);
+  const GeneratorSummary summary = GenerateSamples(
+      in, options, 0, options.count,
+      [&](long first, const std::vector<TrainingSample>& samples) {
+        writer.Write(first, samples);
+      },
+      progress);
+  writer.Close();
+  return summary;
+}
+
+}  // namespace handtrack

@@ -1,0 +1,73 @@
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "handtrack/dataset/training_set.h"
+#include "handtrack/geometry/rotation_bins.h"
+#include "handtrack/hand/hand_model.h"
+#include "handtrack/hand/pose_prior.h"
+#include "handtrack/image/sensor_noise.h"
+#include "handtrack/render/depth_renderer.h"
+#include "handtrack/util/logging.h"
+
+namespace handtrack {
+
+struct GeneratorOptions {
+  long count = 100000;          // samples
+  int roi_size = 64;            // S_train: stored RoI tiles are S x S
+  uint64_t seed = 1;            // sample i depends only on (seed, i)
+  double box_expand_px = 10.0;  // tight hand box grows by U(0, this) per side
+  int min_hand_pixels = 30;     // fewer visible hand pixels: redraw the pose
+  int max_attempts = 32;        // redraws before giving up on a sample
+  int batch_size = 64;          // samples rendered per renderer call
+  PosePriorOptions prior;
+
+  std::string Validate(int num_proto_poses) const;
+};
+
+// Everything a generation run reads.
+struct GeneratorInputs {
+  HandModel model;
+  CameraIntrinsics camera;
+  SensorNoise noise = SensorNoise::None();
+  JointLimits limits;
+  std::vector<ProtoPose> proto_poses;
+  RendererOptions render;  // backend, z_bg, threads
+};
+
+struct GeneratorSummary {
+  long samples = 0;
+  long redraws = 0;  // poses drawn again for too few visible hand pixels
+  double seconds = 0.0;
+  std::string BriefReport() const;
+};
+
+// Generates samples [begin, end) in consecutive batches and hands each batch
+// to `sink(first_index, samples)` in index order. Per sample: a pose from
+// the prior, a full-frame render with part labels, sensor noise, the RoI box
+// (tight around the hand's pixels, not the forearm's, each side expanded by
+// U(0, box_expand_px), then squared about its centre) and its S x S
+// nearest-neighbour resampling, the 21 keypoints, the rotation bin. The
+// result for index i depends only on (seed, i): not on threads, batches or
+// the range.
+GeneratorSummary GenerateSamples(
+    const GeneratorInputs& inputs, const GeneratorOptions& options, long begin,
+    long end,
+    const std::function<void(long first, const std::vector<TrainingSample>&)>&
+        sink,
+    const ProgressFn& progress = nullptr);
+
+// Generates options.count samples into an HDF5 training set at `path`
+// (written under a temporary name, renamed when complete). `config_json`
+// is stored as the file's effective configuration.
+GeneratorSummary GenerateTrainingSet(const GeneratorInputs& inputs,
+                                     const GeneratorOptions& options,
+                                     const std::string& config_json,
+                                     const std::filesystem::path& path,
+                                     const ProgressFn& progress = nullptr);
+
+}  // namespace handtrack

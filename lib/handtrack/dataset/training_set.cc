@@ -1,0 +1,425 @@
+#include "handtrack/dataset/training_set.h"
+
+#include <H5Cpp.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <sstream>
+
+#include "handtrack/util/error.h"
+
+namespace handtrack {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr int kNumKeypoints = 21;
+
+std::string Join(const std::vector<std::string>& parts) {
+  std::string out;
+  for (const auto& p : parts) out += (out.empty() ? "" : ",") + p;
+  return out;
+}
+
+std::vector<std::string> Split(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) out.push_back(item);
+  return out;
+}
+
+void WriteStringAttribute(H5::H5Object& object, const std::string& name,
+                          const std::string& value) {
+  H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
+  H5::Attribute a =
+      object.createAttribute(name, type, H5::DataSpace(H5S_SCALAR));
+  a.write(type, value);
+}
+
+template <typename T>
+void WriteScalarAttribute(H5::H5Object& object, const std::string& name,
+                          const H5::PredType& type, T value) {
+  H5::Attribute a =
+      object.createAttribute(name, type, H5::DataSpace(H5S_SCALAR));
+  a.write(type, &value);
+}
+
+std::string ReadStringAttribute(const H5::H5Object& object,
+                                const std::string& name) {
+  H5::Attribute a = object.openAttribute(name);
+  std::string value;
+  a.read(a.getStrType(), value);
+  return value;
+}
+
+template <typename T>
+T ReadScalarAttribute(const H5::H5Object& object, const std::string& name,
+                      const H5::PredType& type) {
+  T value{};
+  object.openAttribute(name).read(type, &value);
+  return value;
+}
+
+H5::DataSet CreateDataset(H5::H5File& file, const std::string& name,
+                          const H5::PredType& type,
+                          const std::vector<hsize_t>& dims) {
+  H5::DSetCreatPropList props;
+  std::vector<hsize_t> chunk = dims;
+  chunk[0] = std::max<hsize_t>(1, std::min<hsize_t>(dims[0], 256));
+  if (dims[0] > 0) {
+    props.setChunk(int(chunk.size()), chunk.data());
+    props.setShuffle();
+    props.setDeflate(4);
+  }
+  return file.createDataSet(
+      name, type, H5::DataSpace(int(dims.size()), dims.data()), props);
+}
+
+// Writes rows [first, first + rows) of a dataset whose first dimension
+// indexes samples.
+void WriteRows(H5::DataSet& dataset, const H5::PredType& type, long first,
+               long rows, const void* data) {
+  H5::DataSpace file_space = dataset.getSpace();
+  std::vector<hsize_t> dims(file_space.getSimpleExtentNdims());
+  file_space.getSimpleExtentDims(dims.data());
+  std::vector<hsize_t> start(dims.size(), 0), count = dims;
+  start[0] = hsize_t(first);
+  count[0] = hsize_t(rows);
+  file_space.selectHyperslab(H5S_SELECT_SET, count.data(), start.data());
+  H5::DataSpace memory(int(count.size()), count.data());
+  dataset.write(data, type, memory, file_space);
+}
+
+void ReadRows(const H5::DataSet& dataset, const H5::PredType& type, long first,
+              long rows, void* data) {
+  H5::DataSpace file_space = dataset.getSpace();
+  std::vector<hsize_t> dims(file_space.getSimpleExtentNdims());
+  file_space.getSimpleExtentDims(dims.data());
+  std::vector<hsize_t> start(dims.size(), 0), count = dims;
+  start[0] = hsize_t(first);
+  count[0] = hsize_t(rows);
+  file_space.selectHyperslab(H5S_SELECT_SET, count.data(), start.data());
+  H5::DataSpace memory(int(count.size()), count.data());
+  dataset.read(data, type, memory, file_space);
+}
+
+std::vector<hsize_t> Dims(const H5::DataSet& dataset) {
+  H5::DataSpace space = dataset.getSpace();
+  std::vector<hsize_t> dims(space.getSimpleExtentNdims());
+  space.getSimpleExtentDims(dims.data());
+  return dims;
+}
+
+}  // namespace
+
+struct TrainingSetWriter::Impl {
+  fs::path path, tmp;
+  TrainingSetInfo info;
+  H5::H5File file;
+  H5::DataSet depth, labels, box, pose, joints, rotation_bin, proto_pose;
+  bool closed = false;
+};
+
+TrainingSetWriter::TrainingSetWriter(const fs::path& path,
+                                     const TrainingSetInfo& info)
+    : impl_(std::make_unique<Impl>()) {
+  static std::atomic<long> counter{0};
+  H5::Exception::dontPrint();
+  HT_CHECK(info.count >= 0 && info.roi_size > 0, "training set ", path.string(),
+           ": need count >= 0 and roi_size > 0");
+  impl_->path = path;
+  impl_->info = info;
+  if (path.has_parent_path()) fs::create_directories(path.parent_path());
+  impl_->tmp = path;
+  impl_->tmp.replace_filename(
+      StrCat(".", path.filename().string(), ".tmp", getpid(), "_", counter++));
+  const hsize_t n = hsize_t(info.count), s = hsize_t(info.roi_size);
+  const hsize_t p = hsize_t(info.pose_names.size());
+  try {
+    impl_->file = H5::H5File(impl_->tmp.string(), H5F_ACC_TRUNC);
+    H5::H5File& f = impl_->file;
+    impl_->depth =
+        CreateDataset(f, "depth", H5::PredType::NATIVE_FLOAT, {n, s, s});
+    impl_->labels =
+        CreateDataset(f, "labels", H5::PredType::NATIVE_UINT8, {n, s, s});
+    impl_->box = CreateDataset(f, "box", H5::PredType::NATIVE_DOUBLE, {n, 4});
+    impl_->pose = CreateDataset(f, "pose", H5::PredType::NATIVE_DOUBLE, {n, p});
+    impl_->joints = CreateDataset(f, "joints", H5::PredType::NATIVE_FLOAT,
+                                  {n, hsize_t(kNumKeypoints), 3});
+    impl_->rotation_bin =
+        CreateDataset(f, "rotation_bin", H5::PredType::NATIVE_INT32, {n});
+    impl_->proto_pose =
+        CreateDataset(f, "proto_pose", H5::PredType::NATIVE_INT32, {n});
+    const hsize_t bins[2] = {hsize_t(info.rotation_bins.size()), 4};
+    H5::DataSet bin_set = f.createDataSet(
+        "rotation_bins", H5::PredType::NATIVE_DOUBLE, H5::DataSpace(2, bins));
+    std::vector<double> flat;
+    for (const auto& q : info.rotation_bins)
+      flat.insert(flat.end(), q.data(), q.data() + 4);
+    if (!flat.empty()) bin_set.write(flat.data(), H5::PredType::NATIVE_DOUBLE);
+    H5::Group root = f.openGroup("/");
+    WriteStringAttribute(root, "format", kTrainingSetFormat);
+    WriteScalarAttribute(root, "version", H5::PredType::NATIVE_INT32,
+                         kTrainingSetVersion);
+    WriteScalarAttribute(root, "roi_size", H5::PredType::NATIVE_INT32,
+                         info.roi_size);
+    WriteScalarAttribute(root, "count", H5::PredType::NATIVE_INT64, info.count);
+    WriteScalarAttribute(root, "background_depth", H5::PredType::NATIVE_FLOAT,
+                         info.background_depth);
+    WriteStringAttribute(root, "pose_names", Join(info.pose_names));
+    WriteStringAttribute(root, "proto_pose_names", Join(info.proto_pose_names));
+    WriteStringAttribute(root, "config", info.config_json);
+    WriteStringAttribute(root, "camera_name", info.camera.name);
+    WriteScalarAttribute(root, "camera_width", H5::PredType::NATIVE_INT32,
+                         info.camera.width);
+    WriteScalarAttribute(root, "camera_height", H5::PredType::NATIVE_INT32,
+                         info.camera.height);
+    for (const auto& [name, value] :
+         std::vector<std::pair<const char*, double>>{
+             {"camera_fx", info.camera.fx},
+             {"camera_fy", info.camera.fy},
+             {"camera_cx", info.camera.cx},
+             {"camera_cy", info.camera.cy},
+             {"camera_min_depth", info.camera.min_depth},
+             {"camera_max_depth", info.camera.max_depth}}) {
+      WriteScalarAttribute(root, name, H5::PredType::NATIVE_DOUBLE, value);
+    }
+  } catch (const H5::Exception& e) {
+    std::error_code ec;
+    fs::remove(impl_->tmp, ec);
+    HT_THROW("cannot create training set ", path.string(), ": ",
+             e.getDetailMsg());
+  }
+}
+
+TrainingSetWriter::~TrainingSetWriter() {
+  if (impl_ && !impl_->closed) {
+    try {
+      impl_->file.close();
+    } catch (...) {
+    }
+    std::error_code ec;
+    fs::remove(impl_->tmp, ec);
+  }
+}
+
+void TrainingSetWriter::Write(long first,
+                              const std::vector<TrainingSample>& samples) {
+  const long n = long(samples.size());
+  if (n == 0) return;
+  const TrainingSetInfo& info = impl_->info;
+  HT_CHECK(first >= 0 && first + n <= info.count, "training set: samples [",
+           first, ", ", first + n, ") out of range [0, ", info.count, ")");
+  const int s = info.roi_size;
+  const size_t pixels = size_t(s) * s;
+  const size_t p = info.pose_names.size();
+  std::vector<float> depth(n * pixels), joints(n * kNumKeypoints * 3);
+  std::vector<uint8_t> labels(n * pixels);
+  std::vector<double> box(n * 4), pose(n * p);
+  std::vector<int32_t> bin(n), proto(n);
+  for (long i = 0; i < n; ++i) {
+    const TrainingSample& t = samples[i];
+    HT_CHECK(t.roi_depth.width() == s && t.roi_depth.height() == s &&
+                 t.roi_labels.width() == s && t.roi_labels.height() == s,
+             "training set: sample ", first + i, " is not ", s, "x", s);
+    HT_CHECK(size_t(t.theta.size()) == p && t.joints.cols() == kNumKeypoints,
+             "training set: sample ", first + i,
+             " has the wrong pose or joint count");
+    std::copy(t.roi_depth.data(), t.roi_depth.data() + pixels,
+              depth.data() + i * pixels);
+    std::copy(t.roi_labels.data(), t.roi_labels.data() + pixels,
+              labels.data() + i * pixels);
+    box[4 * i] = t.box.x_min;
+    box[4 * i + 1] = t.box.y_min;
+    box[4 * i + 2] = t.box.x_max;
+    box[4 * i + 3] = t.box.y_max;
+    for (size_t k = 0; k < p; ++k) pose[i * p + k] = t.theta[k];
+    for (int k = 0; k < kNumKeypoints; ++k) {
+      for (int c = 0; c < 3; ++c)
+        joints[(i * kNumKeypoints + k) * 3 + c] = t.joints(c, k);
+    }
+    bin[i] = t.rotation_bin;
+    proto[i] = t.proto_pose;
+  }
+  try {
+    WriteRows(impl_->depth, H5::PredType::NATIVE_FLOAT, first, n, depth.data());
+    WriteRows(impl_->labels, H5::PredType::NATIVE_UINT8, first, n,
+              labels.data());
+    WriteRows(impl_->box, H5::PredType::NATIVE_DOUBLE, first, n, box.data());
+    WriteRows(impl_->pose, H5::PredType::NATIVE_DOUBLE, first, n, pose.data());
+    WriteRows(impl_->joints, H5::PredType::NATIVE_FLOAT, first, n,
+              joints.data());
+    WriteRows(impl_->rotation_bin, H5::PredType::NATIVE_INT32, first, n,
+              bin.data());
+    WriteRows(impl_->proto_pose, H5::PredType::NATIVE_INT32, first, n,
+              proto.data());
+  } catch (const H5::Exception& e) {
+    HT_THROW("cannot write training set ", impl_->path.string(), ": ",
+             e.getDetailMsg());
+  }
+}
+
+void TrainingSetWriter::Close() {
+  try {
+    impl_->file.close();
+  } catch (const H5::Exception& e) {
+    HT_THROW("cannot write training set ", impl_->path.string(), ": ",
+             e.getDetailMsg());
+  }
+  std::error_code ec;
+  fs::rename(impl_->tmp, impl_->path, ec);
+  if (ec)
+    HT_THROW("cannot write training set ", impl_->path.string(),
+             ": rename failed");
+  impl_->closed = true;
+}
+
+struct TrainingSetReader::Impl {
+  fs::path path;
+  TrainingSetInfo info;
+  H5::H5File file;
+};
+
+TrainingSetReader::TrainingSetReader(const fs::path& path)
+    : impl_(std::make_unique<Impl>()) {
+  H5::Exception::dontPrint();
+  impl_->path = path;
+  if (!fs::is_regular_file(path))
+    HT_THROW("training set not found: ", path.string());
+  TrainingSetInfo& info = impl_->info;
+  try {
+    if (!H5::H5File::isHdf5(path.string())) HT_THROW("not an HDF5 file");
+    impl_->file = H5::H5File(path.string(), H5F_ACC_RDONLY);
+    H5::Group root = impl_->file.openGroup("/");
+    if (!root.attrExists("format") ||
+        ReadStringAttribute(root, "format") != kTrainingSetFormat) {
+      HT_THROW("format is not ", kTrainingSetFormat);
+    }
+    const int version = ReadScalarAttribute<int32_t>(
+        root, "version", H5::PredType::NATIVE_INT32);
+    if (version != kTrainingSetVersion) {
+      HT_THROW("unsupported ", kTrainingSetFormat, " version ", version,
+               " (this build reads version ", kTrainingSetVersion, ")");
+    }
+    info.roi_size = ReadScalarAttribute<int32_t>(root, "roi_size",
+                                                 H5::PredType::NATIVE_INT32);
+    info.count =
+        ReadScalarAttribute<int64_t>(root, "count", H5::PredType::NATIVE_INT64);
+    info.background_depth = ReadScalarAttribute<float>(
+        root, "background_depth", H5::PredType::NATIVE_FLOAT);
+    info.pose_names = Split(ReadStringAttribute(root, "pose_names"));
+    info.proto_pose_names =
+        Split(ReadStringAttribute(root, "proto_pose_names"));
+    info.config_json = ReadStringAttribute(root, "config");
+    info.camera.name = ReadStringAttribute(root, "camera_name");
+    info.camera.width = ReadScalarAttribute<int32_t>(
+        root, "camera_width", H5::PredType::NATIVE_INT32);
+    info.camera.height = ReadScalarAttribute<int32_t>(
+        root, "camera_height", H5::PredType::NATIVE_INT32);
+    info.camera.fx = ReadScalarAttribute<double>(root, "camera_fx",
+                                                 H5::PredType::NATIVE_DOUBLE);
+    info.camera.fy = ReadScalarAttribute<double>(root, "camera_fy",
+                                                 H5::PredType::NATIVE_DOUBLE);
+    info.camera.cx = ReadScalarAttribute<double>(root, "camera_cx",
+                                                 H5::PredType::NATIVE_DOUBLE);
+    info.camera.cy = ReadScalarAttribute<double>(root, "camera_cy",
+                                                 H5::PredType::NATIVE_DOUBLE);
+    info.camera.min_depth = ReadScalarAttribute<double>(
+        root, "camera_min_depth", H5::PredType::NATIVE_DOUBLE);
+    info.camera.max_depth = ReadScalarAttribute<double>(
+        root, "camera_max_depth", H5::PredType::NATIVE_DOUBLE);
+    const H5::DataSet bins = impl_->file.openDataSet("rotation_bins");
+    const auto bin_dims = Dims(bins);
+    if (bin_dims.size() != 2 || bin_dims[1] != 4)
+      HT_THROW("rotation_bins must be K x 4");
+    std::vector<double> flat(bin_dims[0] * 4);
+    if (!flat.empty()) bins.read(flat.data(), H5::PredType::NATIVE_DOUBLE);
+    for (size_t k = 0; k < bin_dims[0]; ++k) {
+      info.rotation_bins.emplace_back(flat[4 * k], flat[4 * k + 1],
+                                      flat[4 * k + 2], flat[4 * k + 3]);
+    }
+    const hsize_t n = hsize_t(info.count), s = hsize_t(info.roi_size);
+    const std::vector<std::pair<const char*, std::vector<hsize_t>>> expected = {
+        {"depth", {n, s, s}},
+        {"labels", {n, s, s}},
+        {"box", {n, 4}},
+        {"pose", {n, hsize_t(info.pose_names.size())}},
+        {"joints", {n, hsize_t(kNumKeypoints), 3}},
+        {"rotation_bin", {n}},
+        {"proto_pose", {n}}};
+    for (const auto& [name, dims] : expected) {
+      if (!impl_->file.nameExists(name))
+        HT_THROW("missing dataset '", name, "'");
+      if (Dims(impl_->file.openDataSet(name)) != dims) {
+        HT_THROW("dataset '", name, "' has the wrong shape");
+      }
+    }
+  } catch (const Error& e) {
+    HT_THROW("cannot read training set ", path.string(), ": ", e.what());
+  } catch (const H5::Exception& e) {
+    HT_THROW("cannot read training set ", path.string(), ": ", e.getDetailMsg(),
+             " (truncated or damaged file?)");
+  }
+}
+
+TrainingSetReader::~TrainingSetReader() = default;
+
+const TrainingSetInfo& TrainingSetReader::info() const { return impl_->info; }
+
+std::vector<TrainingSample> TrainingSetReader::Read(long first,
+                                                    long count) const {
+  const TrainingSetInfo& info = impl_->info;
+  HT_CHECK(first >= 0 && count >= 0 && first + count <= info.count,
+           "training set ", impl_->path.string(), ": samples [", first, ", ",
+           first + count, ") out of range [0, ", info.count, ")");
+  const int s = info.roi_size;
+  const size_t pixels = size_t(s) * s, p = info.pose_names.size();
+  std::vector<float> depth(count * pixels), joints(count * kNumKeypoints * 3);
+  std::vector<uint8_t> labels(count * pixels);
+  std::vector<double> box(count * 4), pose(count * p);
+  std::vector<int32_t> bin(count), proto(count);
+  std::vector<TrainingSample> out(count);
+  if (count == 0) return out;
+  try {
+    const H5::H5File& f = impl_->file;
+    ReadRows(f.openDataSet("depth"), H5::PredType::NATIVE_FLOAT, first, count,
+             depth.data());
+    ReadRows(f.openDataSet("labels"), H5::PredType::NATIVE_UINT8, first, count,
+             labels.data());
+    ReadRows(f.openDataSet("box"), H5::PredType::NATIVE_DOUBLE, first, count,
+             box.data());
+    ReadRows(f.openDataSet("pose"), H5::PredType::NATIVE_DOUBLE, first, count,
+             pose.data());
+    ReadRows(f.openDataSet("joints"), H5::PredType::NATIVE_FLOAT, first, count,
+             joints.data());
+    ReadRows(f.openDataSet("rotation_bin"), H5::PredType::NATIVE_INT32, first,
+             count, bin.data());
+    ReadRows(f.openDataSet("proto_pose"), H5::PredType::NATIVE_INT32, first,
+             count, proto.data());
+  } catch (const H5::Exception& e) {
+    HT_THROW("cannot read training set ", impl_->path.string(), ": ",
+             e.getDetailMsg(), " (truncated or damaged file?)");
+  }
+  for (long i = 0; i < count; ++i) {
+    TrainingSample& t = out[i];
+    t.roi_depth = DepthImage(s, s);
+    std::copy(depth.begin() + i * pixels, depth.begin() + (i + 1) * pixels,
+              t.roi_depth.data());
+    t.roi_labels = LabelImage(s, s);
+    std::copy(labels.begin() + i * pixels, labels.begin() + (i + 1) * pixels,
+              t.roi_labels.data());
+    t.box = {box[4 * i], box[4 * i + 1], box[4 * i + 2], box[4 * i + 3]};
+    t.theta = Eigen::Map<const Eigen::VectorXd>(pose.data() + i * p, long(p));
+    t.joints.resize(3, kNumKeypoints);
+    for (int k = 0; k < kNumKeypoints; ++k) {
+      for (int c = 0; c < 3; ++c)
+        t.joints(c, k) = joints[(i * kNumKeypoints + k) * 3 + c];
+    }
+    t.rotation_bin = bin[i];
+    t.proto_pose = proto[i];
+  }
+  return out;
+}
+
+}  // namespace handtrack

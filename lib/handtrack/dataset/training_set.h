@@ -1,0 +1,76 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "handtrack/geometry/box.h"
+#include "handtrack/geometry/camera.h"
+#include "handtrack/image/image.h"
+
+namespace handtrack {
+
+// One training sample of the reinitializer (docs/formats.md).
+struct TrainingSample {
+  DepthImage roi_depth;     // S x S, metres, z_bg where empty
+  LabelImage roi_labels;    // S x S part labels
+  Box2d box;                // RoI box in the full image, pixel-edge coordinates
+  Eigen::VectorXd theta;    // pose, PoseLayout::Hand()
+  Eigen::Matrix3Xf joints;  // 21 keypoints in the camera frame, metres
+  int rotation_bin = 0;     // nearest of the stored rotation bins
+  int proto_pose = 0;       // id of the proto-pose the fingers came from
+};
+
+// Whole-file metadata of a training set.
+struct TrainingSetInfo {
+  int roi_size = 64;
+  long count = 0;
+  CameraIntrinsics camera;
+  float background_depth = 10.0f;
+  std::vector<std::string> pose_names;         // PoseLayout::Hand() names
+  std::vector<Eigen::Vector4d> rotation_bins;  // w, x, y, z
+  std::vector<std::string> proto_pose_names;   // by id
+  std::string config_json;  // the effective generation configuration
+};
+
+inline constexpr char kTrainingSetFormat[] = "handtrack.training_set";
+inline constexpr int kTrainingSetVersion = 1;
+
+// Writes a training set of info.count samples to an HDF5 file, filled by
+// Write() calls in any order of whole samples. The file is created under a
+// temporary name and renamed by Close(); if the writer is destroyed without
+// Close() (an error), the temporary is removed.
+class TrainingSetWriter {
+ public:
+  TrainingSetWriter(const std::filesystem::path& path,
+                    const TrainingSetInfo& info);
+  ~TrainingSetWriter();
+  TrainingSetWriter(const TrainingSetWriter&) = delete;
+  TrainingSetWriter& operator=(const TrainingSetWriter&) = delete;
+
+  // Writes samples [first, first + samples.size()).
+  void Write(long first, const std::vector<TrainingSample>& samples);
+  void Close();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Reads a training set; throws naming the file on a wrong format or
+// version, missing datasets or inconsistent sizes.
+class TrainingSetReader {
+ public:
+  explicit TrainingSetReader(const std::filesystem::path& path);
+  ~TrainingSetReader();
+  const TrainingSetInfo& info() const;
+  std::vector<TrainingSample> Read(long first, long count) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace handtrack
