@@ -156,16 +156,29 @@ GeneratorSummary GenerateSamples(
   return summary;
 }
 
+std::string Shard::Validate() const {
+  if (count < 1 || index < 0 || index >= count) {
+    return StrCat("shard must be K/N with 0 <= K < N, got ", index, "/", count);
+  }
+  return "";
+}
+
 GeneratorSummary GenerateTrainingSet(const GeneratorInputs& in,
                                      const GeneratorOptions& options,
                                      const std::string& config_json,
                                      const std::filesystem::path& path,
-                                     const ProgressFn& progress) {
+                                     const ProgressFn& progress,
+                                     const Shard& shard) {
   const std::string problem = options.Validate(int(in.proto_poses.size()));
   HT_CHECK(problem.empty(), "generator options: ", problem);
+  const std::string shard_problem = shard.Validate();
+  HT_CHECK(shard_problem.empty(), shard_problem);
+  const long begin = shard.Begin(options.count), end = shard.End(options.count);
   TrainingSetInfo info;
   info.roi_size = options.roi_size;
-  info.count = options.count;
+  info.count = end - begin;
+  info.first_index = begin;
+  info.total_count = options.count;
   info.camera = in.camera;
   info.background_depth = in.render.background_depth;
   info.pose_names = PoseLayout::Hand().Names();
@@ -177,9 +190,9 @@ GeneratorSummary GenerateTrainingSet(const GeneratorInputs& in,
   info.config_json = config_json;
   TrainingSetWriter writer(path, info);
   const GeneratorSummary summary = GenerateSamples(
-      in, options, 0, options.count,
+      in, options, begin, end,
       [&](long first, const std::vector<TrainingSample>& samples) {
-        writer.Write(first, samples);
+        writer.Write(first - begin, samples);
       },
       progress);
   writer.Close();

@@ -61,13 +61,23 @@ GeneratorSummary GenerateSamples(
         sink,
     const ProgressFn& progress = nullptr);
 
-// Generates options.count samples into an HDF5 training set at `path`
-// (written under a temporary name, renamed when complete). `config_json`
-// is stored as the file's effective configuration.
+// Which part of the set a run produces: samples [Begin(count), End(count)).
+struct Shard {
+  int index = 0;  // k in [0, count)
+  int count = 1;  // N
+  long Begin(long total) const { return total * index / count; }
+  long End(long total) const { return total * (index + 1) / count; }
+  std::string Validate() const;
+};
+
+// Generates shard `shard` of options.count samples into an HDF5 training
+// set at `path` (written under a temporary name, renamed when complete).
+// `config_json` is stored as the file's effective configuration.
 GeneratorSummary GenerateTrainingSet(const GeneratorInputs& inputs,
                                      const GeneratorOptions& options,
                                      const std::string& config_json,
                                      const std::filesystem::path& path,
-                                     const ProgressFn& progress = nullptr);
+                                     const ProgressFn& progress = nullptr,
+                                     const Shard& shard = Shard());
 
 }  // namespace handtrack

@@ -145,6 +145,31 @@ TEST_F(TrainingSetFileTest, RoundTripsThroughHdf5) {
   }
 }
 
+TEST_F(TrainingSetFileTest, MergedShardsEqualASingleRun) {
+  const GeneratorInputs in = Inputs(0);
+  const GeneratorOptions o = SmallOptions();
+  GenerateTrainingSet(in, o, "{}", dir_ / "whole.h5");
+  std::vector<fs::path> shards;
+  for (int k : {2, 0, 1}) {  // any order
+    shards.push_back(dir_ / ("shard" + std::to_string(k) + ".h5"));
+    GenerateTrainingSet(in, o, "{}", shards.back(), nullptr, Shard{k, 3});
+  }
+  EXPECT_EQ(TrainingSetReader(shards[1]).info().first_index, 0);
+  EXPECT_EQ(TrainingSetReader(shards[0]).info().first_index, 16);
+  MergeTrainingSets(shards, dir_ / "merged.h5");
+  TrainingSetReader whole(dir_ / "whole.h5"), merged(dir_ / "merged.h5");
+  EXPECT_EQ(merged.info().count, whole.info().count);
+  EXPECT_EQ(merged.info().first_index, 0);
+  EXPECT_EQ(merged.info().config_json, whole.info().config_json);
+  ExpectSame(merged.Read(0, o.count), whole.Read(0, o.count));
+  // A missing shard is an error and leaves no output.
+  EXPECT_NE(ErrorOf([&] {
+              MergeTrainingSets({shards[0], shards[1]}, dir_ / "bad.h5");
+            }).find("missing"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(dir_ / "bad.h5"));
+}
+
 TEST_F(TrainingSetFileTest, DamagedFilesAreClearErrors) {
   const GeneratorInputs in = Inputs(0);
   GeneratorOptions o = SmallOptions();

@@ -165,6 +165,10 @@ TrainingSetWriter::TrainingSetWriter(const fs::path& path,
     WriteScalarAttribute(root, "roi_size", H5::PredType::NATIVE_INT32,
                          info.roi_size);
     WriteScalarAttribute(root, "count", H5::PredType::NATIVE_INT64, info.count);
+    WriteScalarAttribute(root, "first_index", H5::PredType::NATIVE_INT64,
+                         info.first_index);
+    WriteScalarAttribute(root, "total_count", H5::PredType::NATIVE_INT64,
+                         info.total_count);
     WriteScalarAttribute(root, "background_depth", H5::PredType::NATIVE_FLOAT,
                          info.background_depth);
     WriteStringAttribute(root, "pose_names", Join(info.pose_names));
@@ -306,6 +310,10 @@ TrainingSetReader::TrainingSetReader(const fs::path& path)
                                                  H5::PredType::NATIVE_INT32);
     info.count =
         ReadScalarAttribute<int64_t>(root, "count", H5::PredType::NATIVE_INT64);
+    info.first_index = ReadScalarAttribute<int64_t>(root, "first_index",
+                                                    H5::PredType::NATIVE_INT64);
+    info.total_count = ReadScalarAttribute<int64_t>(root, "total_count",
+                                                    H5::PredType::NATIVE_INT64);
     info.background_depth = ReadScalarAttribute<float>(
         root, "background_depth", H5::PredType::NATIVE_FLOAT);
     info.pose_names = Split(ReadStringAttribute(root, "pose_names"));
@@ -420,6 +428,50 @@ std::vector<TrainingSample> TrainingSetReader::Read(long first,
     t.proto_pose = proto[i];
   }
   return out;
+}
+
+void MergeTrainingSets(const std::vector<fs::path>& shards,
+                       const fs::path& path) {
+  HT_CHECK(!shards.empty(), "merge: no shards given");
+  std::vector<std::unique_ptr<TrainingSetReader>> readers;
+  for (const auto& s : shards)
+    readers.push_back(std::make_unique<TrainingSetReader>(s));
+  std::sort(readers.begin(), readers.end(), [](const auto& a, const auto& b) {
+    return a->info().first_index < b->info().first_index;
+  });
+  const TrainingSetInfo& first = readers.front()->info();
+  long next = 0;
+  for (size_t k = 0; k < readers.size(); ++k) {
+    const TrainingSetInfo& info = readers[k]->info();
+    const std::string name = shards[k].string();
+    if (info.config_json != first.config_json ||
+        info.roi_size != first.roi_size ||
+        info.total_count != first.total_count) {
+      HT_THROW("merge: shards come from different configurations (",
+               shards.front().string(), " and another)");
+    }
+    if (info.first_index != next) {
+      HT_THROW("merge: samples [", next, ", ", info.first_index,
+               ") are missing or shards overlap");
+    }
+    next += info.count;
+  }
+  if (next != first.total_count) {
+    HT_THROW("merge: shards hold ", next, " of ", first.total_count,
+             " samples");
+  }
+  TrainingSetInfo merged = first;
+  merged.count = merged.total_count;
+  merged.first_index = 0;
+  TrainingSetWriter writer(path, merged);
+  constexpr long kChunk = 1024;
+  for (const auto& r : readers) {
+    for (long i = 0; i < r->info().count; i += kChunk) {
+      const long n = std::min(kChunk, r->info().count - i);
+      writer.Write(r->info().first_index + i, r->Read(i, n));
+    }
+  }
+  writer.Close();
 }
 
 }  // namespace handtrack

@@ -27,6 +27,10 @@ struct TrainingSample {
 struct TrainingSetInfo {
   int roi_size = 64;
   long count = 0;
+  // Index of the file's first sample in the whole set (shards of a set
+  // generated on several machines hold consecutive ranges).
+  long first_index = 0;
+  long total_count = 0;  // samples in the whole set (= count unless sharded)
   CameraIntrinsics camera;
   float background_depth = 10.0f;
   std::vector<std::string> pose_names;         // PoseLayout::Hand() names
@@ -72,5 +76,12 @@ class TrainingSetReader {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// Joins shards (files of one set with consecutive first_index ranges that
+// together cover [0, total_count)) into one file at `path`. Throws, leaving
+// no output, if shards are missing, overlap or come from different
+// configurations.
+void MergeTrainingSets(const std::vector<std::filesystem::path>& shards,
+                       const std::filesystem::path& path);
 
 }  // namespace handtrack
