@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Set-up, build, then the main job on shipped defaults: build the default
-# hand mesh and render the demo poses (depth EXR/PNG, false colour, labels)
+# hand mesh, render the demo poses (depth EXR/PNG, false colour, labels),
+# generate a small training set and a contact sheet of prior samples, all
 # into out/demo/.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -14,4 +15,9 @@ mkdir -p "$out"
 "$bin/handtrack-render" --pose "$root/configs/poses/demo.json" \
   --hand "$out/adult_medium.glb" --camera kinect_v2 --labels \
   --output-dir "$out" --name demo
-echo "demo: outputs in $out (demo_*_colour.png and demo_*_labels_colour.png to look at)"
+# A small training set (the full size is --count 100000).
+"$bin/handtrack-generate" --count 2000 --output "$out/train.h5"
+"$bin/handtrack-sample-poses" --count 24 --seed 7 --output "$out/prior.json"
+"$bin/handtrack-render" --pose "$out/prior.json" --noise camera --output-dir "$out/prior" \
+  --name prior --sheet "$out/prior_sheet.png"
+echo "demo: outputs in $out (demo_*_colour.png, demo_*_labels_colour.png and prior_sheet.png to look at; train.h5)"

@@ -5,6 +5,7 @@ set(WORK ${PROJECT_BINARY_DIR}/cli_test_work)
 set(MESH $<TARGET_FILE:handtrack-mesh>)
 set(RENDER $<TARGET_FILE:handtrack-render>)
 set(SAMPLE $<TARGET_FILE:handtrack-sample-poses>)
+set(GENERATE $<TARGET_FILE:handtrack-generate>)
 
 # cli_test(NAME EXPECT REGEX COMMAND...) registers cli/NAME.
 function(cli_test name expect regex)
@@ -66,3 +67,21 @@ cli_test(render_noise ok "rendered 4 pose" ${RENDER} --pose ${DATA}/configs/pose
   --noise camera --camera vga_structured_light --backend cpu --output-dir ${WORK}/render_noise)
 cli_test(render_bad_noise fail "--noise must be none or camera" ${RENDER}
   --pose ${DATA}/configs/poses/demo.json --noise gaussian --output-dir ${WORK}/render_bad_noise)
+
+cli_test(generate_small ok "40 samples" ${GENERATE} --count 40 --roi-size 32 --quiet
+  --output ${WORK}/generate_small/train.h5)
+# h5py (Debian's python3-h5py, for the system python) reads the schema.
+cli_test(generate_h5py ok "schema ok" sh -c
+  "${GENERATE} --count 30 --roi-size 32 --quiet --output ${WORK}/generate_h5py/t.h5 && /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/check_training_set.py ${WORK}/generate_h5py/t.h5 30 32")
+cli_test(generate_shards_merge ok "merged 2 shards" sh -c
+  "${GENERATE} --count 20 --roi-size 16 --quiet --shard 0/2 --output ${WORK}/generate_shards_merge/a.h5 && ${GENERATE} --count 20 --roi-size 16 --quiet --shard 1/2 --output ${WORK}/generate_shards_merge/b.h5 && ${GENERATE} merge --output ${WORK}/generate_shards_merge/m.h5 ${WORK}/generate_shards_merge/b.h5 ${WORK}/generate_shards_merge/a.h5")
+cli_test(generate_unknown_camera fail "unknown camera 'kinect_v7'" ${GENERATE}
+  --count 4 --camera kinect_v7 --output ${WORK}/generate_unknown_camera/t.h5)
+cli_test(generate_negative_count fail "count must be >= 0" ${GENERATE}
+  --count -4 --output ${WORK}/generate_negative_count/t.h5)
+cli_test(generate_near_far fail "far_depth" ${GENERATE} --count 4 --near 3 --far 1
+  --output ${WORK}/generate_near_far/t.h5)
+cli_test(generate_bad_shard fail "--shard must be K/N" ${GENERATE} --count 4 --shard 3/2
+  --output ${WORK}/generate_bad_shard/t.h5)
+cli_test(generate_merge_gap fail "missing" sh -c
+  "${GENERATE} --count 20 --roi-size 16 --quiet --shard 1/2 --output ${WORK}/generate_merge_gap/b.h5 && rm -f ${WORK}/generate_merge_gap/b.json && mkdir -p ${WORK}/generate_merge_gap.in && mv ${WORK}/generate_merge_gap/b.h5 ${WORK}/generate_merge_gap.in/ && ${GENERATE} merge --output ${WORK}/generate_merge_gap/m.h5 ${WORK}/generate_merge_gap.in/b.h5")

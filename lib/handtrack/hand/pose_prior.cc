@@ -1,5 +1,6 @@
 #include "handtrack/hand/pose_prior.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
 
@@ -48,8 +49,15 @@ PoseSample SamplePosePrior(const PosePriorOptions& options,
   Eigen::VectorXd& theta = sample.theta;
 
   PoseLayout::SetRotation(UniformRandomRotation(rng), &theta);
-  const double n3 = std::pow(options.near_depth, 3.0);
-  const double f3 = std::pow(options.far_depth, 3.0);
+  // Only depths the camera sees: hands outside its range would render
+  // clipped or not at all.
+  const double near = std::max(options.near_depth, camera.min_depth);
+  const double far = std::min(options.far_depth, camera.max_depth);
+  HT_CHECK(near < far, "pose prior: wrist depths [", options.near_depth, ", ",
+           options.far_depth, "] m lie outside the camera's range [",
+           camera.min_depth, ", ", camera.max_depth, "] m");
+  const double n3 = std::pow(near, 3.0);
+  const double f3 = std::pow(far, 3.0);
   const double z = std::cbrt(n3 + rng.Uniform() * (f3 - n3));
   const double m = options.image_margin;
   const double u = rng.Uniform(m, 1.0 - m) * camera.width - 0.5;

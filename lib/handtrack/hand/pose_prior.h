@@ -35,8 +35,9 @@ struct PoseSample {
 };
 
 // Draws one pose. Translation: depth with density proportional to z^2 on
-// [near, far] (uniform in the frustum's volume), then a uniform point of the
-// image rectangle (less the margin) back-projected at that depth.
+// [near, far] intersected with the camera's [min_depth, max_depth] (uniform
+// in the frustum's volume), then a uniform point of the image rectangle
+// (less the margin) back-projected at that depth.
 PoseSample SamplePosePrior(const PosePriorOptions& options,
                            const CameraIntrinsics& camera,
                            const Skeleton& skeleton, const JointLimits& limits,

@@ -114,6 +114,22 @@ TEST_F(ProtoPoseTest, PosePriorSamplesTheFrustumAndEveryProtoPose) {
   // Uniform in volume: most of a frustum's volume is far away
   // (P(z > midpoint) = (4.5^3 - 2.375^3) / (4.5^3 - 0.25^3) = 0.85).
   EXPECT_NEAR(double(far_half) / n, 0.85, 0.03);
+  // Depths outside the camera's range are never drawn.
+  CameraIntrinsics short_range = camera;
+  short_range.min_depth = 0.5;
+  short_range.max_depth = 1.0;
+  for (int i = 0; i < 200; ++i) {
+    const double z = PoseLayout::Translation(
+        SamplePosePrior(options, short_range, skeleton, limits, protos, rng)
+            .theta).z();
+    ASSERT_GE(z, 0.5);
+    ASSERT_LE(z, 1.0);
+  }
+  options.near_depth = 2.0;
+  options.far_depth = 3.0;
+  EXPECT_THROW(
+      SamplePosePrior(options, short_range, skeleton, limits, protos, rng),
+      Error);
   options.far_depth = 0.1;
   EXPECT_THROW(SamplePosePrior(options, camera, skeleton, limits, protos, rng),
                Error);

@@ -14,7 +14,7 @@ namespace handtrack {
 // YAML readers of the project's configuration files. Each file carries
 // `format: handtrack.<kind>` and `version: 1`; unknown keys, wrong types and
 // out-of-range values are errors naming the file and the field. See
-// docs/file_formats.md.
+// docs/formats.md.
 
 // configs/cameras/*.yaml (format handtrack.camera).
 CameraIntrinsics LoadCamera(const std::filesystem::path& path);

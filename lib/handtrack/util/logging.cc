@@ -38,6 +38,7 @@ ProgressFn MakeConsoleProgress(const std::string& label,
                                double min_interval_s) {
   struct State {
     std::mutex mutex;
+    std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
     std::chrono::steady_clock::time_point last{};
   };
   auto state = std::make_shared<State>();
@@ -49,8 +50,12 @@ ProgressFn MakeConsoleProgress(const std::string& label,
     if (done < total && since < min_interval_s) return;
     state->last = now;
     const double pct = total > 0 ? 100.0 * done / total : 100.0;
-    std::fprintf(stderr, "%s: %3.0f%% (%ld/%ld)\n", label.c_str(), pct, done,
-                 total);
+    const double elapsed =
+        std::chrono::duration<double>(now - state->start).count();
+    const double rate = elapsed > 0 ? done / elapsed : 0.0;
+    const double eta = rate > 0 ? (total - done) / rate : 0.0;
+    std::fprintf(stderr, "%s: %3.0f%% (%ld/%ld) %.1f/s, %.0f s left\n",
+                 label.c_str(), pct, done, total, rate, eta);
   };
 }
 

@@ -15,8 +15,8 @@ void SetMinLogLevel(LogLevel level);
 // Progress callback: done out of total units of work.
 using ProgressFn = std::function<void(long done, long total)>;
 
-// A ProgressFn that prints "label: 42% (420/1000)" to stderr at most every
-// `min_interval_s` seconds and once at the end.
+// A ProgressFn that prints "label: 42% (420/1000) 350.2/s, 2 s left" to
+// stderr at most every `min_interval_s` seconds and once at the end.
 ProgressFn MakeConsoleProgress(const std::string& label,
                                double min_interval_s = 1.0);
 

@@ -1,0 +1,161 @@
+// handtrack-generate: renders synthetic training sets for the reinitializer
+// (HDF5, docs/formats.md), optionally as shards joined by
+// `handtrack-generate merge`.
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "common/app_main.h"
+#include "handtrack/dataset/generator.h"
+#include "handtrack/hand/mesh_io.h"
+#include "handtrack/io/config_io.h"
+#include "handtrack/io/data_path.h"
+#include "handtrack/util/error.h"
+#include "handtrack/util/file_util.h"
+
+namespace fs = std::filesystem;
+using namespace handtrack;
+
+namespace {
+
+Shard ParseShard(const std::string& text) {
+  Shard shard;
+  char slash = 0;
+  std::stringstream in(text);
+  in >> shard.index >> slash >> shard.count;
+  if (!in || slash != '/' || !shard.Validate().empty() || !in.eof()) {
+    HT_THROW("--shard must be K/N with 0 <= K < N, got '", text, "'");
+  }
+  return shard;
+}
+
+void Merge(int argc, char** argv) {
+  cxxopts::Options cli("handtrack-generate merge",
+                       "Join the shards of one training set into one file.");
+  // clang-format off
+  cli.add_options()
+      ("o,output", "Merged training set (.h5)", cxxopts::value<std::string>())
+      ("shards", "Shard files", cxxopts::value<std::vector<std::string>>());
+  // clang-format on
+  cli.parse_positional({"shards"});
+  cli.positional_help("SHARD.h5...");
+  cxxopts::ParseResult args;
+  if (!ParseOrHelp(cli, argc, argv, &args)) return;
+  if (!args.count("output")) HT_THROW("--output is required");
+  if (!args.count("shards")) HT_THROW("no shard files given");
+  std::vector<fs::path> shards;
+  for (const auto& s : args["shards"].as<std::vector<std::string>>()) shards.push_back(s);
+  MergeTrainingSets(shards, args["output"].as<std::string>());
+  std::cout << "merged " << shards.size() << " shards into "
+            << args["output"].as<std::string>() << std::endl;
+}
+
+void Generate(int argc, char** argv) {
+  cxxopts::Options cli("handtrack-generate",
+                       "Render a synthetic training set (HDF5) from the pose "
+                       "prior. `handtrack-generate merge --help` joins shards.");
+  GeneratorOptions options;
+  // clang-format off
+  cli.add_options()
+      ("o,output", "Output training set (.h5)", cxxopts::value<std::string>())
+      ("n,count", "Samples in the whole set",
+       cxxopts::value<long>()->default_value(std::to_string(options.count)))
+      ("seed", "Seed: sample i depends only on (seed, i)",
+       cxxopts::value<uint64_t>()->default_value("1"))
+      ("roi-size", "Stored RoI tiles are S x S pixels",
+       cxxopts::value<int>()->default_value(std::to_string(options.roi_size)))
+      ("box-expand", "Random RoI box growth per side, pixels",
+       cxxopts::value<double>()->default_value(std::to_string(options.box_expand_px)))
+      ("near", "Nearest wrist depth, metres",
+       cxxopts::value<double>()->default_value(std::to_string(options.prior.near_depth)))
+      ("far", "Farthest wrist depth, metres",
+       cxxopts::value<double>()->default_value(std::to_string(options.prior.far_depth)))
+      ("c,camera", "Camera (name or YAML path)",
+       cxxopts::value<std::string>()->default_value("kinect_v2"))
+      ("noise", "camera (the camera's noise model) or none",
+       cxxopts::value<std::string>()->default_value("camera"))
+      ("hand", "Hand mesh: a .glb path or a name in models/hands/",
+       cxxopts::value<std::string>()->default_value("adult_medium"))
+      ("shard", "Generate only shard K of N (K/N)", cxxopts::value<std::string>())
+      ("batch", "Samples per renderer call",
+       cxxopts::value<int>()->default_value(std::to_string(options.batch_size)))
+      ("backend", "Renderer: cpu, egl or auto",
+       cxxopts::value<std::string>()->default_value("cpu"))
+      ("threads", "Worker threads (0 = all cores)",
+       cxxopts::value<int>()->default_value("0"))
+      ("quiet", "No progress output");
+  // clang-format on
+  cxxopts::ParseResult args;
+  if (!ParseOrHelp(cli, argc, argv, &args)) return;
+  if (!args.count("output")) HT_THROW("--output is required");
+  options.count = args["count"].as<long>();
+  options.seed = args["seed"].as<uint64_t>();
+  options.roi_size = args["roi-size"].as<int>();
+  options.box_expand_px = args["box-expand"].as<double>();
+  options.prior.near_depth = args["near"].as<double>();
+  options.prior.far_depth = args["far"].as<double>();
+  options.batch_size = args["batch"].as<int>();
+  const Shard shard = args.count("shard") ? ParseShard(args["shard"].as<std::string>()) : Shard();
+
+  GeneratorInputs in;
+  const fs::path camera_path =
+      ResolveConfig(args["camera"].as<std::string>(), "configs/cameras", "camera");
+  in.camera = LoadCamera(camera_path);
+  const std::string noise = args["noise"].as<std::string>();
+  if (noise != "camera" && noise != "none") {
+    HT_THROW("--noise must be camera or none, got '", noise, "'");
+  }
+  in.noise = noise == "camera" ? LoadSensorNoise(camera_path) : SensorNoise::None();
+  in.limits = DefaultJointLimits();
+  in.proto_poses = DefaultProtoPoses();
+  const std::string hand = args["hand"].as<std::string>();
+  const fs::path hand_path = fs::is_regular_file(hand)
+                                 ? fs::path(hand)
+                                 : DataDir() / "models" / "hands" / (hand + ".glb");
+  CheckFileExists(hand_path, "hand mesh");
+  in.model = LoadHandModel(hand_path);
+  in.render.backend = args["backend"].as<std::string>();
+  in.render.num_threads = args["threads"].as<int>();
+  const std::string problem = options.Validate(int(in.proto_poses.size()));
+  if (!problem.empty()) HT_THROW(problem);
+
+  const nlohmann::json config = {
+      {"tool", "handtrack-generate"},
+      {"count", options.count},
+      {"seed", options.seed},
+      {"roi_size", options.roi_size},
+      {"box_expand_px", options.box_expand_px},
+      {"min_hand_pixels", options.min_hand_pixels},
+      {"near_depth", options.prior.near_depth},
+      {"far_depth", options.prior.far_depth},
+      {"image_margin", options.prior.image_margin},
+      {"camera", in.camera.name},
+      {"noise", noise},
+      {"hand", hand_path.filename().string()},
+      {"background_depth", in.render.background_depth}};
+  const fs::path output = args["output"].as<std::string>();
+  const ProgressFn progress =
+      args.count("quiet") ? ProgressFn() : MakeConsoleProgress("generate");
+  const GeneratorSummary summary = GenerateTrainingSet(
+      in, options, config.dump(), output, progress, shard);
+  fs::path config_path = output;
+  config_path.replace_extension(".json");
+  nlohmann::json with_shard = config;
+  with_shard["shard"] = {shard.index, shard.count};
+  WriteTextFile(config_path, with_shard.dump(2) + "\n");
+  std::cout << output.string() << ": " << summary.BriefReport() << std::endl;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return RunTool("handtrack-generate", [&] {
+    if (argc > 1 && std::string(argv[1]) == "merge") {
+      Merge(argc - 1, argv + 1);
+    } else {
+      Generate(argc, argv);
+    }
+  });
+}
