@@ -1,10 +1,9 @@
 // handtrack-generate: renders synthetic training sets for the reinitializer
 // (HDF5, docs/formats.md), optionally as shards joined by
 // `handtrack-generate merge`.
-#include <nlohmann/json.hpp>
-
 #include <filesystem>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "common/app_main.h"
@@ -46,16 +45,18 @@ void Merge(int argc, char** argv) {
   if (!args.count("output")) HT_THROW("--output is required");
   if (!args.count("shards")) HT_THROW("no shard files given");
   std::vector<fs::path> shards;
-  for (const auto& s : args["shards"].as<std::vector<std::string>>()) shards.push_back(s);
+  for (const auto& s : args["shards"].as<std::vector<std::string>>())
+    shards.push_back(s);
   MergeTrainingSets(shards, args["output"].as<std::string>());
   std::cout << "merged " << shards.size() << " shards into "
             << args["output"].as<std::string>() << std::endl;
 }
 
 void Generate(int argc, char** argv) {
-  cxxopts::Options cli("handtrack-generate",
-                       "Render a synthetic training set (HDF5) from the pose "
-                       "prior. `handtrack-generate merge --help` joins shards.");
+  cxxopts::Options cli(
+      "handtrack-generate",
+      "Render a synthetic training set (HDF5) from the pose "
+      "prior. `handtrack-generate merge --help` joins shards.");
   GeneratorOptions options;
   // clang-format off
   cli.add_options()
@@ -85,6 +86,7 @@ void Generate(int argc, char** argv) {
        cxxopts::value<std::string>()->default_value("cpu"))
       ("threads", "Worker threads (0 = all cores)",
        cxxopts::value<int>()->default_value("0"))
+      ("resume", "Continue an interrupted run (<output>.partial) of the same configuration")
       ("quiet", "No progress output");
   // clang-format on
   cxxopts::ParseResult args;
@@ -97,23 +99,27 @@ void Generate(int argc, char** argv) {
   options.prior.near_depth = args["near"].as<double>();
   options.prior.far_depth = args["far"].as<double>();
   options.batch_size = args["batch"].as<int>();
-  const Shard shard = args.count("shard") ? ParseShard(args["shard"].as<std::string>()) : Shard();
+  const Shard shard = args.count("shard")
+                          ? ParseShard(args["shard"].as<std::string>())
+                          : Shard();
 
   GeneratorInputs in;
-  const fs::path camera_path =
-      ResolveConfig(args["camera"].as<std::string>(), "configs/cameras", "camera");
+  const fs::path camera_path = ResolveConfig(args["camera"].as<std::string>(),
+                                             "configs/cameras", "camera");
   in.camera = LoadCamera(camera_path);
   const std::string noise = args["noise"].as<std::string>();
   if (noise != "camera" && noise != "none") {
     HT_THROW("--noise must be camera or none, got '", noise, "'");
   }
-  in.noise = noise == "camera" ? LoadSensorNoise(camera_path) : SensorNoise::None();
+  in.noise =
+      noise == "camera" ? LoadSensorNoise(camera_path) : SensorNoise::None();
   in.limits = DefaultJointLimits();
   in.proto_poses = DefaultProtoPoses();
   const std::string hand = args["hand"].as<std::string>();
-  const fs::path hand_path = fs::is_regular_file(hand)
-                                 ? fs::path(hand)
-                                 : DataDir() / "models" / "hands" / (hand + ".glb");
+  const fs::path hand_path =
+      fs::is_regular_file(hand)
+          ? fs::path(hand)
+          : DataDir() / "models" / "hands" / (hand + ".glb");
   CheckFileExists(hand_path, "hand mesh");
   in.model = LoadHandModel(hand_path);
   in.render.backend = args["backend"].as<std::string>();
@@ -138,8 +144,9 @@ void Generate(int argc, char** argv) {
   const fs::path output = args["output"].as<std::string>();
   const ProgressFn progress =
       args.count("quiet") ? ProgressFn() : MakeConsoleProgress("generate");
-  const GeneratorSummary summary = GenerateTrainingSet(
-      in, options, config.dump(), output, progress, shard);
+  const GeneratorSummary summary =
+      GenerateTrainingSet(in, options, config.dump(), output, progress, shard,
+                          args.count("resume") > 0);
   fs::path config_path = output;
   config_path.replace_extension(".json");
   nlohmann::json with_shard = config;

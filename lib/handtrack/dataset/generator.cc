@@ -168,7 +168,7 @@ GeneratorSummary GenerateTrainingSet(const GeneratorInputs& in,
                                      const std::string& config_json,
                                      const std::filesystem::path& path,
                                      const ProgressFn& progress,
-                                     const Shard& shard) {
+                                     const Shard& shard, bool resume) {
   const std::string problem = options.Validate(int(in.proto_poses.size()));
   HT_CHECK(problem.empty(), "generator options: ", problem);
   const std::string shard_problem = shard.Validate();
@@ -188,15 +188,26 @@ GeneratorSummary GenerateTrainingSet(const GeneratorInputs& in,
   info.proto_pose_names.resize(in.proto_poses.size());
   for (const auto& p : in.proto_poses) info.proto_pose_names.at(p.id) = p.name;
   info.config_json = config_json;
-  TrainingSetWriter writer(path, info);
-  const GeneratorSummary summary = GenerateSamples(
-      in, options, begin, end,
-      [&](long first, const std::vector<TrainingSample>& samples) {
-        writer.Write(first - begin, samples);
-      },
-      progress);
-  writer.Close();
-  return summary;
+  TrainingSetWriter writer(path, info,
+                           resume ? WriteMode::kResume : WriteMode::kResumable);
+  const long done = writer.completed();
+  try {
+    const GeneratorSummary summary = GenerateSamples(
+        in, options, begin + done, end,
+        [&](long first, const std::vector<TrainingSample>& samples) {
+          writer.Write(first - begin, samples);
+          writer.SetCompleted(first - begin + long(samples.size()));
+        },
+        progress);
+    writer.Close();
+    return summary;
+  } catch (...) {
+    // An error (not an interruption, which never gets here) leaves nothing
+    // to resume.
+    std::error_code ec;
+    std::filesystem::remove(writer.temporary_path(), ec);
+    throw;
+  }
 }
 
 }  // namespace handtrack

@@ -72,12 +72,16 @@ struct Shard {
 
 // Generates shard `shard` of options.count samples into an HDF5 training
 // set at `path` (written under a temporary name, renamed when complete).
-// `config_json` is stored as the file's effective configuration.
+// `config_json` is stored as the file's effective configuration. The file
+// in progress is "<path>.partial", flushed after every batch and kept if
+// the run is interrupted; with `resume`, a run continues such a file made
+// with the same configuration, giving the file an uninterrupted run gives.
 GeneratorSummary GenerateTrainingSet(const GeneratorInputs& inputs,
                                      const GeneratorOptions& options,
                                      const std::string& config_json,
                                      const std::filesystem::path& path,
                                      const ProgressFn& progress = nullptr,
-                                     const Shard& shard = Shard());
+                                     const Shard& shard = Shard(),
+                                     bool resume = false);
 
 }  // namespace handtrack

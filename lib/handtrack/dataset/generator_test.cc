@@ -170,6 +170,36 @@ TEST_F(TrainingSetFileTest, MergedShardsEqualASingleRun) {
   EXPECT_FALSE(fs::exists(dir_ / "bad.h5"));
 }
 
+TEST_F(TrainingSetFileTest, ResumedRunEqualsAnUninterruptedOne) {
+  const GeneratorInputs in = Inputs(0);
+  const GeneratorOptions o = SmallOptions();
+  GenerateTrainingSet(in, o, "{\"a\": 1}", dir_ / "whole.h5");
+  const fs::path path = dir_ / "resumed.h5";
+  {
+    // A run killed after 13 samples: what GenerateTrainingSet leaves when
+    // the process dies (the writer is never closed).
+    TrainingSetInfo info = TrainingSetReader(dir_ / "whole.h5").info();
+    TrainingSetWriter writer(path, info, WriteMode::kResumable);
+    writer.Write(0, Generate(in, o, 0, 13));
+    writer.SetCompleted(13);
+  }
+  ASSERT_TRUE(fs::exists(dir_ / "resumed.h5.partial"));
+  EXPECT_NE(ErrorOf([&] {
+              TrainingSetReader r(dir_ / "resumed.h5.partial");
+            }).find("incomplete"),
+            std::string::npos);
+  // A different configuration does not resume it.
+  EXPECT_NE(ErrorOf([&] {
+              GenerateTrainingSet(in, o, "{\"a\": 2}", path, nullptr, Shard(),
+                                  true);
+            }).find("different configuration"),
+            std::string::npos);
+  GenerateTrainingSet(in, o, "{\"a\": 1}", path, nullptr, Shard(), true);
+  EXPECT_FALSE(fs::exists(dir_ / "resumed.h5.partial"));
+  TrainingSetReader whole(dir_ / "whole.h5"), resumed(path);
+  ExpectSame(resumed.Read(0, o.count), whole.Read(0, o.count));
+}
+
 TEST_F(TrainingSetFileTest, DamagedFilesAreClearErrors) {
   const GeneratorInputs in = Inputs(0);
   GeneratorOptions o = SmallOptions();

@@ -118,11 +118,60 @@ struct TrainingSetWriter::Impl {
   TrainingSetInfo info;
   H5::H5File file;
   H5::DataSet depth, labels, box, pose, joints, rotation_bin, proto_pose;
+  WriteMode mode = WriteMode::kFresh;
+  long completed = 0;
   bool closed = false;
+
+  void OpenDatasets() {
+    depth = file.openDataSet("depth");
+    labels = file.openDataSet("labels");
+    box = file.openDataSet("box");
+    pose = file.openDataSet("pose");
+    joints = file.openDataSet("joints");
+    rotation_bin = file.openDataSet("rotation_bin");
+    proto_pose = file.openDataSet("proto_pose");
+  }
+  // Reopens an interrupted run's file; false if there is none.
+  bool Reopen();
 };
 
+bool TrainingSetWriter::Impl::Reopen() {
+  if (!fs::is_regular_file(tmp)) return false;
+  const std::string name = tmp.string();
+  try {
+    file = H5::H5File(name, H5F_ACC_RDWR);
+    H5::Group root = file.openGroup("/");
+    const bool same =
+        ReadStringAttribute(root, "format") == kTrainingSetFormat &&
+        ReadScalarAttribute<int32_t>(root, "version",
+                                     H5::PredType::NATIVE_INT32) ==
+            kTrainingSetVersion &&
+        ReadStringAttribute(root, "config") == info.config_json &&
+        ReadScalarAttribute<int64_t>(
+            root, "count", H5::PredType::NATIVE_INT64) == info.count &&
+        ReadScalarAttribute<int64_t>(root, "first_index",
+                                     H5::PredType::NATIVE_INT64) ==
+            info.first_index &&
+        ReadScalarAttribute<int32_t>(
+            root, "roi_size", H5::PredType::NATIVE_INT32) == info.roi_size;
+    if (!same) {
+      HT_THROW("cannot resume ", name,
+               ": it was made with a different configuration (delete it to "
+               "start again)");
+    }
+    completed = ReadScalarAttribute<int64_t>(root, "completed",
+                                             H5::PredType::NATIVE_INT64);
+    OpenDatasets();
+  } catch (const H5::Exception& e) {
+    HT_THROW("cannot resume ", name, ": ", e.getDetailMsg(),
+             " (damaged by the interruption? delete it to start again)");
+  }
+  return true;
+}
+
 TrainingSetWriter::TrainingSetWriter(const fs::path& path,
-                                     const TrainingSetInfo& info)
+                                     const TrainingSetInfo& info,
+                                     WriteMode mode)
     : impl_(std::make_unique<Impl>()) {
   static std::atomic<long> counter{0};
   H5::Exception::dontPrint();
@@ -131,9 +180,15 @@ TrainingSetWriter::TrainingSetWriter(const fs::path& path,
   impl_->path = path;
   impl_->info = info;
   if (path.has_parent_path()) fs::create_directories(path.parent_path());
+  impl_->mode = mode;
   impl_->tmp = path;
-  impl_->tmp.replace_filename(
-      StrCat(".", path.filename().string(), ".tmp", getpid(), "_", counter++));
+  if (mode == WriteMode::kFresh) {
+    impl_->tmp.replace_filename(StrCat(".", path.filename().string(), ".tmp",
+                                       getpid(), "_", counter++));
+  } else {
+    impl_->tmp += ".partial";
+  }
+  if (mode == WriteMode::kResume && impl_->Reopen()) return;
   const hsize_t n = hsize_t(info.count), s = hsize_t(info.roi_size);
   const hsize_t p = hsize_t(info.pose_names.size());
   try {
@@ -165,6 +220,7 @@ TrainingSetWriter::TrainingSetWriter(const fs::path& path,
     WriteScalarAttribute(root, "roi_size", H5::PredType::NATIVE_INT32,
                          info.roi_size);
     WriteScalarAttribute(root, "count", H5::PredType::NATIVE_INT64, info.count);
+    WriteScalarAttribute(root, "completed", H5::PredType::NATIVE_INT64, 0L);
     WriteScalarAttribute(root, "first_index", H5::PredType::NATIVE_INT64,
                          info.first_index);
     WriteScalarAttribute(root, "total_count", H5::PredType::NATIVE_INT64,
@@ -203,9 +259,30 @@ TrainingSetWriter::~TrainingSetWriter() {
       impl_->file.close();
     } catch (...) {
     }
-    std::error_code ec;
-    fs::remove(impl_->tmp, ec);
+    if (impl_->mode == WriteMode::kFresh) {
+      std::error_code ec;
+      fs::remove(impl_->tmp, ec);
+    }
   }
+}
+
+long TrainingSetWriter::completed() const { return impl_->completed; }
+
+const fs::path& TrainingSetWriter::temporary_path() const { return impl_->tmp; }
+
+void TrainingSetWriter::SetCompleted(long n) {
+  HT_CHECK(n >= 0 && n <= impl_->info.count, "training set: completed ", n,
+           " out of range");
+  try {
+    H5::Attribute a = impl_->file.openGroup("/").openAttribute("completed");
+    const int64_t value = n;
+    a.write(H5::PredType::NATIVE_INT64, &value);
+    impl_->file.flush(H5F_SCOPE_GLOBAL);
+  } catch (const H5::Exception& e) {
+    HT_THROW("cannot write training set ", impl_->path.string(), ": ",
+             e.getDetailMsg());
+  }
+  impl_->completed = n;
 }
 
 void TrainingSetWriter::Write(long first,
@@ -265,6 +342,7 @@ void TrainingSetWriter::Write(long first,
 }
 
 void TrainingSetWriter::Close() {
+  SetCompleted(impl_->info.count);
   try {
     impl_->file.close();
   } catch (const H5::Exception& e) {
@@ -320,6 +398,12 @@ TrainingSetReader::TrainingSetReader(const fs::path& path)
     info.proto_pose_names =
         Split(ReadStringAttribute(root, "proto_pose_names"));
     info.config_json = ReadStringAttribute(root, "config");
+    if (ReadScalarAttribute<int64_t>(
+            root, "completed", H5::PredType::NATIVE_INT64) != info.count) {
+      HT_THROW(
+          "incomplete: an interrupted run's file (resume it with "
+          "handtrack-generate --resume)");
+    }
     info.camera.name = ReadStringAttribute(root, "camera_name");
     info.camera.width = ReadScalarAttribute<int32_t>(
         root, "camera_width", H5::PredType::NATIVE_INT32);

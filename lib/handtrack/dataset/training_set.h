@@ -42,21 +42,40 @@ struct TrainingSetInfo {
 inline constexpr char kTrainingSetFormat[] = "handtrack.training_set";
 inline constexpr int kTrainingSetVersion = 1;
 
+// How a TrainingSetWriter treats its temporary file.
+enum class WriteMode {
+  // A uniquely named temporary, removed if the writer is destroyed
+  // unclosed.
+  kFresh,
+  // "<path>.partial", kept if the writer is destroyed unclosed (an
+  // interrupted run), so a later kResume writer can continue it.
+  kResumable,
+  // Like kResumable, but first reopens an existing "<path>.partial" made
+  // with the same info and continues after its completed() samples.
+  kResume,
+};
+
 // Writes a training set of info.count samples to an HDF5 file, filled by
-// Write() calls in any order of whole samples. The file is created under a
-// temporary name and renamed by Close(); if the writer is destroyed without
-// Close() (an error), the temporary is removed.
+// Write() calls of whole samples. Close() renames the temporary file to
+// `path`.
 class TrainingSetWriter {
  public:
   TrainingSetWriter(const std::filesystem::path& path,
-                    const TrainingSetInfo& info);
+                    const TrainingSetInfo& info,
+                    WriteMode mode = WriteMode::kFresh);
   ~TrainingSetWriter();
   TrainingSetWriter(const TrainingSetWriter&) = delete;
   TrainingSetWriter& operator=(const TrainingSetWriter&) = delete;
 
-  // Writes samples [first, first + samples.size()).
+  // Writes samples [first, first + samples.size()) (file indices).
   void Write(long first, const std::vector<TrainingSample>& samples);
+  // Samples [0, completed()) are known to be in the file.
+  long completed() const;
+  // Records that samples [0, n) are written and flushes the file to disk.
+  void SetCompleted(long n);
   void Close();
+  // The temporary file's path.
+  const std::filesystem::path& temporary_path() const;
 
  private:
   struct Impl;
