@@ -6,6 +6,7 @@ set(MESH $<TARGET_FILE:handtrack-mesh>)
 set(RENDER $<TARGET_FILE:handtrack-render>)
 set(SAMPLE $<TARGET_FILE:handtrack-sample-poses>)
 set(GENERATE $<TARGET_FILE:handtrack-generate>)
+set(BENCH $<TARGET_FILE:handtrack-make-benchmark>)
 
 # cli_test(NAME EXPECT REGEX COMMAND...) registers cli/NAME.
 function(cli_test name expect regex)
@@ -85,3 +86,9 @@ cli_test(generate_bad_shard fail "--shard must be K/N" ${GENERATE} --count 4 --s
   --output ${WORK}/generate_bad_shard/t.h5)
 cli_test(generate_merge_gap fail "missing" sh -c
   "${GENERATE} --count 20 --roi-size 16 --quiet --shard 1/2 --output ${WORK}/generate_merge_gap/b.h5 && rm -f ${WORK}/generate_merge_gap/b.json && mkdir -p ${WORK}/generate_merge_gap.in && mv ${WORK}/generate_merge_gap/b.h5 ${WORK}/generate_merge_gap.in/ && ${GENERATE} merge --output ${WORK}/generate_merge_gap/m.h5 ${WORK}/generate_merge_gap.in/b.h5")
+
+cli_test(benchmark_synthetic ok "wrote 8 frames" ${BENCH} synthetic --count 8 --quiet
+  --output ${WORK}/benchmark_synthetic/synthetic)
+cli_test(benchmark_bad_split fail "split must be validation or test" ${BENCH} synthetic
+  --count 8 --split train --output ${WORK}/benchmark_bad_split/s)
+cli_test(benchmark_unknown_kind fail "unknown benchmark 'handpaint'" ${BENCH} handpaint)

@@ -17,8 +17,9 @@ using namespace handtrack;
 
 int main(int argc, char** argv) {
   return RunTool("handtrack-sample-poses", [&] {
-    cxxopts::Options cli("handtrack-sample-poses",
-                         "Sample hand poses from the pose prior or a proto-pose.");
+    cxxopts::Options cli(
+        "handtrack-sample-poses",
+        "Sample hand poses from the pose prior or a proto-pose.");
     PosePriorOptions prior;
     // clang-format off
     cli.add_options()
@@ -49,9 +50,10 @@ int main(int argc, char** argv) {
 
     const std::vector<ProtoPose> protos = DefaultProtoPoses();
     const JointLimits limits = DefaultJointLimits();
-    const CameraIntrinsics camera = ResolveCamera(args["camera"].as<std::string>());
-    const Skeleton skeleton = BuildSkeleton(LoadHandShape(
-        ResolveConfig(args["shape"].as<std::string>(), "configs/hands", "hand shape")));
+    const CameraIntrinsics camera =
+        ResolveCamera(args["camera"].as<std::string>());
+    const Skeleton skeleton = BuildSkeleton(LoadHandShape(ResolveConfig(
+        args["shape"].as<std::string>(), "configs/hands", "hand shape")));
     const std::string problem = prior.Validate(int(protos.size()));
     if (!problem.empty()) HT_THROW(problem);
     const ProtoPose* only = nullptr;
@@ -62,7 +64,8 @@ int main(int argc, char** argv) {
         if (p.name == name) only = &p;
         known += (known.empty() ? "" : ", ") + p.name;
       }
-      if (!only) HT_THROW("unknown proto-pose '", name, "' (known: ", known, ")");
+      if (!only)
+        HT_THROW("unknown proto-pose '", name, "' (known: ", known, ")");
     }
 
     const uint64_t seed = args["seed"].as<uint64_t>();
@@ -72,18 +75,21 @@ int main(int argc, char** argv) {
       Rng rng(seed, uint64_t(i));
       if (!only) {
         poses.push_back(
-            SamplePosePrior(prior, camera, skeleton, limits, protos, rng).theta);
+            SamplePosePrior(prior, camera, skeleton, limits, protos, rng)
+                .theta);
         continue;
       }
       // Palm toward the camera, fingers up, tilted at random.
       Eigen::VectorXd theta = PoseLayout::Hand().RestPose();
       const Eigen::Vector3d axis =
-          Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal()).normalized();
+          Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal())
+              .normalized();
       const Eigen::Quaterniond q =
           Eigen::Quaterniond(Eigen::AngleAxisd(rng.Uniform(0, tilt), axis)) *
           Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()));
       PoseLayout::SetRotation(q, &theta);
-      theta.segment<3>(PoseLayout::kTranslation) = Eigen::Vector3d(0, 0.05, 0.8);
+      theta.segment<3>(PoseLayout::kTranslation) =
+          Eigen::Vector3d(0, 0.05, 0.8);
       SampleProtoPose(*only, skeleton, limits, rng, &theta);
       poses.push_back(theta);
     }

@@ -1,7 +1,7 @@
 handtrack_add_library(NAME hand
   SOURCES skeleton.cc pose_layout.cc hand_mesh.cc kinematics.cc
           joint_limits.cc hand_shape.cc mesh_builder.cc mesh_io.cc
-          proto_pose.cc pose_prior.cc
+          proto_pose.cc pose_prior.cc pose_perturbation.cc
   PUBLIC_LIBS handtrack_geometry handtrack_util Eigen3::Eigen
   PRIVATE_LIBS handtrack_openvdb meshoptimizer::meshoptimizer assimp::assimp)
 handtrack_add_test(NAME hand/kinematics SOURCES kinematics_test.cc LIBS handtrack_hand)

@@ -1,0 +1,98 @@
+// handtrack-make-benchmark: builds evaluation benchmarks from rendered data.
+// `synthetic`: the paper's SYNTHETIC benchmark (docs/benchmarks.md).
+#include <filesystem>
+#include <iostream>
+
+#include "common/app_main.h"
+#include "handtrack/dataset/synthetic_benchmark.h"
+#include "handtrack/hand/mesh_io.h"
+#include "handtrack/io/config_io.h"
+#include "handtrack/io/data_path.h"
+#include "handtrack/util/error.h"
+#include "handtrack/util/file_util.h"
+
+namespace fs = std::filesystem;
+using namespace handtrack;
+
+namespace {
+
+void Synthetic(int argc, char** argv) {
+  cxxopts::Options cli("handtrack-make-benchmark synthetic",
+                       "Build the SYNTHETIC benchmark: independent randomized "
+                       "frames with ground truth and starting poses.");
+  SyntheticBenchmarkOptions o;
+  // clang-format off
+  cli.add_options()
+      ("o,output", "Output directory", cxxopts::value<std::string>())
+      ("n,count", "Frames", cxxopts::value<long>()->default_value(std::to_string(o.count)))
+      ("split", "validation or test (separate seeds)",
+       cxxopts::value<std::string>()->default_value(o.split))
+      ("seed", "Seed (0 = the split's own)", cxxopts::value<uint64_t>()->default_value("0"))
+      ("c,camera", "Camera (name or YAML path)",
+       cxxopts::value<std::string>()->default_value("kinect_v2"))
+      ("noise", "camera (the camera's noise model) or none",
+       cxxopts::value<std::string>()->default_value("camera"))
+      ("hand", "Hand mesh: a .glb path or a name in models/hands/",
+       cxxopts::value<std::string>()->default_value("adult_medium"))
+      ("near", "Nearest wrist depth, metres",
+       cxxopts::value<double>()->default_value(std::to_string(o.prior.near_depth)))
+      ("far", "Farthest wrist depth, metres",
+       cxxopts::value<double>()->default_value(std::to_string(o.prior.far_depth)))
+      ("threads", "Worker threads (0 = all cores)", cxxopts::value<int>()->default_value("0"))
+      ("quiet", "No progress output");
+  // clang-format on
+  cxxopts::ParseResult args;
+  if (!ParseOrHelp(cli, argc, argv, &args)) return;
+  if (!args.count("output")) HT_THROW("--output is required");
+  o.count = args["count"].as<long>();
+  o.split = args["split"].as<std::string>();
+  o.seed = args["seed"].as<uint64_t>();
+  o.prior.near_depth = args["near"].as<double>();
+  o.prior.far_depth = args["far"].as<double>();
+  GeneratorInputs in;
+  const fs::path camera_path = ResolveConfig(args["camera"].as<std::string>(),
+                                             "configs/cameras", "camera");
+  in.camera = LoadCamera(camera_path);
+  const std::string noise = args["noise"].as<std::string>();
+  if (noise != "camera" && noise != "none") {
+    HT_THROW("--noise must be camera or none, got '", noise, "'");
+  }
+  in.noise =
+      noise == "camera" ? LoadSensorNoise(camera_path) : SensorNoise::None();
+  in.limits = DefaultJointLimits();
+  in.proto_poses = DefaultProtoPoses();
+  const std::string hand = args["hand"].as<std::string>();
+  const fs::path hand_path =
+      fs::is_regular_file(hand)
+          ? fs::path(hand)
+          : DataDir() / "models" / "hands" / (hand + ".glb");
+  CheckFileExists(hand_path, "hand mesh");
+  in.model = LoadHandModel(hand_path);
+  in.render.backend = "cpu";
+  in.render.num_threads = args["threads"].as<int>();
+  const std::string problem = o.Validate(int(in.proto_poses.size()));
+  if (!problem.empty()) HT_THROW(problem);
+  const ProgressFn progress =
+      args.count("quiet") ? ProgressFn() : MakeConsoleProgress("synthetic");
+  const fs::path out = args["output"].as<std::string>();
+  BuildSyntheticBenchmark(in, o, out, progress);
+  std::cout << "wrote " << o.count << " frames (" << o.split << " split, seed "
+            << o.EffectiveSeed() << ") to " << out.string() << std::endl;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return RunTool("handtrack-make-benchmark", [&] {
+    const std::string kind = argc > 1 ? argv[1] : "";
+    if (kind == "synthetic") return Synthetic(argc - 1, argv + 1);
+    if (kind == "-h" || kind == "--help" || kind.empty()) {
+      std::cout << "usage: handtrack-make-benchmark synthetic [options]\n"
+                   "  synthetic  the SYNTHETIC benchmark (--help for options)\n"
+                   "The FINGERPAINT builder is not part of this build yet.\n";
+      if (kind.empty()) HT_THROW("no benchmark kind given (synthetic)");
+      return;
+    }
+    HT_THROW("unknown benchmark '", kind, "' (available: synthetic)");
+  });
+}

@@ -1,0 +1,216 @@
+#include "handtrack/dataset/synthetic_benchmark.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "handtrack/hand/kinematics.h"
+#include "handtrack/io/depth_io.h"
+#include "handtrack/util/error.h"
+#include "handtrack/util/file_util.h"
+#include "handtrack/util/parallel.h"
+#include "handtrack/util/random.h"
+
+namespace handtrack {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+struct FrameDraw {
+  Eigen::VectorXd truth, start;
+  std::string fingers;
+  bool perturbed = false;
+  std::vector<SkinMatrix> matrices;
+};
+
+FrameDraw DrawFrame(const GeneratorInputs& in,
+                    const SyntheticBenchmarkOptions& o, uint64_t seed,
+                    long index, int attempt) {
+  Rng rng(seed, uint64_t(index) * uint64_t(o.max_attempts) + uint64_t(attempt));
+  FrameDraw d;
+  const PoseSample truth = SamplePosePrior(
+      o.prior, in.camera, in.model.skeleton, in.limits, in.proto_poses, rng);
+  d.truth = truth.theta;
+  d.fingers = in.proto_poses[truth.proto_pose].name;
+  if (rng.Uniform() < o.uniform_fingers_fraction) {
+    Eigen::VectorXd fingers = d.truth;
+    RandomizeJointsWithinLimits(in.limits, rng, &fingers);
+    // Keep the prior's wrist; only the digits become uniform.
+    const int wrist = PoseLayout::Hand().JointOffset(FindJoint("wrist"));
+    fingers.segment<4>(wrist) = d.truth.segment<4>(wrist);
+    d.truth = fingers;
+    d.fingers = "uniform";
+  }
+  d.perturbed = index % 2 == 0;
+  d.start = d.perturbed ? PerturbPose(d.truth, o.perturbation, in.limits, rng)
+                        : SamplePosePrior(o.prior, in.camera, in.model.skeleton,
+                                          in.limits, in.proto_poses, rng)
+                              .theta;
+  d.matrices = SkinningMatrices(
+      in.model.skeleton,
+      ForwardKinematics(in.model.skeleton, in.model.layout(), d.truth));
+  return d;
+}
+
+json PoseJson(const Eigen::VectorXd& theta) {
+  return json(std::vector<double>(theta.data(), theta.data() + theta.size()));
+}
+
+}  // namespace
+
+std::string SyntheticBenchmarkOptions::Validate(int num_proto_poses) const {
+  if (count <= 0) return StrCat("count must be positive, got ", count);
+  if (split != "validation" && split != "test") {
+    return StrCat("split must be validation or test, got '", split, "'");
+  }
+  if (!(uniform_fingers_fraction >= 0 && uniform_fingers_fraction <= 1)) {
+    return "uniform_fingers_fraction must be in [0, 1]";
+  }
+  if (min_hand_pixels < 1 || max_attempts < 1 || batch_size < 1) {
+    return "min_hand_pixels, max_attempts and batch_size must be >= 1";
+  }
+  std::string problem = perturbation.Validate();
+  if (!problem.empty()) return problem;
+  return prior.Validate(num_proto_poses);
+}
+
+uint64_t SyntheticBenchmarkOptions::EffectiveSeed() const {
+  if (seed != 0) return seed;
+  return split == "validation" ? 1001 : 2002;
+}
+
+void BuildSyntheticBenchmark(const GeneratorInputs& in,
+                             const SyntheticBenchmarkOptions& o,
+                             const fs::path& out, const ProgressFn& progress) {
+  static std::atomic<long> counter{0};
+  const std::string problem = o.Validate(int(in.proto_poses.size()));
+  HT_CHECK(problem.empty(), "synthetic benchmark: ", problem);
+  const uint64_t seed = o.EffectiveSeed();
+  fs::path tmp = out;
+  tmp.replace_filename(
+      StrCat(".", out.filename().string(), ".tmp", getpid(), "_", counter++));
+  if (out.has_parent_path()) fs::create_directories(out.parent_path());
+  fs::remove_all(tmp);
+  fs::create_directories(tmp / "frames");
+  try {
+    auto renderer = CreateDepthRenderer(in.render);
+    renderer->SetMesh(in.model.mesh);
+    const RenderView view = RenderView::FullImage(in.camera);
+    const float z_bg = in.render.background_depth;
+    std::ofstream truth_file(tmp / "ground_truth.jsonl");
+    long redraws = 0;
+    for (long first = 0; first < o.count; first += o.batch_size) {
+      const long n = std::min<long>(o.batch_size, o.count - first);
+      std::vector<FrameDraw> done(n);
+      std::vector<DepthImage> depth(n);
+      std::vector<int> attempts(n, 0);
+      std::vector<long> pending(n);
+      for (long i = 0; i < n; ++i) pending[i] = i;
+      while (!pending.empty()) {
+        std::vector<FrameDraw> draws(pending.size());
+        ParallelFor(0, long(pending.size()), in.render.num_threads,
+                    [&](long k, int) {
+                      draws[k] = DrawFrame(in, o, seed, first + pending[k],
+                                           attempts[pending[k]]);
+                    });
+        PoseBatch batch;
+        for (const auto& d : draws) batch.Append(d.matrices);
+        std::vector<DepthImage> depths;
+        std::vector<LabelImage> labels;
+        renderer->Render(view, batch, &depths, &labels);
+        std::vector<long> retry;
+        for (size_t k = 0; k < draws.size(); ++k) {
+          long hand = 0;
+          for (uint8_t l : labels[k].pixels()) hand += l >= kLabelPalm;
+          const long i = pending[k];
+          if (hand < o.min_hand_pixels) {
+            ++redraws;
+            if (++attempts[i] >= o.max_attempts) {
+              HT_THROW("synthetic benchmark: frame ", first + i,
+                       " shows too few hand pixels in ", o.max_attempts,
+                       " draws");
+            }
+            retry.push_back(i);
+            continue;
+          }
+          done[i] = std::move(draws[k]);
+          depth[i] = std::move(depths[k]);
+        }
+        pending = retry;
+      }
+      ParallelFor(0, n, in.render.num_threads, [&](long i, int) {
+        ApplySensorNoise(in.noise, in.camera, z_bg, seed, uint64_t(first + i),
+                         &depth[i]);
+        char name[32];
+        std::snprintf(name, sizeof(name), "frames/%06ld.png", first + i);
+        WriteDepthPng16(tmp / name, depth[i], z_bg);
+      });
+      for (long i = 0; i < n; ++i) {
+        const FrameDraw& d = done[i];
+        const Eigen::Matrix3Xd joints = KeypointPositions(
+            ForwardKinematics(in.model.skeleton, in.model.layout(), d.truth));
+        json j_joints = json::array();
+        for (int k = 0; k < joints.cols(); ++k) {
+          j_joints.push_back({joints(0, k), joints(1, k), joints(2, k)});
+        }
+        char name[32];
+        std::snprintf(name, sizeof(name), "frames/%06ld.png", first + i);
+        truth_file << json{{"frame", first + i},
+                           {"depth", name},
+                           {"pose", PoseJson(d.truth)},
+                           {"joints", j_joints},
+                           {"fingers", d.fingers},
+                           {"start", d.perturbed ? "perturbed" : "random"},
+                           {"start_pose", PoseJson(d.start)}}
+                          .dump()
+                   << "\n";
+      }
+      if (progress) progress(first + n, o.count);
+    }
+    truth_file.close();
+    if (!truth_file)
+      HT_THROW("cannot write ", (tmp / "ground_truth.jsonl").string());
+    const json manifest = {
+        {"format", "handtrack.benchmark"},
+        {"kind", "synthetic"},
+        {"version", 1},
+        {"split", o.split},
+        {"seed", seed},
+        {"count", o.count},
+        {"perturbed_starts", (o.count + 1) / 2},
+        {"random_starts", o.count / 2},
+        {"redraws", redraws},
+        {"frames", "frames/%06d.png"},
+        {"depth_units", "millimetres, 0 = no data"},
+        {"ground_truth", "ground_truth.jsonl"},
+        {"pose_names", PoseLayout::Hand().Names()},
+        {"camera",
+         {{"name", in.camera.name},
+          {"width", in.camera.width},
+          {"height", in.camera.height},
+          {"fx", in.camera.fx},
+          {"fy", in.camera.fy},
+          {"cx", in.camera.cx},
+          {"cy", in.camera.cy},
+          {"min_depth", in.camera.min_depth},
+          {"max_depth", in.camera.max_depth}}},
+        {"noise", in.noise.enabled},
+        {"uniform_fingers_fraction", o.uniform_fingers_fraction},
+        {"near_depth", o.prior.near_depth},
+        {"far_depth", o.prior.far_depth},
+        {"hand", in.model.name}};
+    WriteTextFile(tmp / "manifest.json", manifest.dump(2) + "\n");
+    fs::remove_all(out);
+    fs::rename(tmp, out);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    throw;
+  }
+}
+
+}  // namespace handtrack
