@@ -20,6 +20,7 @@ mkdir -p "$out"
 "$bin/handtrack-sample-poses" --count 24 --seed 7 --output "$out/prior.json"
 "$bin/handtrack-render" --pose "$out/prior.json" --noise camera --output-dir "$out/prior" \
   --name prior --sheet "$out/prior_sheet.png"
-# A small SYNTHETIC benchmark (the full size is --count 1000).
+# Small SYNTHETIC and FINGERPAINT benchmarks (full: --count 1000, --frames 300).
 "$bin/handtrack-make-benchmark" synthetic --count 50 --output "$out/synthetic"
+"$bin/handtrack-make-benchmark" fingerpaint --frames 30 --output "$out/fingerpaint"
 echo "demo: outputs in $out (demo_*_colour.png, demo_*_labels_colour.png and prior_sheet.png to look at; train.h5)"

@@ -92,3 +92,7 @@ cli_test(benchmark_synthetic ok "wrote 8 frames" ${BENCH} synthetic --count 8 --
 cli_test(benchmark_bad_split fail "split must be validation or test" ${BENCH} synthetic
   --count 8 --split train --output ${WORK}/benchmark_bad_split/s)
 cli_test(benchmark_unknown_kind fail "unknown benchmark 'handpaint'" ${BENCH} handpaint)
+cli_test(benchmark_fingerpaint ok "2 subjects x 3 sequences x 4 frames" ${BENCH} fingerpaint
+  --frames 4 --subjects child,slender --quiet --output ${WORK}/benchmark_fingerpaint/fp)
+cli_test(benchmark_fingerpaint_unknown_subject fail "subject 'octopus'" ${BENCH} fingerpaint
+  --frames 4 --subjects octopus --output ${WORK}/benchmark_fingerpaint_unknown_subject/fp)

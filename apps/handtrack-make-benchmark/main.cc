@@ -1,9 +1,12 @@
 // handtrack-make-benchmark: builds evaluation benchmarks from rendered data.
-// `synthetic`: the paper's SYNTHETIC benchmark (docs/benchmarks.md).
+// `synthetic` and `fingerpaint`: the paper's two benchmarks, rebuilt from
+// rendered data (docs/benchmarks.md).
 #include <filesystem>
 #include <iostream>
+#include <sstream>
 
 #include "common/app_main.h"
+#include "handtrack/dataset/fingerpaint_benchmark.h"
 #include "handtrack/dataset/synthetic_benchmark.h"
 #include "handtrack/hand/mesh_io.h"
 #include "handtrack/io/config_io.h"
@@ -15,6 +18,8 @@ namespace fs = std::filesystem;
 using namespace handtrack;
 
 namespace {
+
+void LoadCommonInputs(const cxxopts::ParseResult& args, GeneratorInputs* in);
 
 void Synthetic(int argc, char** argv) {
   cxxopts::Options cli("handtrack-make-benchmark synthetic",
@@ -50,17 +55,7 @@ void Synthetic(int argc, char** argv) {
   o.prior.near_depth = args["near"].as<double>();
   o.prior.far_depth = args["far"].as<double>();
   GeneratorInputs in;
-  const fs::path camera_path = ResolveConfig(args["camera"].as<std::string>(),
-                                             "configs/cameras", "camera");
-  in.camera = LoadCamera(camera_path);
-  const std::string noise = args["noise"].as<std::string>();
-  if (noise != "camera" && noise != "none") {
-    HT_THROW("--noise must be camera or none, got '", noise, "'");
-  }
-  in.noise =
-      noise == "camera" ? LoadSensorNoise(camera_path) : SensorNoise::None();
-  in.limits = DefaultJointLimits();
-  in.proto_poses = DefaultProtoPoses();
+  LoadCommonInputs(args, &in);
   const std::string hand = args["hand"].as<std::string>();
   const fs::path hand_path =
       fs::is_regular_file(hand)
@@ -68,8 +63,6 @@ void Synthetic(int argc, char** argv) {
           : DataDir() / "models" / "hands" / (hand + ".glb");
   CheckFileExists(hand_path, "hand mesh");
   in.model = LoadHandModel(hand_path);
-  in.render.backend = "cpu";
-  in.render.num_threads = args["threads"].as<int>();
   const std::string problem = o.Validate(int(in.proto_poses.size()));
   if (!problem.empty()) HT_THROW(problem);
   const ProgressFn progress =
@@ -80,19 +73,86 @@ void Synthetic(int argc, char** argv) {
             << o.EffectiveSeed() << ") to " << out.string() << std::endl;
 }
 
+// Camera, noise, limits and proto-poses shared by both benchmarks.
+void LoadCommonInputs(const cxxopts::ParseResult& args, GeneratorInputs* in) {
+  const fs::path camera_path = ResolveConfig(args["camera"].as<std::string>(),
+                                             "configs/cameras", "camera");
+  in->camera = LoadCamera(camera_path);
+  const std::string noise = args["noise"].as<std::string>();
+  if (noise != "camera" && noise != "none") {
+    HT_THROW("--noise must be camera or none, got '", noise, "'");
+  }
+  in->noise =
+      noise == "camera" ? LoadSensorNoise(camera_path) : SensorNoise::None();
+  in->limits = DefaultJointLimits();
+  in->proto_poses = DefaultProtoPoses();
+  in->render.backend = "cpu";
+  in->render.num_threads = args["threads"].as<int>();
+}
+
+void Fingerpaint(int argc, char** argv) {
+  cxxopts::Options cli(
+      "handtrack-make-benchmark fingerpaint",
+      "Build the FINGERPAINT benchmark from rendered sequences "
+      "of the shipped hand shapes.");
+  FingerpaintOptions o;
+  // clang-format off
+  cli.add_options()
+      ("o,output", "Output directory", cxxopts::value<std::string>())
+      ("frames", "Frames per sequence", cxxopts::value<int>()->default_value(std::to_string(o.frames)))
+      ("subjects", "Hand shapes (models/hands/<name>.glb), comma-separated",
+       cxxopts::value<std::string>()->default_value("adult_large,adult_medium,adult_small,slender,child"))
+      ("seed", "Seed", cxxopts::value<uint64_t>()->default_value(std::to_string(o.seed)))
+      ("c,camera", "Camera (name or YAML path)",
+       cxxopts::value<std::string>()->default_value("kinect_v2"))
+      ("noise", "camera (the camera's noise model) or none",
+       cxxopts::value<std::string>()->default_value("camera"))
+      ("threads", "Worker threads (0 = all cores)", cxxopts::value<int>()->default_value("0"))
+      ("quiet", "No progress output");
+  // clang-format on
+  cxxopts::ParseResult args;
+  if (!ParseOrHelp(cli, argc, argv, &args)) return;
+  if (!args.count("output")) HT_THROW("--output is required");
+  o.frames = args["frames"].as<int>();
+  o.seed = args["seed"].as<uint64_t>();
+  const std::string problem = o.Validate();
+  if (!problem.empty()) HT_THROW(problem);
+  GeneratorInputs in;
+  LoadCommonInputs(args, &in);
+  std::vector<FingerpaintSubject> subjects;
+  std::stringstream list(args["subjects"].as<std::string>());
+  std::string name;
+  while (std::getline(list, name, ',')) {
+    const fs::path path = DataDir() / "models" / "hands" / (name + ".glb");
+    CheckFileExists(path, "hand mesh of subject '" + name + "'");
+    subjects.push_back({name, LoadHandModel(path)});
+  }
+  if (subjects.empty()) HT_THROW("--subjects names no hand");
+  const ProgressFn progress =
+      args.count("quiet") ? ProgressFn() : MakeConsoleProgress("fingerpaint");
+  const fs::path out = args["output"].as<std::string>();
+  BuildFingerpaintBenchmark(in, subjects, o, out, progress);
+  std::cout << "wrote " << subjects.size() << " subjects x 3 sequences x "
+            << o.frames << " frames to " << out.string() << std::endl;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   return RunTool("handtrack-make-benchmark", [&] {
     const std::string kind = argc > 1 ? argv[1] : "";
     if (kind == "synthetic") return Synthetic(argc - 1, argv + 1);
+    if (kind == "fingerpaint") return Fingerpaint(argc - 1, argv + 1);
     if (kind == "-h" || kind == "--help" || kind.empty()) {
-      std::cout << "usage: handtrack-make-benchmark synthetic [options]\n"
-                   "  synthetic  the SYNTHETIC benchmark (--help for options)\n"
-                   "The FINGERPAINT builder is not part of this build yet.\n";
-      if (kind.empty()) HT_THROW("no benchmark kind given (synthetic)");
+      std::cout
+          << "usage: handtrack-make-benchmark synthetic|fingerpaint [options]\n"
+             "  synthetic    the SYNTHETIC benchmark (--help for options)\n"
+             "  fingerpaint  the FINGERPAINT benchmark (--help for options)\n";
+      if (kind.empty())
+        HT_THROW("no benchmark kind given (synthetic, fingerpaint)");
       return;
     }
-    HT_THROW("unknown benchmark '", kind, "' (available: synthetic)");
+    HT_THROW("unknown benchmark '", kind,
+             "' (available: synthetic, fingerpaint)");
   });
 }

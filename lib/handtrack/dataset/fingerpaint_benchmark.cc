@@ -1,0 +1,245 @@
+#include "handtrack/dataset/fingerpaint_benchmark.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "handtrack/geometry/rotation.h"
+#include "handtrack/hand/kinematics.h"
+#include "handtrack/io/depth_io.h"
+#include "handtrack/util/error.h"
+#include "handtrack/util/file_util.h"
+#include "handtrack/util/parallel.h"
+#include "handtrack/util/random.h"
+
+namespace handtrack {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+const char* kSequences[] = {"global", "poses", "combined"};
+
+// Smooth 0..1 ramp with zero velocity at both ends.
+double Ease(double t) { return t * t * (3.0 - 2.0 * t); }
+
+// A keyframe: global rotation, wrist position and the joint angles.
+struct Key {
+  Eigen::Quaterniond rotation;
+  Eigen::Vector3d translation;
+  Eigen::VectorXd theta;  // full pose (joints used)
+};
+
+Key RandomKey(const GeneratorInputs& in, const FingerpaintOptions& o,
+              const Skeleton& skeleton, bool move_global, bool move_fingers,
+              const Key* base, Rng& rng) {
+  Key k;
+  // Palm toward the camera, fingers up: the base orientation.
+  const Eigen::Quaterniond facing(
+      Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()));
+  if (move_global || !base) {
+    const Eigen::Vector3d axis =
+        Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal()).normalized();
+    const double angle = rng.Uniform(0.0, move_global ? 1.4 : 0.3);
+    k.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(angle, axis)) * facing;
+    const double r = move_global ? 0.15 : 0.02;
+    k.translation = Eigen::Vector3d(rng.Uniform(-r, r), rng.Uniform(-r, r),
+                                    o.distance + rng.Uniform(-r, r));
+  } else {
+    k.rotation = base->rotation;
+    k.translation = base->translation;
+  }
+  if (move_fingers || !base) {
+    k.theta = PoseLayout::Hand().RestPose();
+    const ProtoPose& proto =
+        in.proto_poses[rng.UniformInt(int(in.proto_poses.size()))];
+    SampleProtoPose(proto, skeleton, in.limits, rng, &k.theta);
+  } else {
+    k.theta = base->theta;
+  }
+  return k;
+}
+
+Eigen::VectorXd Interpolate(const Key& a, const Key& b, double t,
+                            double jitter_deg, Rng& rng) {
+  const double s = Ease(t);
+  Eigen::VectorXd theta = a.theta + s * (b.theta - a.theta);
+  PoseLayout::SetRotation(a.rotation.slerp(s, b.rotation).normalized(), &theta);
+  theta.segment<3>(PoseLayout::kTranslation) =
+      a.translation + s * (b.translation - a.translation);
+  // A little tremor on the digit angles.
+  const PoseLayout& layout = PoseLayout::Hand();
+  for (size_t j = 0; j < HandJointDefs().size(); ++j) {
+    const int offset = layout.JointOffset(int(j));
+    if (offset < 0 || HandJointDefs()[j].digit < 0) continue;
+    theta[offset + kDofFlexion] += rng.Normal(0.0, jitter_deg * M_PI / 180.0);
+  }
+  return theta;
+}
+
+}  // namespace
+
+int FingerpaintLabel(int part) {
+  if (part == kLabelBackground || part == kLabelForearm || part == kLabelPalm) {
+    return part;
+  }
+  return 3 + (part - kLabelFirstDigitSegment) / 3;
+}
+
+const std::vector<std::string>& FingerpaintLabelNames() {
+  static const std::vector<std::string> names = {
+      "background", "forearm", "palm", "thumb",
+      "index",      "middle",  "ring", "little"};
+  return names;
+}
+
+std::string FingerpaintOptions::Validate() const {
+  if (frames < 2) return StrCat("frames must be >= 2, got ", frames);
+  if (!(fps > 0) || !(keyframe_seconds > 0)) {
+    return "fps and keyframe_seconds must be positive";
+  }
+  if (!(distance > 0)) return "distance must be positive";
+  return "";
+}
+
+void BuildFingerpaintBenchmark(const GeneratorInputs& in,
+                               const std::vector<FingerpaintSubject>& subjects,
+                               const FingerpaintOptions& o, const fs::path& out,
+                               const ProgressFn& progress) {
+  static std::atomic<long> counter{0};
+  const std::string problem = o.Validate();
+  HT_CHECK(problem.empty(), "fingerpaint benchmark: ", problem);
+  HT_CHECK(!subjects.empty(), "fingerpaint benchmark: no subjects");
+  HT_CHECK(!in.proto_poses.empty(), "fingerpaint benchmark: no proto-poses");
+  fs::path tmp = out;
+  tmp.replace_filename(
+      StrCat(".", out.filename().string(), ".tmp", getpid(), "_", counter++));
+  if (out.has_parent_path()) fs::create_directories(out.parent_path());
+  fs::remove_all(tmp);
+  const float z_bg = in.render.background_depth;
+  const int key_step =
+      std::max(1, int(std::lround(o.keyframe_seconds * o.fps)));
+  const long total = long(subjects.size()) * 3 * o.frames;
+  long done = 0;
+  try {
+    auto renderer = CreateDepthRenderer(in.render);
+    const RenderView view = RenderView::FullImage(in.camera);
+    for (size_t s = 0; s < subjects.size(); ++s) {
+      const HandModel& model = subjects[s].model;
+      renderer->SetMesh(model.mesh);
+      for (int q = 0; q < 3; ++q) {
+        const bool move_global = q != 1, move_fingers = q != 0;
+        const fs::path dir = tmp / subjects[s].name / kSequences[q];
+        fs::create_directories(dir / "depth");
+        fs::create_directories(dir / "labels");
+        const uint64_t stream = s * 3 + q;
+        Rng rng(o.seed, stream);
+        std::vector<Key> keys;
+        const int num_keys = o.frames / key_step + 2;
+        for (int k = 0; k < num_keys; ++k) {
+          keys.push_back(RandomKey(in, o, model.skeleton, move_global,
+                                   move_fingers, k ? &keys[0] : nullptr, rng));
+        }
+        std::ofstream truth(dir / "ground_truth.jsonl");
+        constexpr int kBatch = 32;
+        for (int first = 0; first < o.frames; first += kBatch) {
+          const int n = std::min(kBatch, o.frames - first);
+          std::vector<Eigen::VectorXd> poses(n);
+          PoseBatch batch;
+          for (int i = 0; i < n; ++i) {
+            const int f = first + i;
+            const int k = f / key_step;
+            const double t = double(f % key_step) / key_step;
+            poses[i] = Interpolate(keys[k], keys[k + 1], t,
+                                   move_fingers ? 0.0 : 0.5, rng);
+            in.limits.Clamp(model.layout(), &poses[i]);
+            batch.Append(SkinningMatrices(
+                model.skeleton,
+                ForwardKinematics(model.skeleton, model.layout(), poses[i])));
+          }
+          std::vector<DepthImage> depths;
+          std::vector<LabelImage> labels;
+          renderer->Render(view, batch, &depths, &labels);
+          ParallelFor(0, n, in.render.num_threads, [&](long i, int) {
+            const int f = first + int(i);
+            ApplySensorNoise(in.noise, in.camera, z_bg, o.seed,
+                             (stream << 32) | uint64_t(f), &depths[i]);
+            for (uint8_t& l : labels[i].pixels()) {
+              l = uint8_t(FingerpaintLabel(l));
+            }
+            // Painted labels exist only where the sensor sees the hand.
+            for (size_t p = 0; p < labels[i].size(); ++p) {
+              if (depths[i].data()[p] >= z_bg) labels[i].data()[p] = 0;
+            }
+            char name[32];
+            std::snprintf(name, sizeof(name), "%06d.png", f);
+            WriteDepthPng16(dir / "depth" / name, depths[i], z_bg);
+            WriteLabelPng(dir / "labels" / name, labels[i]);
+          });
+          for (int i = 0; i < n; ++i) {
+            const Eigen::Matrix3Xd joints = KeypointPositions(
+                ForwardKinematics(model.skeleton, model.layout(), poses[i]));
+            json j_joints = json::array();
+            for (int k = 0; k < joints.cols(); ++k) {
+              j_joints.push_back({joints(0, k), joints(1, k), joints(2, k)});
+            }
+            truth << json{{"frame", first + i},
+                          {"time", (first + i) / o.fps},
+                          {"pose", std::vector<double>(
+                                       poses[i].data(),
+                                       poses[i].data() + poses[i].size())},
+                          {"joints", j_joints}}
+                         .dump()
+                  << "\n";
+          }
+          done += n;
+          if (progress) progress(done, total);
+        }
+        truth.close();
+        if (!truth)
+          HT_THROW("cannot write ", (dir / "ground_truth.jsonl").string());
+      }
+    }
+    json subject_names = json::array();
+    for (const auto& s : subjects) subject_names.push_back(s.name);
+    const json manifest = {
+        {"format", "handtrack.benchmark"},
+        {"kind", "fingerpaint"},
+        {"version", 1},
+        {"seed", o.seed},
+        {"subjects", subject_names},
+        {"sequences", {"global", "poses", "combined"}},
+        {"frames_per_sequence", o.frames},
+        {"fps", o.fps},
+        {"depth",
+         "<subject>/<sequence>/depth/%06d.png (16-bit mm, 0 = no data)"},
+        {"labels", "<subject>/<sequence>/labels/%06d.png (8-bit)"},
+        {"ground_truth", "<subject>/<sequence>/ground_truth.jsonl"},
+        {"label_names", FingerpaintLabelNames()},
+        {"pose_names", PoseLayout::Hand().Names()},
+        {"camera",
+         {{"name", in.camera.name},
+          {"width", in.camera.width},
+          {"height", in.camera.height},
+          {"fx", in.camera.fx},
+          {"fy", in.camera.fy},
+          {"cx", in.camera.cx},
+          {"cy", in.camera.cy},
+          {"min_depth", in.camera.min_depth},
+          {"max_depth", in.camera.max_depth}}},
+        {"noise", in.noise.enabled}};
+    WriteTextFile(tmp / "manifest.json", manifest.dump(2) + "\n");
+    fs::remove_all(out);
+    fs::rename(tmp, out);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    throw;
+  }
+}
+
+}  // namespace handtrack

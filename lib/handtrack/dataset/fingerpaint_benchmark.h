@@ -1,0 +1,50 @@
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "handtrack/dataset/generator.h"
+
+namespace handtrack {
+
+// Labels of the FINGERPAINT benchmark's painted hands (per digit, not per
+// segment): 0 background, 1 forearm, 2 palm, 3 thumb, 4 index, 5 middle,
+// 6 ring, 7 little.
+int FingerpaintLabel(int part_label);
+const std::vector<std::string>& FingerpaintLabelNames();
+
+// The FINGERPAINT benchmark rebuilt from rendered sequences: per subject
+// (a hand shape), three smooth 30 fps sequences (docs/benchmarks.md):
+//   global    large global motion, fingers nearly still;
+//   poses     hand nearly still, fingers moving through proto-poses;
+//   combined  both.
+struct FingerpaintOptions {
+  int frames = 300;  // per sequence
+  double fps = 30.0;
+  double keyframe_seconds = 1.0;  // time between motion keyframes
+  uint64_t seed = 3003;
+  double distance = 0.7;  // metres, the hand's mean distance
+  std::string Validate() const;
+};
+
+struct FingerpaintSubject {
+  std::string name;  // e.g. "adult_medium"
+  HandModel model;
+};
+
+// Writes `out` (built under a temporary name and renamed when complete):
+//   manifest.json                       counts, seeds, camera, label names
+//   <subject>/<sequence>/depth/NNNNNN.png   16-bit depth, mm, 0 = no data
+//   <subject>/<sequence>/labels/NNNNNN.png  8-bit FingerpaintLabel()s
+//   <subject>/<sequence>/ground_truth.jsonl pose and joints per frame
+// `inputs.model` is ignored; each subject brings its own.
+void BuildFingerpaintBenchmark(const GeneratorInputs& inputs,
+                               const std::vector<FingerpaintSubject>& subjects,
+                               const FingerpaintOptions& options,
+                               const std::filesystem::path& out,
+                               const ProgressFn& progress = nullptr);
+
+}  // namespace handtrack
