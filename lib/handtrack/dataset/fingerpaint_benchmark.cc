@@ -15,6 +15,7 @@
 #include "handtrack/util/file_util.h"
 #include "handtrack/util/parallel.h"
 #include "handtrack/util/random.h"
+#include "handtrack/util/version.h"
 
 namespace handtrack {
 namespace fs = std::filesystem;
@@ -210,6 +211,7 @@ void BuildFingerpaintBenchmark(const GeneratorInputs& in,
         {"format", "handtrack.benchmark"},
         {"kind", "fingerpaint"},
         {"version", 1},
+        {"handtrack_version", Version()},
         {"seed", o.seed},
         {"subjects", subject_names},
         {"sequences", {"global", "poses", "combined"}},

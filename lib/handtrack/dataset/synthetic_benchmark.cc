@@ -13,6 +13,7 @@
 #include "handtrack/util/file_util.h"
 #include "handtrack/util/parallel.h"
 #include "handtrack/util/random.h"
+#include "handtrack/util/version.h"
 
 namespace handtrack {
 namespace fs = std::filesystem;
@@ -178,6 +179,7 @@ void BuildSyntheticBenchmark(const GeneratorInputs& in,
         {"format", "handtrack.benchmark"},
         {"kind", "synthetic"},
         {"version", 1},
+        {"handtrack_version", Version()},
         {"split", o.split},
         {"seed", seed},
         {"count", o.count},

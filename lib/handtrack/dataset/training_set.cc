@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "handtrack/util/error.h"
+#include "handtrack/util/version.h"
 
 namespace handtrack {
 namespace fs = std::filesystem;
@@ -230,6 +231,7 @@ TrainingSetWriter::TrainingSetWriter(const fs::path& path,
     WriteStringAttribute(root, "pose_names", Join(info.pose_names));
     WriteStringAttribute(root, "proto_pose_names", Join(info.proto_pose_names));
     WriteStringAttribute(root, "config", info.config_json);
+    WriteStringAttribute(root, "handtrack_version", Version());
     WriteStringAttribute(root, "camera_name", info.camera.name);
     WriteScalarAttribute(root, "camera_width", H5::PredType::NATIVE_INT32,
                          info.camera.width);
