@@ -86,6 +86,7 @@ void Generate(int argc, char** argv) {
        cxxopts::value<std::string>()->default_value("cpu"))
       ("threads", "Worker threads (0 = all cores)",
        cxxopts::value<int>()->default_value("0"))
+      ("full-frames", "Also store full noisy frames and labels (segmenter data)")
       ("resume", "Continue an interrupted run (<output>.partial) of the same configuration")
       ("quiet", "No progress output");
   // clang-format on
@@ -99,6 +100,7 @@ void Generate(int argc, char** argv) {
   options.prior.near_depth = args["near"].as<double>();
   options.prior.far_depth = args["far"].as<double>();
   options.batch_size = args["batch"].as<int>();
+  options.full_frames = args.count("full-frames") > 0;
   const Shard shard = args.count("shard")
                           ? ParseShard(args["shard"].as<std::string>())
                           : Shard();
@@ -140,7 +142,8 @@ void Generate(int argc, char** argv) {
       {"camera", in.camera.name},
       {"noise", noise},
       {"hand", hand_path.filename().string()},
-      {"background_depth", in.render.background_depth}};
+      {"background_depth", in.render.background_depth},
+      {"full_frames", options.full_frames}};
   const fs::path output = args["output"].as<std::string>();
   const ProgressFn progress =
       args.count("quiet") ? ProgressFn() : MakeConsoleProgress("generate");

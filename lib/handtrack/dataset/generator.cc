@@ -126,6 +126,10 @@ GeneratorSummary GenerateSamples(
         t.theta = d.pose.theta;
         t.proto_pose = d.pose.proto_pose;
         t.rotation_bin = bins.Nearest(PoseLayout::Rotation(d.pose.theta));
+        if (options.full_frames) {
+          t.frame_depth = depth;
+          t.frame_labels = l;
+        }
         t.joints = KeypointPositions(ForwardKinematics(in.model.skeleton,
                                                        in.model.layout(),
                                                        d.pose.theta))
@@ -188,6 +192,7 @@ GeneratorSummary GenerateTrainingSet(const GeneratorInputs& in,
   info.proto_pose_names.resize(in.proto_poses.size());
   for (const auto& p : in.proto_poses) info.proto_pose_names.at(p.id) = p.name;
   info.config_json = config_json;
+  info.full_frames = options.full_frames;
   TrainingSetWriter writer(path, info,
                            resume ? WriteMode::kResume : WriteMode::kResumable);
   const long done = writer.completed();

@@ -24,6 +24,9 @@ struct GeneratorOptions {
   int min_hand_pixels = 30;     // fewer visible hand pixels: redraw the pose
   int max_attempts = 32;        // redraws before giving up on a sample
   int batch_size = 64;          // samples rendered per renderer call
+  // Also store each sample's full noisy frame (16-bit mm) and part labels,
+  // the hand/arm segmenter's training data (large: ~650 kB per sample).
+  bool full_frames = false;
   PosePriorOptions prior;
 
   std::string Validate(int num_proto_poses) const;

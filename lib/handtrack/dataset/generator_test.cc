@@ -145,6 +145,27 @@ TEST_F(TrainingSetFileTest, RoundTripsThroughHdf5) {
   }
 }
 
+TEST_F(TrainingSetFileTest, FullFramesRoundTripInMillimetres) {
+  const GeneratorInputs in = Inputs(0);
+  GeneratorOptions o = SmallOptions();
+  o.count = 5;
+  o.full_frames = true;
+  GenerateTrainingSet(in, o, "{}", dir_ / "frames.h5");
+  TrainingSetReader reader(dir_ / "frames.h5");
+  EXPECT_TRUE(reader.info().full_frames);
+  const auto read = reader.Read(0, 5);
+  const auto made = Generate(in, o, 0, 5);
+  for (int i = 0; i < 5; ++i) {
+    EXPECT_EQ(read[i].frame_labels, made[i].frame_labels);
+    ASSERT_EQ(read[i].frame_depth.size(), size_t(512 * 424));
+    for (size_t k = 0; k < read[i].frame_depth.size(); ++k) {
+      ASSERT_NEAR(read[i].frame_depth.data()[k], made[i].frame_depth.data()[k],
+                  0.0005f);
+    }
+    ExpectSame({read[i]}, {made[i]});
+  }
+}
+
 TEST_F(TrainingSetFileTest, MergedShardsEqualASingleRun) {
   const GeneratorInputs in = Inputs(0);
   const GeneratorOptions o = SmallOptions();

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <sstream>
 
 #include "handtrack/util/error.h"
@@ -64,10 +65,11 @@ T ReadScalarAttribute(const H5::H5Object& object, const std::string& name,
 
 H5::DataSet CreateDataset(H5::H5File& file, const std::string& name,
                           const H5::PredType& type,
-                          const std::vector<hsize_t>& dims) {
+                          const std::vector<hsize_t>& dims,
+                          hsize_t chunk_samples = 256) {
   H5::DSetCreatPropList props;
   std::vector<hsize_t> chunk = dims;
-  chunk[0] = std::max<hsize_t>(1, std::min<hsize_t>(dims[0], 256));
+  chunk[0] = std::max<hsize_t>(1, std::min<hsize_t>(dims[0], chunk_samples));
   if (dims[0] > 0) {
     props.setChunk(int(chunk.size()), chunk.data());
     props.setShuffle();
@@ -119,6 +121,7 @@ struct TrainingSetWriter::Impl {
   TrainingSetInfo info;
   H5::H5File file;
   H5::DataSet depth, labels, box, pose, joints, rotation_bin, proto_pose;
+  H5::DataSet frame_depth, frame_labels;  // with info.full_frames
   WriteMode mode = WriteMode::kFresh;
   long completed = 0;
   bool closed = false;
@@ -131,6 +134,10 @@ struct TrainingSetWriter::Impl {
     joints = file.openDataSet("joints");
     rotation_bin = file.openDataSet("rotation_bin");
     proto_pose = file.openDataSet("proto_pose");
+    if (info.full_frames) {
+      frame_depth = file.openDataSet("frame_depth");
+      frame_labels = file.openDataSet("frame_labels");
+    }
   }
   // Reopens an interrupted run's file; false if there is none.
   bool Reopen();
@@ -207,6 +214,14 @@ TrainingSetWriter::TrainingSetWriter(const fs::path& path,
         CreateDataset(f, "rotation_bin", H5::PredType::NATIVE_INT32, {n});
     impl_->proto_pose =
         CreateDataset(f, "proto_pose", H5::PredType::NATIVE_INT32, {n});
+    if (info.full_frames) {
+      const hsize_t h = hsize_t(info.camera.height),
+                    w = hsize_t(info.camera.width);
+      impl_->frame_depth = CreateDataset(
+          f, "frame_depth", H5::PredType::NATIVE_UINT16, {n, h, w}, 8);
+      impl_->frame_labels = CreateDataset(
+          f, "frame_labels", H5::PredType::NATIVE_UINT8, {n, h, w}, 8);
+    }
     const hsize_t bins[2] = {hsize_t(info.rotation_bins.size()), 4};
     H5::DataSet bin_set = f.createDataSet(
         "rotation_bins", H5::PredType::NATIVE_DOUBLE, H5::DataSpace(2, bins));
@@ -232,6 +247,8 @@ TrainingSetWriter::TrainingSetWriter(const fs::path& path,
     WriteStringAttribute(root, "proto_pose_names", Join(info.proto_pose_names));
     WriteStringAttribute(root, "config", info.config_json);
     WriteStringAttribute(root, "handtrack_version", Version());
+    WriteScalarAttribute(root, "full_frames", H5::PredType::NATIVE_INT32,
+                         int32_t(info.full_frames));
     WriteStringAttribute(root, "camera_name", info.camera.name);
     WriteScalarAttribute(root, "camera_width", H5::PredType::NATIVE_INT32,
                          info.camera.width);
@@ -325,6 +342,34 @@ void TrainingSetWriter::Write(long first,
     bin[i] = t.rotation_bin;
     proto[i] = t.proto_pose;
   }
+  if (info.full_frames) {
+    const size_t frame = size_t(info.camera.width) * info.camera.height;
+    std::vector<uint16_t> frame_mm(n * frame);
+    std::vector<uint8_t> frame_labels(n * frame);
+    for (long i = 0; i < n; ++i) {
+      const TrainingSample& t = samples[i];
+      HT_CHECK(t.frame_depth.size() == frame && t.frame_labels.size() == frame,
+               "training set: sample ", first + i, " lacks its full frame");
+      for (size_t k = 0; k < frame; ++k) {
+        const float z = t.frame_depth.data()[k];
+        frame_mm[i * frame + k] =
+            z < info.background_depth && z > 0 && z < 65.5f
+                ? uint16_t(std::lround(z * 1000.0f))
+                : 0;
+      }
+      std::copy(t.frame_labels.data(), t.frame_labels.data() + frame,
+                frame_labels.data() + i * frame);
+    }
+    try {
+      WriteRows(impl_->frame_depth, H5::PredType::NATIVE_UINT16, first, n,
+                frame_mm.data());
+      WriteRows(impl_->frame_labels, H5::PredType::NATIVE_UINT8, first, n,
+                frame_labels.data());
+    } catch (const H5::Exception& e) {
+      HT_THROW("cannot write training set ", impl_->path.string(), ": ",
+               e.getDetailMsg());
+    }
+  }
   try {
     WriteRows(impl_->depth, H5::PredType::NATIVE_FLOAT, first, n, depth.data());
     WriteRows(impl_->labels, H5::PredType::NATIVE_UINT8, first, n,
@@ -400,6 +445,9 @@ TrainingSetReader::TrainingSetReader(const fs::path& path)
     info.proto_pose_names =
         Split(ReadStringAttribute(root, "proto_pose_names"));
     info.config_json = ReadStringAttribute(root, "config");
+    info.full_frames =
+        ReadScalarAttribute<int32_t>(root, "full_frames",
+                                     H5::PredType::NATIVE_INT32) != 0;
     if (ReadScalarAttribute<int64_t>(
             root, "completed", H5::PredType::NATIVE_INT64) != info.count) {
       HT_THROW(
@@ -495,8 +543,34 @@ std::vector<TrainingSample> TrainingSetReader::Read(long first,
     HT_THROW("cannot read training set ", impl_->path.string(), ": ",
              e.getDetailMsg(), " (truncated or damaged file?)");
   }
+  std::vector<uint16_t> frame_mm;
+  std::vector<uint8_t> frame_labels;
+  const size_t frame = size_t(info.camera.width) * info.camera.height;
+  if (info.full_frames) {
+    frame_mm.resize(count * frame);
+    frame_labels.resize(count * frame);
+    try {
+      ReadRows(impl_->file.openDataSet("frame_depth"),
+               H5::PredType::NATIVE_UINT16, first, count, frame_mm.data());
+      ReadRows(impl_->file.openDataSet("frame_labels"),
+               H5::PredType::NATIVE_UINT8, first, count, frame_labels.data());
+    } catch (const H5::Exception& e) {
+      HT_THROW("cannot read training set ", impl_->path.string(), ": ",
+               e.getDetailMsg(), " (truncated or damaged file?)");
+    }
+  }
   for (long i = 0; i < count; ++i) {
     TrainingSample& t = out[i];
+    if (info.full_frames) {
+      t.frame_depth = DepthImage(info.camera.width, info.camera.height);
+      t.frame_labels = LabelImage(info.camera.width, info.camera.height);
+      for (size_t k = 0; k < frame; ++k) {
+        const uint16_t mm = frame_mm[i * frame + k];
+        t.frame_depth.data()[k] = mm ? mm * 0.001f : info.background_depth;
+      }
+      std::copy(frame_labels.begin() + i * frame,
+                frame_labels.begin() + (i + 1) * frame, t.frame_labels.data());
+    }
     t.roi_depth = DepthImage(s, s);
     std::copy(depth.begin() + i * pixels, depth.begin() + (i + 1) * pixels,
               t.roi_depth.data());

@@ -21,6 +21,10 @@ struct TrainingSample {
   Eigen::Matrix3Xf joints;  // 21 keypoints in the camera frame, metres
   int rotation_bin = 0;     // nearest of the stored rotation bins
   int proto_pose = 0;       // id of the proto-pose the fingers came from
+  // Full camera frame (only in sets made with full frames, for training the
+  // hand/arm segmenter): noisy depth and part labels.
+  DepthImage frame_depth;
+  LabelImage frame_labels;
 };
 
 // Whole-file metadata of a training set.
@@ -36,7 +40,8 @@ struct TrainingSetInfo {
   std::vector<std::string> pose_names;         // PoseLayout::Hand() names
   std::vector<Eigen::Vector4d> rotation_bins;  // w, x, y, z
   std::vector<std::string> proto_pose_names;   // by id
-  std::string config_json;  // the effective generation configuration
+  std::string config_json;   // the effective generation configuration
+  bool full_frames = false;  // samples carry frame_depth / frame_labels
 };
 
 inline constexpr char kTrainingSetFormat[] = "handtrack.training_set";
