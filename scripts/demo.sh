@@ -23,4 +23,4 @@ mkdir -p "$out"
 # Small SYNTHETIC and FINGERPAINT benchmarks (full: --count 1000, --frames 300).
 "$bin/handtrack-make-benchmark" synthetic --count 50 --output "$out/synthetic"
 "$bin/handtrack-make-benchmark" fingerpaint --frames 30 --output "$out/fingerpaint"
-echo "demo: outputs in $out (demo_*_colour.png, demo_*_labels_colour.png and prior_sheet.png to look at; train.h5)"
+echo "demo: outputs in $out (demo_*_colour.png, demo_*_labels_colour.png and prior_sheet.png to look at; train.h5, synthetic/, fingerpaint/)"
