@@ -110,19 +110,11 @@ void Generate(int argc, char** argv) {
                                              "configs/cameras", "camera");
   in.camera = LoadCamera(camera_path);
   const std::string noise = args["noise"].as<std::string>();
-  if (noise != "camera" && noise != "none") {
-    HT_THROW("--noise must be camera or none, got '", noise, "'");
-  }
-  in.noise =
-      noise == "camera" ? LoadSensorNoise(camera_path) : SensorNoise::None();
+  in.noise = ResolveSensorNoise(camera_path, noise);
   in.limits = DefaultJointLimits();
   in.proto_poses = DefaultProtoPoses();
   const std::string hand = args["hand"].as<std::string>();
-  const fs::path hand_path =
-      fs::is_regular_file(hand)
-          ? fs::path(hand)
-          : DataDir() / "models" / "hands" / (hand + ".glb");
-  CheckFileExists(hand_path, "hand mesh");
+  const fs::path hand_path = ResolveHandMesh(hand);
   in.model = LoadHandModel(hand_path);
   in.render.backend = args["backend"].as<std::string>();
   in.render.num_threads = args["threads"].as<int>();

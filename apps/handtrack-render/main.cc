@@ -22,19 +22,6 @@ using namespace handtrack;
 
 namespace {
 
-fs::path ResolveHand(const std::string& hand) {
-  if (fs::is_regular_file(hand)) return hand;
-  const bool bare =
-      hand.find('/') == std::string::npos && fs::path(hand).extension().empty();
-  if (bare) {
-    const fs::path p = DataDir() / "models" / "hands" / (hand + ".glb");
-    if (fs::is_regular_file(p)) return p;
-    HT_THROW("hand mesh not found: ", p.string(),
-             " (build it with handtrack-mesh --shape ", hand, ")");
-  }
-  HT_THROW("hand mesh not found: ", hand);
-}
-
 Box2d ParseBox(const std::string& text) {
   std::stringstream in(text);
   Box2d box;
@@ -103,17 +90,12 @@ int main(int argc, char** argv) {
     // Read and check every input before writing anything.
     const std::vector<Eigen::VectorXd> poses =
         LoadPoses(args["pose"].as<std::string>());
-    const fs::path camera_path = ResolveConfig(
-        args["camera"].as<std::string>(), "configs/cameras", "camera");
+    const fs::path camera_path = ResolveConfig(args["camera"].as<std::string>(),
+                                               "configs/cameras", "camera");
     const CameraIntrinsics camera = LoadCamera(camera_path);
     const std::string noise_mode = args["noise"].as<std::string>();
-    if (noise_mode != "none" && noise_mode != "camera") {
-      HT_THROW("--noise must be none or camera, got '", noise_mode, "'");
-    }
-    const SensorNoise noise = noise_mode == "camera"
-                                  ? LoadSensorNoise(camera_path)
-                                  : SensorNoise::None();
-    const fs::path hand_path = ResolveHand(args["hand"].as<std::string>());
+    const SensorNoise noise = ResolveSensorNoise(camera_path, noise_mode);
+    const fs::path hand_path = ResolveHandMesh(args["hand"].as<std::string>());
     const HandModel model =
         args.count("rig-map")
             ? ImportRiggedMesh(hand_path,

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "handtrack/dataset/json_util.h"
 #include "handtrack/geometry/rotation.h"
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/io/depth_io.h"
@@ -184,10 +185,7 @@ void BuildFingerpaintBenchmark(const GeneratorInputs& in,
           for (int i = 0; i < n; ++i) {
             const Eigen::Matrix3Xd joints = KeypointPositions(
                 ForwardKinematics(model.skeleton, model.layout(), poses[i]));
-            json j_joints = json::array();
-            for (int k = 0; k < joints.cols(); ++k) {
-              j_joints.push_back({joints(0, k), joints(1, k), joints(2, k)});
-            }
+            const json j_joints = PointsJson(joints);
             truth << json{{"frame", first + i},
                           {"time", (first + i) / o.fps},
                           {"pose", std::vector<double>(
@@ -223,16 +221,7 @@ void BuildFingerpaintBenchmark(const GeneratorInputs& in,
         {"ground_truth", "<subject>/<sequence>/ground_truth.jsonl"},
         {"label_names", FingerpaintLabelNames()},
         {"pose_names", PoseLayout::Hand().Names()},
-        {"camera",
-         {{"name", in.camera.name},
-          {"width", in.camera.width},
-          {"height", in.camera.height},
-          {"fx", in.camera.fx},
-          {"fy", in.camera.fy},
-          {"cx", in.camera.cx},
-          {"cy", in.camera.cy},
-          {"min_depth", in.camera.min_depth},
-          {"max_depth", in.camera.max_depth}}},
+        {"camera", CameraJson(in.camera)},
         {"noise", in.noise.enabled}};
     WriteTextFile(tmp / "manifest.json", manifest.dump(2) + "\n");
     fs::remove_all(out);

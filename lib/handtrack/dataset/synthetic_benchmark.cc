@@ -7,6 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "handtrack/dataset/json_util.h"
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/io/depth_io.h"
 #include "handtrack/util/error.h"
@@ -55,10 +56,6 @@ FrameDraw DrawFrame(const GeneratorInputs& in,
       in.model.skeleton,
       ForwardKinematics(in.model.skeleton, in.model.layout(), d.truth));
   return d;
-}
-
-json PoseJson(const Eigen::VectorXd& theta) {
-  return json(std::vector<double>(theta.data(), theta.data() + theta.size()));
 }
 
 }  // namespace
@@ -154,19 +151,16 @@ void BuildSyntheticBenchmark(const GeneratorInputs& in,
         const FrameDraw& d = done[i];
         const Eigen::Matrix3Xd joints = KeypointPositions(
             ForwardKinematics(in.model.skeleton, in.model.layout(), d.truth));
-        json j_joints = json::array();
-        for (int k = 0; k < joints.cols(); ++k) {
-          j_joints.push_back({joints(0, k), joints(1, k), joints(2, k)});
-        }
+        const json j_joints = PointsJson(joints);
         char name[32];
         std::snprintf(name, sizeof(name), "frames/%06ld.png", first + i);
         truth_file << json{{"frame", first + i},
                            {"depth", name},
-                           {"pose", PoseJson(d.truth)},
+                           {"pose", VectorJson(d.truth)},
                            {"joints", j_joints},
                            {"fingers", d.fingers},
                            {"start", d.perturbed ? "perturbed" : "random"},
-                           {"start_pose", PoseJson(d.start)}}
+                           {"start_pose", VectorJson(d.start)}}
                           .dump()
                    << "\n";
       }
@@ -190,16 +184,7 @@ void BuildSyntheticBenchmark(const GeneratorInputs& in,
         {"depth_units", "millimetres, 0 = no data"},
         {"ground_truth", "ground_truth.jsonl"},
         {"pose_names", PoseLayout::Hand().Names()},
-        {"camera",
-         {{"name", in.camera.name},
-          {"width", in.camera.width},
-          {"height", in.camera.height},
-          {"fx", in.camera.fx},
-          {"fy", in.camera.fy},
-          {"cx", in.camera.cx},
-          {"cy", in.camera.cy},
-          {"min_depth", in.camera.min_depth},
-          {"max_depth", in.camera.max_depth}}},
+        {"camera", CameraJson(in.camera)},
         {"noise", in.noise.enabled},
         {"uniform_fingers_fraction", o.uniform_fingers_fraction},
         {"near_depth", o.prior.near_depth},

@@ -107,6 +107,13 @@ SensorNoise LoadSensorNoise(const fs::path& path) {
   return n;
 }
 
+SensorNoise ResolveSensorNoise(const fs::path& camera_file,
+                               const std::string& mode) {
+  if (mode == "none") return SensorNoise::None();
+  if (mode == "camera") return LoadSensorNoise(camera_file);
+  HT_THROW("--noise must be none or camera, got '", mode, "'");
+}
+
 CameraIntrinsics ResolveCamera(const std::string& name_or_path) {
   return LoadCamera(ResolveConfig(name_or_path, "configs/cameras", "camera"));
 }

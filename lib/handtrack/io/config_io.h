@@ -21,6 +21,10 @@ CameraIntrinsics LoadCamera(const std::filesystem::path& path);
 // The camera file's `noise:` section (SensorNoise defaults for fields not
 // given; SensorNoise::None() if the file has no section).
 SensorNoise LoadSensorNoise(const std::filesystem::path& path);
+// The noise a tool's --noise option asks for: "camera" (the camera file's
+// model) or "none"; throws on anything else.
+SensorNoise ResolveSensorNoise(const std::filesystem::path& camera_file,
+                               const std::string& mode);
 // A camera by name (configs/cameras/<name>.yaml) or path.
 CameraIntrinsics ResolveCamera(const std::string& name_or_path);
 

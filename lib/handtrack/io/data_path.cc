@@ -40,4 +40,17 @@ fs::path ResolveConfig(const std::string& name_or_path,
            "; or give a path to a .yaml file)");
 }
 
+fs::path ResolveHandMesh(const std::string& name_or_path) {
+  if (fs::is_regular_file(name_or_path)) return name_or_path;
+  const bool bare = name_or_path.find('/') == std::string::npos &&
+                    fs::path(name_or_path).extension().empty();
+  if (bare) {
+    const fs::path p = DataDir() / "models" / "hands" / (name_or_path + ".glb");
+    if (fs::is_regular_file(p)) return p;
+    HT_THROW("hand mesh not found: ", p.string(),
+             " (build it with handtrack-mesh --shape ", name_or_path, ")");
+  }
+  HT_THROW("hand mesh not found: ", name_or_path);
+}
+
 }  // namespace handtrack

@@ -16,4 +16,9 @@ std::filesystem::path ResolveConfig(const std::string& name_or_path,
                                     const std::string& subdir,
                                     const std::string& what);
 
+// Resolves a hand mesh argument: an existing file is returned as is; a bare
+// name becomes DataDir()/models/hands/<name>.glb. Throws "hand mesh not
+// found: ..." otherwise.
+std::filesystem::path ResolveHandMesh(const std::string& name_or_path);
+
 }  // namespace handtrack

@@ -148,7 +148,8 @@ cv::Mat FalseColour(const DepthImage& depth, float z_bg) {
 
 void WritePng(const fs::path& path, const cv::Mat& image) {
   WriteFileAtomically(path, [&](const fs::path& tmp) {
-    if (!cv::imwrite(tmp.string(), image)) HT_THROW("cannot write PNG ", path.string());
+    if (!cv::imwrite(tmp.string(), image))
+      HT_THROW("cannot write PNG ", path.string());
   });
 }
 
@@ -164,7 +165,8 @@ void WriteContactSheet(const fs::path& path,
                        const std::vector<LabelImage>* labels, float z_bg,
                        int columns, int cell) {
   HT_CHECK(!depths.empty(), "contact sheet ", path.string(), ": no images");
-  HT_CHECK(columns > 0 && cell > 0, "contact sheet: columns and cell size must be positive");
+  HT_CHECK(columns > 0 && cell > 0,
+           "contact sheet: columns and cell size must be positive");
   const int n = static_cast<int>(depths.size());
   const int cols = std::min(columns, n);
   const int rows = (n + cols - 1) / cols;
@@ -189,12 +191,13 @@ void WriteContactSheet(const fs::path& path,
     cv::Mat square(side, side, CV_8UC3, cv::Scalar::all(0));
     const cv::Rect src = cv::Rect(cx - side / 2, cy - side / 2, side, side) &
                          cv::Rect(0, 0, colour.cols, colour.rows);
-    colour(src).copyTo(square(cv::Rect(src.x - (cx - side / 2),
-                                       src.y - (cy - side / 2), src.width,
-                                       src.height)));
+    colour(src).copyTo(
+        square(cv::Rect(src.x - (cx - side / 2), src.y - (cy - side / 2),
+                        src.width, src.height)));
     cv::Mat scaled;
     cv::resize(square, scaled, cv::Size(cell, cell), 0, 0, cv::INTER_AREA);
-    scaled.copyTo(sheet(cv::Rect((i % cols) * cell, (i / cols) * cell, cell, cell)));
+    scaled.copyTo(
+        sheet(cv::Rect((i % cols) * cell, (i / cols) * cell, cell, cell)));
   }
   WritePng(path, sheet);
 }
