@@ -188,9 +188,7 @@ void BuildFingerpaintBenchmark(const GeneratorInputs& in,
             const json j_joints = PointsJson(joints);
             truth << json{{"frame", first + i},
                           {"time", (first + i) / o.fps},
-                          {"pose", std::vector<double>(
-                                       poses[i].data(),
-                                       poses[i].data() + poses[i].size())},
+                          {"pose", VectorJson(poses[i])},
                           {"joints", j_joints}}
                          .dump()
                   << "\n";
