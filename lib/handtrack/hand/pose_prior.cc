@@ -20,6 +20,9 @@ std::string PosePriorOptions::Validate(int num_proto_poses) const {
   if (!(image_margin >= 0 && image_margin < 0.5)) {
     return "image_margin must be in [0, 0.5)";
   }
+  if (!(rotation_spread_deg > 0 && rotation_spread_deg <= 180)) {
+    return "rotation_spread_deg must be in (0, 180]";
+  }
   if (num_proto_poses <= 0) return "no proto-poses given";
   if (!proto_pose_weights.empty()) {
     if (int(proto_pose_weights.size()) != num_proto_poses) {
@@ -48,7 +51,18 @@ PoseSample SamplePosePrior(const PosePriorOptions& options,
   sample.theta = layout.RestPose();
   Eigen::VectorXd& theta = sample.theta;
 
-  PoseLayout::SetRotation(UniformRandomRotation(rng), &theta);
+  if (options.rotation_spread_deg >= 180.0) {
+    PoseLayout::SetRotation(UniformRandomRotation(rng), &theta);
+  } else {
+    // Uniform in the ball of rotations within the spread: rejection from
+    // the uniform distribution keeps the density Haar-uniform.
+    const double spread = options.rotation_spread_deg * M_PI / 180.0;
+    Eigen::Quaterniond q;
+    do {
+      q = UniformRandomRotation(rng);
+    } while (2.0 * std::acos(std::min(1.0, std::abs(q.w()))) > spread);
+    PoseLayout::SetRotation((q * options.base_rotation).normalized(), &theta);
+  }
   // Only depths the camera sees: hands outside its range would render
   // clipped or not at all.
   const double near = std::max(options.near_depth, camera.min_depth);

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,12 @@ struct PosePriorOptions {
   // Fraction of the image width / height kept free on each side for the
   // wrist position, so that most of the hand stays in view.
   double image_margin = 0.1;
+  // Global rotations within this angle of `base_rotation` (degrees); 180 =
+  // uniform on SO(3), the paper's prior. Smaller values make restricted
+  // (e.g. near-frontal) data sets.
+  double rotation_spread_deg = 180.0;
+  // Palm toward the camera, fingers up.
+  Eigen::Quaterniond base_rotation{0.0, 1.0, 0.0, 0.0};
   // Relative frequency of each proto-pose (by id); empty = all equal.
   std::vector<double> proto_pose_weights;
 

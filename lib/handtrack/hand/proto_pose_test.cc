@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "handtrack/geometry/rotation.h"
 #include "handtrack/hand/hand_shape.h"
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/hand/pose_prior.h"
@@ -114,14 +115,28 @@ TEST_F(ProtoPoseTest, PosePriorSamplesTheFrustumAndEveryProtoPose) {
   // Uniform in volume: most of a frustum's volume is far away
   // (P(z > midpoint) = (4.5^3 - 2.375^3) / (4.5^3 - 0.25^3) = 0.85).
   EXPECT_NEAR(double(far_half) / n, 0.85, 0.03);
+  // A restricted spread keeps rotations near the base orientation.
+  PosePriorOptions frontal = options;
+  frontal.rotation_spread_deg = 30.0;
+  double widest = 0.0;
+  for (int i = 0; i < 300; ++i) {
+    const PoseSample s =
+        SamplePosePrior(frontal, camera, skeleton, limits, protos, rng);
+    widest = std::max(widest, RotationAngle(PoseLayout::Rotation(s.theta),
+                                            frontal.base_rotation));
+  }
+  EXPECT_LE(widest, 30.0 * M_PI / 180.0 + 1e-9);
+  EXPECT_GT(widest, 20.0 * M_PI / 180.0);
   // Depths outside the camera's range are never drawn.
   CameraIntrinsics short_range = camera;
   short_range.min_depth = 0.5;
   short_range.max_depth = 1.0;
   for (int i = 0; i < 200; ++i) {
-    const double z = PoseLayout::Translation(
-        SamplePosePrior(options, short_range, skeleton, limits, protos, rng)
-            .theta).z();
+    const double z =
+        PoseLayout::Translation(
+            SamplePosePrior(options, short_range, skeleton, limits, protos, rng)
+                .theta)
+            .z();
     ASSERT_GE(z, 0.5);
     ASSERT_LE(z, 1.0);
   }

@@ -1,0 +1,145 @@
+#include "handtrack/learn/forest.h"
+
+#include <gtest/gtest.h>
+
+#include "handtrack/dataset/fingerpaint_benchmark.h"
+#include "handtrack/dataset/generator.h"
+#include "handtrack/hand/test_hand.h"
+#include "handtrack/io/config_io.h"
+#include "handtrack/learn/depth_feature.h"
+
+namespace handtrack {
+namespace {
+
+constexpr float kBg = 10.0f;
+constexpr int kClasses = 8;  // FingerpaintLabel()s: per-digit parts
+
+// Small per-pixel part-classification data from generated RoIs.
+struct PartData {
+  std::vector<DepthImage> images;
+  std::vector<std::vector<int>> labels;  // per pixel item
+  std::vector<float> focal;
+};
+
+void MakeData(long begin, long end, std::vector<DepthImage>* images,
+              std::vector<float>* focal, std::vector<PixelData::Pixel>* pixels,
+              std::vector<int>* labels) {
+  GeneratorInputs in;
+  in.model = CoarseTestHand();
+  in.camera = ResolveCamera("kinect_v2");
+  in.limits = DefaultJointLimits();
+  in.proto_poses = DefaultProtoPoses();
+  in.render.backend = "cpu";
+  GeneratorOptions o;
+  o.roi_size = 32;
+  o.batch_size = 32;
+  o.prior.far_depth = 1.5;
+  // Near-frontal views: per-pixel features are not rotation invariant, and
+  // a unit test cannot afford the data that arbitrary rotations need.
+  o.prior.rotation_spread_deg = 30.0;
+  GenerateSamples(
+      in, o, begin, end, [&](long, const std::vector<TrainingSample>& samples) {
+        for (const auto& t : samples) {
+          const int image = int(images->size());
+          images->push_back(t.roi_depth);
+          focal->push_back(float(in.camera.fx * o.roi_size / t.box.Width()));
+          for (int y = 0; y < 32; y += 2) {
+            for (int x = 0; x < 32; x += 2) {
+              if (t.roi_depth(x, y) >= kBg) continue;
+              pixels->push_back({image, x, y});
+              labels->push_back(FingerpaintLabel(t.roi_labels(x, y)));
+            }
+          }
+        }
+      });
+}
+
+using PartForest = Forest<DepthPairFeature, ClassHistogram>;
+
+PartForest Train(const PixelData& data, const std::vector<int>& labels,
+                 int threads) {
+  ForestOptions options;
+  options.num_trees = 3;
+  options.max_depth = 14;
+  options.num_threads = threads;
+  return TrainForest<DepthPairFeature, ClassHistogram>(
+      data, options, [] { return ClassHistogram(kClasses); },
+      [&](ClassHistogram& h, long i) { h.Add(labels[i]); },
+      [](Rng& rng) { return DepthPairFeature::Random(0.1f, rng); });
+}
+
+int Predict(const PartForest& forest, const PixelData& data, long i) {
+  std::vector<double> p(kClasses, 0.0);
+  for (const auto& tree : forest) {
+    const ClassHistogram& leaf = tree.Leaf(data, i);
+    for (int c = 0; c < kClasses; ++c) p[c] += leaf.Probability(c);
+  }
+  return int(std::max_element(p.begin(), p.end()) - p.begin());
+}
+
+TEST(Forest, ClassifiesHandPartsFarAboveChanceOnHeldOutImages) {
+  std::vector<DepthImage> train_images, test_images;
+  std::vector<float> train_focal, test_focal;
+  std::vector<PixelData::Pixel> train_pixels, test_pixels;
+  std::vector<int> train_labels, test_labels;
+  MakeData(0, 160, &train_images, &train_focal, &train_pixels, &train_labels);
+  MakeData(1000, 1040, &test_images, &test_focal, &test_pixels, &test_labels);
+  PixelData train(&train_images, train_focal, kBg),
+      test(&test_images, test_focal, kBg);
+  for (const auto& p : train_pixels) train.Add(p);
+  for (const auto& p : test_pixels) test.Add(p);
+  const PartForest forest = Train(train, train_labels, 0);
+  long correct = 0;
+  std::vector<long> counts(kClasses, 0);
+  for (long i = 0; i < test.size(); ++i) {
+    correct += Predict(forest, test, i) == test_labels[i];
+    counts[test_labels[i]]++;
+  }
+  const double accuracy = double(correct) / test.size();
+  const double chance =
+      double(*std::max_element(counts.begin(), counts.end())) / test.size();
+  std::printf(
+      "held-out part accuracy %.3f (majority class %.3f), %ld pixels, "
+      "tree depth %d\n",
+      accuracy, chance, test.size(), forest[0].Depth());
+  EXPECT_GT(accuracy, chance + 0.2);
+}
+
+TEST(Forest, SameForestWhateverTheThreadCount) {
+  std::vector<DepthImage> images;
+  std::vector<float> focal;
+  std::vector<PixelData::Pixel> pixels;
+  std::vector<int> labels;
+  MakeData(0, 40, &images, &focal, &pixels, &labels);
+  PixelData data(&images, focal, kBg);
+  for (const auto& p : pixels) data.Add(p);
+  const PartForest a = Train(data, labels, 1), b = Train(data, labels, 2);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t t = 0; t < a.size(); ++t) {
+    ASSERT_EQ(a[t].nodes.size(), b[t].nodes.size());
+    for (size_t n = 0; n < a[t].nodes.size(); ++n) {
+      EXPECT_EQ(a[t].nodes[n].threshold, b[t].nodes[n].threshold);
+      EXPECT_EQ(a[t].nodes[n].feature.ux, b[t].nodes[n].feature.ux);
+      EXPECT_EQ(a[t].nodes[n].left, b[t].nodes[n].left);
+      EXPECT_EQ(a[t].nodes[n].stats.counts, b[t].nodes[n].stats.counts);
+    }
+  }
+}
+
+TEST(Forest, RejectsBadOptionsAndEmptyData) {
+  std::vector<DepthImage> images;
+  PixelData empty(&images, {}, kBg);
+  ForestOptions options;
+  auto train = [&] {
+    return TrainForest<DepthPairFeature, ClassHistogram>(
+        empty, options, [] { return ClassHistogram(2); },
+        [](ClassHistogram&, long) {},
+        [](Rng& rng) { return DepthPairFeature::Random(0.1f, rng); });
+  };
+  EXPECT_THROW(train(), Error);
+  options.num_trees = 0;
+  EXPECT_THROW(train(), Error);
+}
+
+}  // namespace
+}  // namespace handtrack
