@@ -7,6 +7,7 @@
 #include "handtrack/hand/test_hand.h"
 #include "handtrack/io/config_io.h"
 #include "handtrack/learn/depth_feature.h"
+#include "handtrack/learn/regression_stats.h"
 
 namespace handtrack {
 namespace {
@@ -139,6 +140,90 @@ TEST(Forest, RejectsBadOptionsAndEmptyData) {
   EXPECT_THROW(train(), Error);
   options.num_trees = 0;
   EXPECT_THROW(train(), Error);
+}
+
+}  // namespace
+}  // namespace handtrack
+
+namespace handtrack {
+namespace {
+
+TEST(RegressionStats, QuaternionSignsAreAligned) {
+  QuaternionStats s;
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()));
+  s.Add(q);
+  s.Add(Eigen::Quaterniond(-q.coeffs()));  // the same rotation
+  EXPECT_NEAR(s.Impurity(), 0.0, 1e-12);
+  EXPECT_NEAR(s.Mean().angularDistance(q), 0.0, 1e-9);
+  VectorStats<3> v;
+  v.Add(Eigen::Vector3d(1, 0, 0));
+  v.Add(Eigen::Vector3d(-1, 0, 0));
+  EXPECT_NEAR(v.Impurity(), 1.0, 1e-12);
+}
+
+TEST(Forest, OffsetRegressionReducesVarianceOnHeldOutImages) {
+  // Per-pixel 3D offsets from each hand pixel to the wrist, as the paper's
+  // offset-translation regressor learns them.
+  std::vector<DepthImage> images[2];
+  std::vector<float> focal[2];
+  std::vector<PixelData::Pixel> pixels[2];
+  std::vector<Eigen::Vector3d> offsets[2];
+  GeneratorInputs in;
+  in.model = CoarseTestHand();
+  in.camera = ResolveCamera("kinect_v2");
+  in.limits = DefaultJointLimits();
+  in.proto_poses = DefaultProtoPoses();
+  in.render.backend = "cpu";
+  GeneratorOptions o;
+  o.roi_size = 32;
+  o.prior.far_depth = 1.5;
+  o.prior.rotation_spread_deg = 30.0;
+  for (int split = 0; split < 2; ++split) {
+    GenerateSamples(
+        in, o, split * 1000, split * 1000 + (split ? 40 : 160),
+        [&](long, const std::vector<TrainingSample>& samples) {
+          for (const auto& t : samples) {
+            const int image = int(images[split].size());
+            images[split].push_back(t.roi_depth);
+            const CameraIntrinsics tile = in.camera.Crop(t.box, 32, 32);
+            focal[split].push_back(float(tile.fx));
+            const Eigen::Vector3d wrist = PoseLayout::Translation(t.theta);
+            for (int y = 0; y < 32; y += 2) {
+              for (int x = 0; x < 32; x += 2) {
+                const float z = t.roi_depth(x, y);
+                if (z >= kBg) continue;
+                pixels[split].push_back({image, x, y});
+                offsets[split].push_back(wrist - tile.BackProject(x, y, z));
+              }
+            }
+          }
+        });
+  }
+  PixelData train(&images[0], focal[0], kBg), test(&images[1], focal[1], kBg);
+  for (const auto& p : pixels[0]) train.Add(p);
+  for (const auto& p : pixels[1]) test.Add(p);
+  ForestOptions options;
+  options.num_trees = 3;
+  options.max_depth = 12;
+  const auto forest = TrainForest<DepthPairFeature, VectorStats<3>>(
+      train, options, [] { return VectorStats<3>(); },
+      [&](VectorStats<3>& s, long i) { s.Add(offsets[0][i]); },
+      [](Rng& rng) { return DepthPairFeature::Random(0.1f, rng); });
+  VectorStats<3> all;
+  for (const auto& v : offsets[0]) all.Add(v);
+  double forest_error = 0.0, mean_error = 0.0;
+  for (long i = 0; i < test.size(); ++i) {
+    Eigen::Vector3d prediction = Eigen::Vector3d::Zero();
+    for (const auto& tree : forest) prediction += tree.Leaf(test, i).Mean();
+    prediction /= double(forest.size());
+    forest_error += (prediction - offsets[1][i]).norm();
+    mean_error += (all.Mean() - offsets[1][i]).norm();
+  }
+  forest_error /= test.size();
+  mean_error /= test.size();
+  std::printf("held-out offset error %.1f mm (predicting the mean: %.1f mm)\n",
+              1e3 * forest_error, 1e3 * mean_error);
+  EXPECT_LT(forest_error, 0.7 * mean_error);
 }
 
 }  // namespace
