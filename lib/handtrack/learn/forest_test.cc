@@ -1,13 +1,19 @@
 #include "handtrack/learn/forest.h"
 
+#include <H5Cpp.h>
 #include <gtest/gtest.h>
+
+#include <fstream>
+#include <functional>
 
 #include "handtrack/dataset/fingerpaint_benchmark.h"
 #include "handtrack/dataset/generator.h"
 #include "handtrack/hand/test_hand.h"
 #include "handtrack/io/config_io.h"
 #include "handtrack/learn/depth_feature.h"
+#include "handtrack/learn/forest_io.h"
 #include "handtrack/learn/regression_stats.h"
+#include "handtrack/util/file_util.h"
 
 namespace handtrack {
 namespace {
@@ -224,6 +230,77 @@ TEST(Forest, OffsetRegressionReducesVarianceOnHeldOutImages) {
   std::printf("held-out offset error %.1f mm (predicting the mean: %.1f mm)\n",
               1e3 * forest_error, 1e3 * mean_error);
   EXPECT_LT(forest_error, 0.7 * mean_error);
+}
+
+}  // namespace
+}  // namespace handtrack
+
+namespace handtrack {
+namespace {
+namespace fs = std::filesystem;
+
+TEST(ForestIo, SaveLoadGivesIdenticalPredictionsAndBadFilesAreErrors) {
+  std::vector<DepthImage> images;
+  std::vector<float> focal;
+  std::vector<PixelData::Pixel> pixels;
+  std::vector<int> labels;
+  MakeData(0, 30, &images, &focal, &pixels, &labels);
+  PixelData data(&images, focal, kBg);
+  for (const auto& p : pixels) data.Add(p);
+  const PartForest forest = Train(data, labels, 0);
+  const fs::path dir = fs::temp_directory_path() / "handtrack_forest_io_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  SaveForest(forest, dir / "parts.h5");
+  const PartForest loaded =
+      LoadForest<DepthPairFeature, ClassHistogram>(dir / "parts.h5");
+  ASSERT_EQ(loaded.size(), forest.size());
+  for (long i = 0; i < data.size(); ++i) {
+    for (size_t t = 0; t < forest.size(); ++t) {
+      ASSERT_EQ(loaded[t].Leaf(data, i).counts, forest[t].Leaf(data, i).counts);
+    }
+  }
+  auto error_of = [](const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  // The wrong statistics type.
+  EXPECT_NE(error_of([&] {
+              LoadForest<DepthPairFeature, VectorStats<3>>(dir / "parts.h5");
+            }).find("expected depth_pair / vector_stats_3"),
+            std::string::npos);
+  // Truncated.
+  const std::string bytes = ReadTextFile(dir / "parts.h5");
+  std::ofstream(dir / "cut.h5", std::ios::binary)
+      .write(bytes.data(), bytes.size() / 2);
+  const std::string cut = error_of(
+      [&] { LoadForest<DepthPairFeature, ClassHistogram>(dir / "cut.h5"); });
+  EXPECT_NE(cut.find("cut.h5"), std::string::npos) << cut;
+  // A newer version.
+  {
+    H5::H5File file((dir / "v2.h5").string(), H5F_ACC_TRUNC);
+    H5::Group root = file.openGroup("/");
+    H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
+    root.createAttribute("format", type, H5::DataSpace(H5S_SCALAR))
+        .write(type, std::string("handtrack.forest"));
+    const int version = 2;
+    root.createAttribute("version", H5::PredType::NATIVE_INT32,
+                         H5::DataSpace(H5S_SCALAR))
+        .write(H5::PredType::NATIVE_INT32, &version);
+  }
+  EXPECT_NE(error_of([&] {
+              LoadForest<DepthPairFeature, ClassHistogram>(dir / "v2.h5");
+            }).find("unsupported handtrack.forest version 2"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] {
+              LoadForest<DepthPairFeature, ClassHistogram>(dir / "none.h5");
+            }).find("not found"),
+            std::string::npos);
+  fs::remove_all(dir);
 }
 
 }  // namespace

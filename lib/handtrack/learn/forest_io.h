@@ -1,0 +1,142 @@
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "handtrack/learn/depth_feature.h"
+#include "handtrack/learn/forest.h"
+#include "handtrack/learn/regression_stats.h"
+
+namespace handtrack {
+
+// Field-by-field packing of features and statistics into rows of doubles,
+// for model files. Each packable type names itself (stored and checked on
+// load) and packs to a fixed width per model.
+template <typename T>
+struct Packing;
+
+template <>
+struct Packing<DepthPairFeature> {
+  static std::string Name() { return "depth_pair"; }
+  static int Width(const DepthPairFeature&) { return 4; }
+  static void Pack(const DepthPairFeature& f, double* out) {
+    out[0] = f.ux, out[1] = f.uy, out[2] = f.vx, out[3] = f.vy;
+  }
+  static DepthPairFeature Unpack(const double* in, int) {
+    return {float(in[0]), float(in[1]), float(in[2]), float(in[3])};
+  }
+};
+
+template <>
+struct Packing<ClassHistogram> {
+  static std::string Name() { return "class_histogram"; }
+  static int Width(const ClassHistogram& h) { return int(h.counts.size()); }
+  static void Pack(const ClassHistogram& h, double* out) {
+    for (size_t c = 0; c < h.counts.size(); ++c) out[c] = h.counts[c];
+  }
+  static ClassHistogram Unpack(const double* in, int width) {
+    ClassHistogram h(width);
+    for (int c = 0; c < width; ++c) h.Add(c, in[c]);
+    return h;
+  }
+};
+
+template <int D>
+struct Packing<VectorStats<D>> {
+  static std::string Name() { return "vector_stats_" + std::to_string(D); }
+  static int Width(const VectorStats<D>&) { return D + 2; }
+  static void Pack(const VectorStats<D>& s, double* out) {
+    for (int k = 0; k < D; ++k) out[k] = s.sum[k];
+    out[D] = s.sum_sq;
+    out[D + 1] = s.total;
+  }
+  static VectorStats<D> Unpack(const double* in, int) {
+    VectorStats<D> s;
+    for (int k = 0; k < D; ++k) s.sum[k] = in[k];
+    s.sum_sq = in[D];
+    s.total = in[D + 1];
+    return s;
+  }
+};
+
+// The raw form of a forest file (format "handtrack.forest", version 1):
+// per tree a row per node [left, right, threshold, feature..., stats...].
+struct ForestTables {
+  std::string feature_type, stats_type;
+  int feature_width = 0, stats_width = 0;
+  std::vector<std::vector<double>> trees;  // row-major node tables
+};
+inline constexpr int kForestVersion = 1;
+
+void WriteForestTables(const std::filesystem::path& path,
+                       const ForestTables& tables);
+// Throws naming the file on a wrong format, version or node table.
+ForestTables ReadForestTables(const std::filesystem::path& path);
+
+template <typename Feature, typename Stats>
+void SaveForest(const Forest<Feature, Stats>& forest,
+                const std::filesystem::path& path) {
+  HT_CHECK(!forest.empty() && !forest[0].nodes.empty(),
+           "SaveForest: empty forest");
+  ForestTables t;
+  t.feature_type = Packing<Feature>::Name();
+  t.stats_type = Packing<Stats>::Name();
+  t.feature_width = Packing<Feature>::Width(forest[0].nodes[0].feature);
+  t.stats_width = Packing<Stats>::Width(forest[0].nodes[0].stats);
+  const int row = 3 + t.feature_width + t.stats_width;
+  for (const auto& tree : forest) {
+    std::vector<double> table(tree.nodes.size() * row);
+    for (size_t n = 0; n < tree.nodes.size(); ++n) {
+      const auto& node = tree.nodes[n];
+      double* r = table.data() + n * row;
+      r[0] = node.left;
+      r[1] = node.right;
+      r[2] = node.threshold;
+      Packing<Feature>::Pack(node.feature, r + 3);
+      HT_CHECK(Packing<Stats>::Width(node.stats) == t.stats_width,
+               "SaveForest: statistics of varying width");
+      Packing<Stats>::Pack(node.stats, r + 3 + t.feature_width);
+    }
+    t.trees.push_back(std::move(table));
+  }
+  WriteForestTables(path, t);
+}
+
+template <typename Feature, typename Stats>
+Forest<Feature, Stats> LoadForest(const std::filesystem::path& path) {
+  const ForestTables t = ReadForestTables(path);
+  if (t.feature_type != Packing<Feature>::Name() ||
+      t.stats_type != Packing<Stats>::Name()) {
+    HT_THROW(path.string(), ": holds a forest of ", t.feature_type, " / ",
+             t.stats_type, ", expected ", Packing<Feature>::Name(), " / ",
+             Packing<Stats>::Name());
+  }
+  const int row = 3 + t.feature_width + t.stats_width;
+  Forest<Feature, Stats> forest(t.trees.size());
+  for (size_t k = 0; k < t.trees.size(); ++k) {
+    const auto& table = t.trees[k];
+    const long nodes = long(table.size()) / row;
+    forest[k].nodes.resize(nodes);
+    for (long n = 0; n < nodes; ++n) {
+      const double* r = table.data() + n * row;
+      auto& node = forest[k].nodes[n];
+      node.left = int(r[0]);
+      node.right = int(r[1]);
+      node.threshold = float(r[2]);
+      const bool leaf = node.left < 0 && node.right < 0;
+      const bool split = node.left > n && node.left < nodes && node.right > n &&
+                         node.right < nodes;
+      if (!leaf && !split) {
+        HT_THROW(path.string(), ": tree ", k, " node ", n,
+                 " has invalid children");
+      }
+      node.feature = Packing<Feature>::Unpack(r + 3, t.feature_width);
+      node.stats =
+          Packing<Stats>::Unpack(r + 3 + t.feature_width, t.stats_width);
+    }
+  }
+  return forest;
+}
+
+}  // namespace handtrack
