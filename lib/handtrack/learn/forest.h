@@ -194,6 +194,12 @@ struct ClassHistogram {
   double Probability(int label) const {
     return total > 0 ? counts[label] / total : 0.0;
   }
+  // Adds (sign = +1) or removes (sign = -1) another histogram.
+  void Merge(const ClassHistogram& other, double sign = 1.0) {
+    for (size_t c = 0; c < counts.size(); ++c)
+      counts[c] += sign * other.counts[c];
+    total += sign * other.total;
+  }
 };
 
 }  // namespace handtrack

@@ -12,6 +12,7 @@
 #include "handtrack/io/config_io.h"
 #include "handtrack/learn/depth_feature.h"
 #include "handtrack/learn/forest_io.h"
+#include "handtrack/learn/jungle.h"
 #include "handtrack/learn/regression_stats.h"
 #include "handtrack/util/file_util.h"
 
@@ -301,6 +302,99 @@ TEST(ForestIo, SaveLoadGivesIdenticalPredictionsAndBadFilesAreErrors) {
             }).find("not found"),
             std::string::npos);
   fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace handtrack
+
+namespace handtrack {
+namespace {
+
+using PartJungle = Jungle<DepthPairFeature, ClassHistogram>;
+
+PartJungle TrainPartJungle(const PixelData& data,
+                           const std::vector<int>& labels, int threads,
+                           int width) {
+  JungleOptions options;
+  options.num_dags = 3;
+  options.max_width = width;
+  options.max_depth = 14;
+  options.num_threads = threads;
+  return TrainJungle<DepthPairFeature, ClassHistogram>(
+      data, options, [] { return ClassHistogram(kClasses); },
+      [&](ClassHistogram& h, long i) { h.Add(labels[i]); },
+      [](Rng& rng) { return DepthPairFeature::Random(0.1f, rng); });
+}
+
+TEST(Jungle, RespectsWidthReachesEveryNodeAndBeatsChance) {
+  std::vector<DepthImage> train_images, test_images;
+  std::vector<float> train_focal, test_focal;
+  std::vector<PixelData::Pixel> train_pixels, test_pixels;
+  std::vector<int> train_labels, test_labels;
+  MakeData(0, 160, &train_images, &train_focal, &train_pixels, &train_labels);
+  MakeData(1000, 1040, &test_images, &test_focal, &test_pixels, &test_labels);
+  PixelData train(&train_images, train_focal, kBg),
+      test(&test_images, test_focal, kBg);
+  for (const auto& p : train_pixels) train.Add(p);
+  for (const auto& p : test_pixels) test.Add(p);
+  const int width = 32;
+  const PartJungle jungle = TrainPartJungle(train, train_labels, 0, width);
+  for (const auto& dag : jungle) {
+    for (size_t l = 0; l < dag.levels.size(); ++l) {
+      EXPECT_LE(int(dag.levels[l].size()), width);
+      if (l == 0) continue;
+      std::vector<char> reached(dag.levels[l].size(), 0);
+      for (const auto& parent : dag.levels[l - 1]) {
+        if (parent.left < 0) continue;
+        reached[parent.left] = reached[parent.right] = 1;
+      }
+      for (char r : reached) EXPECT_TRUE(r) << "level " << l;
+    }
+  }
+  long correct = 0;
+  std::vector<long> counts(kClasses, 0);
+  for (long i = 0; i < test.size(); ++i) {
+    std::vector<double> p(kClasses, 0.0);
+    for (const auto& dag : jungle) {
+      const ClassHistogram& leaf = dag.Leaf(test, i);
+      for (int c = 0; c < kClasses; ++c) p[c] += leaf.Probability(c);
+    }
+    correct +=
+        int(std::max_element(p.begin(), p.end()) - p.begin()) == test_labels[i];
+    counts[test_labels[i]]++;
+  }
+  const double accuracy = double(correct) / test.size();
+  const double chance =
+      double(*std::max_element(counts.begin(), counts.end())) / test.size();
+  std::printf(
+      "jungle held-out part accuracy %.3f (majority %.3f), %ld nodes "
+      "in the first DAG of %zu levels\n",
+      accuracy, chance, jungle[0].NumNodes(), jungle[0].levels.size());
+  EXPECT_GT(accuracy, chance + 0.2);
+}
+
+TEST(Jungle, SameJungleWhateverTheThreadCount) {
+  std::vector<DepthImage> images;
+  std::vector<float> focal;
+  std::vector<PixelData::Pixel> pixels;
+  std::vector<int> labels;
+  MakeData(0, 30, &images, &focal, &pixels, &labels);
+  PixelData data(&images, focal, kBg);
+  for (const auto& p : pixels) data.Add(p);
+  const PartJungle a = TrainPartJungle(data, labels, 1, 16);
+  const PartJungle b = TrainPartJungle(data, labels, 2, 16);
+  for (size_t g = 0; g < a.size(); ++g) {
+    ASSERT_EQ(a[g].levels.size(), b[g].levels.size());
+    for (size_t l = 0; l < a[g].levels.size(); ++l) {
+      ASSERT_EQ(a[g].levels[l].size(), b[g].levels[l].size());
+      for (size_t n = 0; n < a[g].levels[l].size(); ++n) {
+        EXPECT_EQ(a[g].levels[l][n].threshold, b[g].levels[l][n].threshold);
+        EXPECT_EQ(a[g].levels[l][n].left, b[g].levels[l][n].left);
+        EXPECT_EQ(a[g].levels[l][n].stats.counts,
+                  b[g].levels[l][n].stats.counts);
+      }
+    }
+  }
 }
 
 }  // namespace

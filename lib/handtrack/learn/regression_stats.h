@@ -23,6 +23,11 @@ struct VectorStats {
     total += weight;
   }
   double Count() const { return total; }
+  void Merge(const VectorStats& other, double sign = 1.0) {
+    sum += sign * other.sum;
+    sum_sq += sign * other.sum_sq;
+    total += sign * other.total;
+  }
   Vector Mean() const {
     return total > 0 ? Vector(sum / total) : Vector::Zero();
   }
