@@ -1,0 +1,68 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "handtrack/image/image.h"
+
+namespace handtrack {
+
+// Discriminative ferns ensemble (Krupka et al., "Discriminative ferns
+// ensemble for hand pose recognition", CVPR 2014): a holistic classifier
+// applied once to a whole RoI. Each of M ferns computes K bits, each
+// comparing the normalized depth at two pixels of the S x S RoI against a
+// threshold; the K-bit code selects a row of per-class scores, summed over
+// the ferns. Scores are trained discriminatively (multiclass logistic
+// regression on the sparse one-hot fern codes, by SGD) or, as the baseline,
+// as naive-Bayes log-likelihoods of smoothed code counts.
+struct FernOptions {
+  int num_ferns = 20;
+  int bits = 12;
+  int roi_size = 64;                        // S: RoIs must be S x S
+  double max_threshold = 0.05;              // metres: |test threshold| <= this
+  std::string training = "discriminative";  // or "naive_bayes"
+  int epochs = 8;                           // SGD passes
+  double learning_rate = 0.05;
+  double l2 = 1e-4;
+  uint64_t seed = 1;
+  int num_threads = 0;  // code computation
+
+  std::string Validate() const;
+};
+
+class FernEnsemble {
+ public:
+  // Normalized depth of a RoI: depth minus the median valid depth, with
+  // background (>= z_bg) mapped to +1 m.
+  static std::vector<float> Normalize(const DepthImage& roi, float z_bg);
+
+  // Trains on RoIs with class labels in [0, num_classes).
+  static FernEnsemble Train(const std::vector<DepthImage>& rois,
+                            const std::vector<int>& labels, int num_classes,
+                            float z_bg, const FernOptions& options);
+
+  // Per-class scores (log-probabilities up to a constant) of one RoI.
+  std::vector<float> Scores(const DepthImage& roi, float z_bg) const;
+  // Softmax of the scores.
+  std::vector<float> Probabilities(const DepthImage& roi, float z_bg) const;
+  int Classify(const DepthImage& roi, float z_bg) const;
+
+  int num_classes() const { return num_classes_; }
+  size_t MemoryBytes() const { return table_.size() * sizeof(float); }
+
+ private:
+  struct Test {
+    int a, b;  // pixel indices into the S x S RoI
+    float threshold;
+  };
+  std::vector<uint32_t> Codes(const std::vector<float>& normalized) const;
+
+  FernOptions options_;
+  int num_classes_ = 0;
+  std::vector<Test> tests_;   // num_ferns * bits
+  std::vector<float> table_;  // [fern][code][class]
+  std::vector<float> bias_;   // per class
+};
+
+}  // namespace handtrack

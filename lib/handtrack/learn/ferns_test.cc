@@ -1,0 +1,105 @@
+#include "handtrack/learn/ferns.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+
+#include "handtrack/dataset/generator.h"
+#include "handtrack/hand/test_hand.h"
+#include "handtrack/io/config_io.h"
+#include "handtrack/util/error.h"
+
+namespace handtrack {
+namespace {
+
+constexpr float kBg = 10.0f;
+
+// Near-frontal RoIs labelled by proto-pose.
+void MakeRois(long begin, long end, std::vector<DepthImage>* rois,
+              std::vector<int>* labels) {
+  GeneratorInputs in;
+  in.model = CoarseTestHand();
+  in.camera = ResolveCamera("kinect_v2");
+  in.limits = DefaultJointLimits();
+  in.proto_poses = DefaultProtoPoses();
+  in.render.backend = "cpu";
+  GeneratorOptions o;
+  o.roi_size = 32;
+  o.prior.far_depth = 1.5;
+  o.prior.rotation_spread_deg = 30.0;
+  GenerateSamples(in, o, begin, end,
+                  [&](long, const std::vector<TrainingSample>& samples) {
+                    for (const auto& t : samples) {
+                      rois->push_back(t.roi_depth);
+                      labels->push_back(t.proto_pose);
+                    }
+                  });
+}
+
+double Accuracy(const FernEnsemble& f, const std::vector<DepthImage>& rois,
+                const std::vector<int>& labels) {
+  long correct = 0;
+  for (size_t i = 0; i < rois.size(); ++i) {
+    correct += f.Classify(rois[i], kBg) == labels[i];
+  }
+  return double(correct) / rois.size();
+}
+
+TEST(Ferns, ClassifyProtoPosesFarAboveChanceOnHeldOutRois) {
+  std::vector<DepthImage> train, test;
+  std::vector<int> train_labels, test_labels;
+  MakeRois(0, 600, &train, &train_labels);
+  MakeRois(5000, 5150, &test, &test_labels);
+  std::vector<int> counts(6, 0);
+  for (int l : test_labels) counts[l]++;
+  const double chance =
+      double(*std::max_element(counts.begin(), counts.end())) / test.size();
+  FernOptions options;
+  options.roi_size = 32;
+  options.num_ferns = 30;
+  options.bits = 8;
+  const FernEnsemble disc =
+      FernEnsemble::Train(train, train_labels, 6, kBg, options);
+  options.training = "naive_bayes";
+  const FernEnsemble nb =
+      FernEnsemble::Train(train, train_labels, 6, kBg, options);
+  const double a_disc = Accuracy(disc, test, test_labels);
+  const double a_nb = Accuracy(nb, test, test_labels);
+  std::printf(
+      "proto-pose accuracy: discriminative %.3f, naive Bayes %.3f, "
+      "majority class %.3f, table %zu kB\n",
+      a_disc, a_nb, chance, disc.MemoryBytes() / 1024);
+  EXPECT_GT(a_disc, chance + 0.2);
+  EXPECT_GT(a_nb, chance + 0.1);
+  // Probabilities are a distribution.
+  const auto p = disc.Probabilities(test[0], kBg);
+  double sum = 0;
+  for (float v : p) sum += v;
+  EXPECT_NEAR(sum, 1.0, 1e-5);
+}
+
+TEST(Ferns, DeterministicAndRejectsBadInput) {
+  std::vector<DepthImage> rois;
+  std::vector<int> labels;
+  MakeRois(0, 60, &rois, &labels);
+  FernOptions options;
+  options.roi_size = 32;
+  options.num_ferns = 5;
+  options.bits = 6;
+  options.num_threads = 1;
+  const FernEnsemble a = FernEnsemble::Train(rois, labels, 6, kBg, options);
+  options.num_threads = 2;
+  const FernEnsemble b = FernEnsemble::Train(rois, labels, 6, kBg, options);
+  for (const auto& roi : rois)
+    EXPECT_EQ(a.Scores(roi, kBg), b.Scores(roi, kBg));
+  EXPECT_THROW(a.Scores(DepthImage(16, 16, kBg), kBg), Error);
+  options.training = "svm";
+  EXPECT_THROW(FernEnsemble::Train(rois, labels, 6, kBg, options), Error);
+  options.training = "naive_bayes";
+  labels[0] = 9;
+  EXPECT_THROW(FernEnsemble::Train(rois, labels, 6, kBg, options), Error);
+}
+
+}  // namespace
+}  // namespace handtrack
