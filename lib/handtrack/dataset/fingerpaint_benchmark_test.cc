@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "handtrack/hand/test_hand.h"
+#include "handtrack/dataset/test_data.h"
 #include "handtrack/io/config_io.h"
 #include "handtrack/io/data_path.h"
 #include "handtrack/io/depth_io.h"
@@ -38,12 +38,7 @@ TEST(Fingerpaint, LabelsMergeDigitSegments) {
 TEST(Fingerpaint, WritesSmoothLabelledSequences) {
   const fs::path out = fs::temp_directory_path() / "handtrack_fingerpaint_test";
   fs::remove_all(out);
-  GeneratorInputs in;
-  in.camera = ResolveCamera("kinect_v2");
-  in.noise = LoadSensorNoise(DataDir() / "configs/cameras/kinect_v2.yaml");
-  in.limits = DefaultJointLimits();
-  in.proto_poses = DefaultProtoPoses();
-  in.render.backend = "cpu";
+  const GeneratorInputs in = TestGeneratorInputs(0, true);
   FingerpaintOptions o;
   o.frames = 12;
   std::vector<FingerpaintSubject> subjects = {{"a", CoarseTestHand()},

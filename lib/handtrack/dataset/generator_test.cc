@@ -4,7 +4,7 @@
 
 #include <fstream>
 
-#include "handtrack/hand/test_hand.h"
+#include "handtrack/dataset/test_data.h"
 #include "handtrack/io/config_io.h"
 #include "handtrack/io/data_path.h"
 #include "handtrack/util/error.h"
@@ -15,15 +15,7 @@ namespace {
 namespace fs = std::filesystem;
 
 GeneratorInputs Inputs(int threads) {
-  GeneratorInputs in;
-  in.model = CoarseTestHand();
-  in.camera = ResolveCamera("kinect_v2");
-  in.noise = LoadSensorNoise(DataDir() / "configs/cameras/kinect_v2.yaml");
-  in.limits = DefaultJointLimits();
-  in.proto_poses = DefaultProtoPoses();
-  in.render.backend = "cpu";
-  in.render.num_threads = threads;
-  return in;
+  return TestGeneratorInputs(threads, true);
 }
 
 GeneratorOptions SmallOptions() {

@@ -5,8 +5,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "handtrack/dataset/test_data.h"
 #include "handtrack/geometry/rotation.h"
-#include "handtrack/hand/test_hand.h"
 #include "handtrack/io/config_io.h"
 #include "handtrack/io/data_path.h"
 #include "handtrack/io/depth_io.h"
@@ -23,12 +23,7 @@ class SyntheticBenchmarkTest : public ::testing::Test {
   void SetUp() override {
     dir_ = fs::temp_directory_path() / "handtrack_synthetic_benchmark_test";
     fs::remove_all(dir_);
-    in_.model = CoarseTestHand();
-    in_.camera = ResolveCamera("kinect_v2");
-    in_.noise = LoadSensorNoise(DataDir() / "configs/cameras/kinect_v2.yaml");
-    in_.limits = DefaultJointLimits();
-    in_.proto_poses = DefaultProtoPoses();
-    in_.render.backend = "cpu";
+    in_ = TestGeneratorInputs(0, true);
     options_.count = 6;
     options_.prior.far_depth = 2.0;
   }

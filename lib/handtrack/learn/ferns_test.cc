@@ -5,9 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "handtrack/dataset/generator.h"
-#include "handtrack/hand/test_hand.h"
-#include "handtrack/io/config_io.h"
+#include "handtrack/dataset/test_data.h"
 #include "handtrack/util/error.h"
 
 namespace handtrack {
@@ -18,16 +16,8 @@ constexpr float kBg = 10.0f;
 // Near-frontal RoIs labelled by proto-pose.
 void MakeRois(long begin, long end, std::vector<DepthImage>* rois,
               std::vector<int>* labels) {
-  GeneratorInputs in;
-  in.model = CoarseTestHand();
-  in.camera = ResolveCamera("kinect_v2");
-  in.limits = DefaultJointLimits();
-  in.proto_poses = DefaultProtoPoses();
-  in.render.backend = "cpu";
-  GeneratorOptions o;
-  o.roi_size = 32;
-  o.prior.far_depth = 1.5;
-  o.prior.rotation_spread_deg = 30.0;
+  const GeneratorInputs in = TestGeneratorInputs();
+  const GeneratorOptions o = SmallTestOptions(true);
   GenerateSamples(in, o, begin, end,
                   [&](long, const std::vector<TrainingSample>& samples) {
                     for (const auto& t : samples) {

@@ -7,9 +7,7 @@
 #include <functional>
 
 #include "handtrack/dataset/fingerpaint_benchmark.h"
-#include "handtrack/dataset/generator.h"
-#include "handtrack/hand/test_hand.h"
-#include "handtrack/io/config_io.h"
+#include "handtrack/dataset/test_data.h"
 #include "handtrack/learn/depth_feature.h"
 #include "handtrack/learn/forest_io.h"
 #include "handtrack/learn/jungle.h"
@@ -32,19 +30,8 @@ struct PartData {
 void MakeData(long begin, long end, std::vector<DepthImage>* images,
               std::vector<float>* focal, std::vector<PixelData::Pixel>* pixels,
               std::vector<int>* labels) {
-  GeneratorInputs in;
-  in.model = CoarseTestHand();
-  in.camera = ResolveCamera("kinect_v2");
-  in.limits = DefaultJointLimits();
-  in.proto_poses = DefaultProtoPoses();
-  in.render.backend = "cpu";
-  GeneratorOptions o;
-  o.roi_size = 32;
-  o.batch_size = 32;
-  o.prior.far_depth = 1.5;
-  // Near-frontal views: per-pixel features are not rotation invariant, and
-  // a unit test cannot afford the data that arbitrary rotations need.
-  o.prior.rotation_spread_deg = 30.0;
+  const GeneratorInputs in = TestGeneratorInputs();
+  const GeneratorOptions o = SmallTestOptions(true);
   GenerateSamples(
       in, o, begin, end, [&](long, const std::vector<TrainingSample>& samples) {
         for (const auto& t : samples) {
@@ -85,17 +72,30 @@ int Predict(const PartForest& forest, const PixelData& data, long i) {
   return int(std::max_element(p.begin(), p.end()) - p.begin());
 }
 
-TEST(Forest, ClassifiesHandPartsFarAboveChanceOnHeldOutImages) {
+// 160 training and 40 held-out images of per-pixel part labels.
+struct PartSplit {
   std::vector<DepthImage> train_images, test_images;
   std::vector<float> train_focal, test_focal;
   std::vector<PixelData::Pixel> train_pixels, test_pixels;
   std::vector<int> train_labels, test_labels;
-  MakeData(0, 160, &train_images, &train_focal, &train_pixels, &train_labels);
-  MakeData(1000, 1040, &test_images, &test_focal, &test_pixels, &test_labels);
-  PixelData train(&train_images, train_focal, kBg),
-      test(&test_images, test_focal, kBg);
-  for (const auto& p : train_pixels) train.Add(p);
-  for (const auto& p : test_pixels) test.Add(p);
+  PixelData train{&train_images, {}, kBg}, test{&test_images, {}, kBg};
+
+  PartSplit() {
+    MakeData(0, 160, &train_images, &train_focal, &train_pixels, &train_labels);
+    MakeData(1000, 1040, &test_images, &test_focal, &test_pixels, &test_labels);
+    train = PixelData(&train_images, train_focal, kBg);
+    test = PixelData(&test_images, test_focal, kBg);
+    for (const auto& p : train_pixels) train.Add(p);
+    for (const auto& p : test_pixels) test.Add(p);
+  }
+};
+
+TEST(Forest, ClassifiesHandPartsFarAboveChanceOnHeldOutImages) {
+  const PartSplit split;
+  const PixelData& train = split.train;
+  const PixelData& test = split.test;
+  const std::vector<int>& train_labels = split.train_labels;
+  const std::vector<int>& test_labels = split.test_labels;
   const PartForest forest = Train(train, train_labels, 0);
   long correct = 0;
   std::vector<long> counts(kClasses, 0);
@@ -175,16 +175,8 @@ TEST(Forest, OffsetRegressionReducesVarianceOnHeldOutImages) {
   std::vector<float> focal[2];
   std::vector<PixelData::Pixel> pixels[2];
   std::vector<Eigen::Vector3d> offsets[2];
-  GeneratorInputs in;
-  in.model = CoarseTestHand();
-  in.camera = ResolveCamera("kinect_v2");
-  in.limits = DefaultJointLimits();
-  in.proto_poses = DefaultProtoPoses();
-  in.render.backend = "cpu";
-  GeneratorOptions o;
-  o.roi_size = 32;
-  o.prior.far_depth = 1.5;
-  o.prior.rotation_spread_deg = 30.0;
+  const GeneratorInputs in = TestGeneratorInputs();
+  const GeneratorOptions o = SmallTestOptions(true);
   for (int split = 0; split < 2; ++split) {
     GenerateSamples(
         in, o, split * 1000, split * 1000 + (split ? 40 : 160),
@@ -327,16 +319,11 @@ PartJungle TrainPartJungle(const PixelData& data,
 }
 
 TEST(Jungle, RespectsWidthReachesEveryNodeAndBeatsChance) {
-  std::vector<DepthImage> train_images, test_images;
-  std::vector<float> train_focal, test_focal;
-  std::vector<PixelData::Pixel> train_pixels, test_pixels;
-  std::vector<int> train_labels, test_labels;
-  MakeData(0, 160, &train_images, &train_focal, &train_pixels, &train_labels);
-  MakeData(1000, 1040, &test_images, &test_focal, &test_pixels, &test_labels);
-  PixelData train(&train_images, train_focal, kBg),
-      test(&test_images, test_focal, kBg);
-  for (const auto& p : train_pixels) train.Add(p);
-  for (const auto& p : test_pixels) test.Add(p);
+  const PartSplit split;
+  const PixelData& train = split.train;
+  const PixelData& test = split.test;
+  const std::vector<int>& train_labels = split.train_labels;
+  const std::vector<int>& test_labels = split.test_labels;
   const int width = 32;
   const PartJungle jungle = TrainPartJungle(train, train_labels, 0, width);
   for (const auto& dag : jungle) {
