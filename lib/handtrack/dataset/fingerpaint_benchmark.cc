@@ -1,8 +1,6 @@
 #include "handtrack/dataset/fingerpaint_benchmark.h"
 
-#include <unistd.h>
 
-#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -112,22 +110,16 @@ void BuildFingerpaintBenchmark(const GeneratorInputs& in,
                                const std::vector<FingerpaintSubject>& subjects,
                                const FingerpaintOptions& o, const fs::path& out,
                                const ProgressFn& progress) {
-  static std::atomic<long> counter{0};
   const std::string problem = o.Validate();
   HT_CHECK(problem.empty(), "fingerpaint benchmark: ", problem);
   HT_CHECK(!subjects.empty(), "fingerpaint benchmark: no subjects");
   HT_CHECK(!in.proto_poses.empty(), "fingerpaint benchmark: no proto-poses");
-  fs::path tmp = out;
-  tmp.replace_filename(
-      StrCat(".", out.filename().string(), ".tmp", getpid(), "_", counter++));
-  if (out.has_parent_path()) fs::create_directories(out.parent_path());
-  fs::remove_all(tmp);
   const float z_bg = in.render.background_depth;
   const int key_step =
       std::max(1, int(std::lround(o.keyframe_seconds * o.fps)));
   const long total = long(subjects.size()) * 3 * o.frames;
   long done = 0;
-  try {
+  WriteDirectoryAtomically(out, [&](const fs::path& tmp) {
     auto renderer = CreateDepthRenderer(in.render);
     const RenderView view = RenderView::FullImage(in.camera);
     for (size_t s = 0; s < subjects.size(); ++s) {
@@ -203,32 +195,21 @@ void BuildFingerpaintBenchmark(const GeneratorInputs& in,
     }
     json subject_names = json::array();
     for (const auto& s : subjects) subject_names.push_back(s.name);
-    const json manifest = {
-        {"format", "handtrack.benchmark"},
-        {"kind", "fingerpaint"},
-        {"version", 1},
-        {"handtrack_version", Version()},
-        {"seed", o.seed},
-        {"subjects", subject_names},
-        {"sequences", {"global", "poses", "combined"}},
-        {"frames_per_sequence", o.frames},
-        {"fps", o.fps},
-        {"depth",
-         "<subject>/<sequence>/depth/%06d.png (16-bit mm, 0 = no data)"},
-        {"labels", "<subject>/<sequence>/labels/%06d.png (8-bit)"},
-        {"ground_truth", "<subject>/<sequence>/ground_truth.jsonl"},
-        {"label_names", FingerpaintLabelNames()},
-        {"pose_names", PoseLayout::Hand().Names()},
-        {"camera", CameraJson(in.camera)},
-        {"noise", in.noise.enabled}};
+    json manifest =
+        BenchmarkManifest("fingerpaint", in.camera, in.noise.enabled);
+    manifest.update(
+        {{"seed", o.seed},
+         {"subjects", subject_names},
+         {"sequences", {"global", "poses", "combined"}},
+         {"frames_per_sequence", o.frames},
+         {"fps", o.fps},
+         {"depth",
+          "<subject>/<sequence>/depth/%06d.png (16-bit mm, 0 = no data)"},
+         {"labels", "<subject>/<sequence>/labels/%06d.png (8-bit)"},
+         {"ground_truth", "<subject>/<sequence>/ground_truth.jsonl"},
+         {"label_names", FingerpaintLabelNames()}});
     WriteTextFile(tmp / "manifest.json", manifest.dump(2) + "\n");
-    fs::remove_all(out);
-    fs::rename(tmp, out);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    throw;
-  }
+  });
 }
 
 }  // namespace handtrack

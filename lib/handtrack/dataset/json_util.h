@@ -7,6 +7,8 @@
 #include <nlohmann/json.hpp>
 
 #include "handtrack/geometry/camera.h"
+#include "handtrack/hand/pose_layout.h"
+#include "handtrack/util/version.h"
 
 namespace handtrack {
 
@@ -33,6 +35,19 @@ inline nlohmann::json PointsJson(const Eigen::Matrix3Xd& points) {
 
 inline nlohmann::json VectorJson(const Eigen::VectorXd& v) {
   return nlohmann::json(std::vector<double>(v.data(), v.data() + v.size()));
+}
+
+// The fields every benchmark manifest starts with.
+inline nlohmann::json BenchmarkManifest(const std::string& kind,
+                                        const CameraIntrinsics& camera,
+                                        bool noise) {
+  return {{"format", "handtrack.benchmark"},
+          {"kind", kind},
+          {"version", 1},
+          {"handtrack_version", Version()},
+          {"camera", CameraJson(camera)},
+          {"noise", noise},
+          {"pose_names", PoseLayout::Hand().Names()}};
 }
 
 }  // namespace handtrack

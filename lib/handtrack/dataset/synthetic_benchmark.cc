@@ -1,8 +1,6 @@
 #include "handtrack/dataset/synthetic_benchmark.h"
 
-#include <unistd.h>
 
-#include <atomic>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -84,17 +82,11 @@ uint64_t SyntheticBenchmarkOptions::EffectiveSeed() const {
 void BuildSyntheticBenchmark(const GeneratorInputs& in,
                              const SyntheticBenchmarkOptions& o,
                              const fs::path& out, const ProgressFn& progress) {
-  static std::atomic<long> counter{0};
   const std::string problem = o.Validate(int(in.proto_poses.size()));
   HT_CHECK(problem.empty(), "synthetic benchmark: ", problem);
   const uint64_t seed = o.EffectiveSeed();
-  fs::path tmp = out;
-  tmp.replace_filename(
-      StrCat(".", out.filename().string(), ".tmp", getpid(), "_", counter++));
-  if (out.has_parent_path()) fs::create_directories(out.parent_path());
-  fs::remove_all(tmp);
-  fs::create_directories(tmp / "frames");
-  try {
+  WriteDirectoryAtomically(out, [&](const fs::path& tmp) {
+    fs::create_directories(tmp / "frames");
     auto renderer = CreateDepthRenderer(in.render);
     renderer->SetMesh(in.model.mesh);
     const RenderView view = RenderView::FullImage(in.camera);
@@ -169,35 +161,22 @@ void BuildSyntheticBenchmark(const GeneratorInputs& in,
     truth_file.close();
     if (!truth_file)
       HT_THROW("cannot write ", (tmp / "ground_truth.jsonl").string());
-    const json manifest = {
-        {"format", "handtrack.benchmark"},
-        {"kind", "synthetic"},
-        {"version", 1},
-        {"handtrack_version", Version()},
-        {"split", o.split},
-        {"seed", seed},
-        {"count", o.count},
-        {"perturbed_starts", (o.count + 1) / 2},
-        {"random_starts", o.count / 2},
-        {"redraws", redraws},
-        {"frames", "frames/%06d.png"},
-        {"depth_units", "millimetres, 0 = no data"},
-        {"ground_truth", "ground_truth.jsonl"},
-        {"pose_names", PoseLayout::Hand().Names()},
-        {"camera", CameraJson(in.camera)},
-        {"noise", in.noise.enabled},
-        {"uniform_fingers_fraction", o.uniform_fingers_fraction},
-        {"near_depth", o.prior.near_depth},
-        {"far_depth", o.prior.far_depth},
-        {"hand", in.model.name}};
+    json manifest = BenchmarkManifest("synthetic", in.camera, in.noise.enabled);
+    manifest.update({{"split", o.split},
+                     {"seed", seed},
+                     {"count", o.count},
+                     {"perturbed_starts", (o.count + 1) / 2},
+                     {"random_starts", o.count / 2},
+                     {"redraws", redraws},
+                     {"frames", "frames/%06d.png"},
+                     {"depth_units", "millimetres, 0 = no data"},
+                     {"ground_truth", "ground_truth.jsonl"},
+                     {"uniform_fingers_fraction", o.uniform_fingers_fraction},
+                     {"near_depth", o.prior.near_depth},
+                     {"far_depth", o.prior.far_depth},
+                     {"hand", in.model.name}});
     WriteTextFile(tmp / "manifest.json", manifest.dump(2) + "\n");
-    fs::remove_all(out);
-    fs::rename(tmp, out);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    throw;
-  }
+  });
 }
 
 }  // namespace handtrack

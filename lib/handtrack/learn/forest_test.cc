@@ -72,22 +72,28 @@ int Predict(const PartForest& forest, const PixelData& data, long i) {
   return int(std::max_element(p.begin(), p.end()) - p.begin());
 }
 
-// 160 training and 40 held-out images of per-pixel part labels.
-struct PartSplit {
-  std::vector<DepthImage> train_images, test_images;
-  std::vector<float> train_focal, test_focal;
-  std::vector<PixelData::Pixel> train_pixels, test_pixels;
-  std::vector<int> train_labels, test_labels;
-  PixelData train{&train_images, {}, kBg}, test{&test_images, {}, kBg};
+// Per-pixel part labels of generated images [begin, end).
+struct PartSet {
+  std::vector<DepthImage> images;
+  std::vector<float> focal;
+  std::vector<PixelData::Pixel> pixels;
+  std::vector<int> labels;
+  PixelData data{&images, {}, kBg};
 
-  PartSplit() {
-    MakeData(0, 160, &train_images, &train_focal, &train_pixels, &train_labels);
-    MakeData(1000, 1040, &test_images, &test_focal, &test_pixels, &test_labels);
-    train = PixelData(&train_images, train_focal, kBg);
-    test = PixelData(&test_images, test_focal, kBg);
-    for (const auto& p : train_pixels) train.Add(p);
-    for (const auto& p : test_pixels) test.Add(p);
+  PartSet(long begin, long end) {
+    MakeData(begin, end, &images, &focal, &pixels, &labels);
+    data = PixelData(&images, focal, kBg);
+    for (const auto& p : pixels) data.Add(p);
   }
+};
+
+// 160 training and 40 held-out images.
+struct PartSplit {
+  PartSet train_set{0, 160}, test_set{1000, 1040};
+  const PixelData& train = train_set.data;
+  const PixelData& test = test_set.data;
+  const std::vector<int>& train_labels = train_set.labels;
+  const std::vector<int>& test_labels = test_set.labels;
 };
 
 TEST(Forest, ClassifiesHandPartsFarAboveChanceOnHeldOutImages) {
@@ -114,13 +120,9 @@ TEST(Forest, ClassifiesHandPartsFarAboveChanceOnHeldOutImages) {
 }
 
 TEST(Forest, SameForestWhateverTheThreadCount) {
-  std::vector<DepthImage> images;
-  std::vector<float> focal;
-  std::vector<PixelData::Pixel> pixels;
-  std::vector<int> labels;
-  MakeData(0, 40, &images, &focal, &pixels, &labels);
-  PixelData data(&images, focal, kBg);
-  for (const auto& p : pixels) data.Add(p);
+  PartSet set(0, 40);
+  const PixelData& data = set.data;
+  std::vector<int>& labels = set.labels;
   const PartForest a = Train(data, labels, 1), b = Train(data, labels, 2);
   ASSERT_EQ(a.size(), b.size());
   for (size_t t = 0; t < a.size(); ++t) {
@@ -233,13 +235,9 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(ForestIo, SaveLoadGivesIdenticalPredictionsAndBadFilesAreErrors) {
-  std::vector<DepthImage> images;
-  std::vector<float> focal;
-  std::vector<PixelData::Pixel> pixels;
-  std::vector<int> labels;
-  MakeData(0, 30, &images, &focal, &pixels, &labels);
-  PixelData data(&images, focal, kBg);
-  for (const auto& p : pixels) data.Add(p);
+  PartSet set(0, 30);
+  const PixelData& data = set.data;
+  std::vector<int>& labels = set.labels;
   const PartForest forest = Train(data, labels, 0);
   const fs::path dir = fs::temp_directory_path() / "handtrack_forest_io_test";
   fs::remove_all(dir);
@@ -361,13 +359,9 @@ TEST(Jungle, RespectsWidthReachesEveryNodeAndBeatsChance) {
 }
 
 TEST(Jungle, SameJungleWhateverTheThreadCount) {
-  std::vector<DepthImage> images;
-  std::vector<float> focal;
-  std::vector<PixelData::Pixel> pixels;
-  std::vector<int> labels;
-  MakeData(0, 30, &images, &focal, &pixels, &labels);
-  PixelData data(&images, focal, kBg);
-  for (const auto& p : pixels) data.Add(p);
+  PartSet set(0, 30);
+  const PixelData& data = set.data;
+  std::vector<int>& labels = set.labels;
   const PartJungle a = TrainPartJungle(data, labels, 1, 16);
   const PartJungle b = TrainPartJungle(data, labels, 2, 16);
   for (size_t g = 0; g < a.size(); ++g) {

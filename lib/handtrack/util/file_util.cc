@@ -34,6 +34,26 @@ void WriteFileAtomically(const fs::path& path,
   }
 }
 
+void WriteDirectoryAtomically(
+    const fs::path& dir, const std::function<void(const fs::path&)>& write) {
+  static std::atomic<long> counter{0};
+  if (dir.has_parent_path()) fs::create_directories(dir.parent_path());
+  fs::path tmp = dir;
+  tmp.replace_filename(
+      StrCat(".", dir.filename().string(), ".tmp", getpid(), "_", counter++));
+  fs::remove_all(tmp);
+  fs::create_directories(tmp);
+  try {
+    write(tmp);
+    fs::remove_all(dir);
+    fs::rename(tmp, dir);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    throw;
+  }
+}
+
 std::string ReadTextFile(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) HT_THROW("cannot open ", path.string());

@@ -14,6 +14,13 @@ void WriteFileAtomically(
     const std::filesystem::path& path,
     const std::function<void(const std::filesystem::path& tmp_path)>& write);
 
+// The same for a directory: `write(tmp_dir)` fills a fresh temporary
+// directory beside `dir`, which then replaces `dir` (an existing one is
+// removed); on an exception the temporary directory is removed.
+void WriteDirectoryAtomically(
+    const std::filesystem::path& dir,
+    const std::function<void(const std::filesystem::path& tmp_dir)>& write);
+
 // Reads a whole file; throws naming the path when it cannot.
 std::string ReadTextFile(const std::filesystem::path& path);
 

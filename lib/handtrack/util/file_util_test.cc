@@ -37,3 +37,38 @@ TEST(ReadTextFile, MissingFileNamesPath) {
 
 }  // namespace
 }  // namespace handtrack
+
+namespace handtrack {
+namespace {
+
+TEST(WriteDirectoryAtomically, ReplacesOnSuccessAndLeavesNothingOnError) {
+  const fs::path root = fs::temp_directory_path() / "handtrack_dir_atomic_test";
+  fs::remove_all(root);
+  const fs::path dir = root / "out";
+  WriteDirectoryAtomically(dir, [](const fs::path& tmp) {
+    WriteTextFile(tmp / "a.txt", "first");
+  });
+  EXPECT_EQ(ReadTextFile(dir / "a.txt"), "first");
+  EXPECT_THROW(WriteDirectoryAtomically(dir,
+                                        [](const fs::path& tmp) {
+                                          WriteTextFile(tmp / "b.txt", "x");
+                                          HT_THROW("failed");
+                                        }),
+               Error);
+  EXPECT_EQ(ReadTextFile(dir / "a.txt"), "first");  // the old one survives
+  int entries = 0;
+  for (const auto& e : fs::directory_iterator(root)) {
+    (void)e;
+    ++entries;
+  }
+  EXPECT_EQ(entries, 1);  // no temporary left
+  WriteDirectoryAtomically(dir, [](const fs::path& tmp) {
+    WriteTextFile(tmp / "c.txt", "second");
+  });
+  EXPECT_FALSE(fs::exists(dir / "a.txt"));
+  EXPECT_EQ(ReadTextFile(dir / "c.txt"), "second");
+  fs::remove_all(root);
+}
+
+}  // namespace
+}  // namespace handtrack
