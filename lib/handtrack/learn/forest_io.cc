@@ -45,7 +45,7 @@ void WriteForestTables(const fs::path& path, const ForestTables& t) {
     try {
       H5::H5File file(tmp.string(), H5F_ACC_TRUNC);
       H5::Group root = file.openGroup("/");
-      StringAttribute(root, "format", "handtrack.forest");
+      StringAttribute(root, "format", t.format);
       IntAttribute(root, "version", kForestVersion);
       StringAttribute(root, "handtrack_version", Version());
       StringAttribute(root, "feature_type", t.feature_type);
@@ -53,6 +53,12 @@ void WriteForestTables(const fs::path& path, const ForestTables& t) {
       IntAttribute(root, "feature_width", t.feature_width);
       IntAttribute(root, "stats_width", t.stats_width);
       IntAttribute(root, "num_trees", int(t.trees.size()));
+      if (!t.groups.empty()) {
+        const hsize_t n = t.groups.size();
+        file.createDataSet("groups", H5::PredType::NATIVE_INT32,
+                           H5::DataSpace(1, &n))
+            .write(t.groups.data(), H5::PredType::NATIVE_INT32);
+      }
       for (size_t k = 0; k < t.trees.size(); ++k) {
         const hsize_t dims[2] = {hsize_t(t.trees[k].size() / row),
                                  hsize_t(row)};
@@ -73,7 +79,7 @@ void WriteForestTables(const fs::path& path, const ForestTables& t) {
   });
 }
 
-ForestTables ReadForestTables(const fs::path& path) {
+ForestTables ReadForestTables(const fs::path& path, const std::string& format) {
   H5::Exception::dontPrint();
   CheckFileExists(path, "forest file");
   ForestTables t;
@@ -81,12 +87,12 @@ ForestTables ReadForestTables(const fs::path& path) {
     if (!H5::H5File::isHdf5(path.string())) HT_THROW("not an HDF5 file");
     H5::H5File file(path.string(), H5F_ACC_RDONLY);
     H5::Group root = file.openGroup("/");
-    if (ReadString(root, "format") != "handtrack.forest") {
-      HT_THROW("format is not handtrack.forest");
-    }
+    t.format = ReadString(root, "format");
+    if (t.format != format)
+      HT_THROW("format is ", t.format, ", expected ", format);
     const int version = ReadInt(root, "version");
     if (version != kForestVersion) {
-      HT_THROW("unsupported handtrack.forest version ", version,
+      HT_THROW("unsupported ", format, " version ", version,
                " (this build reads version ", kForestVersion, ")");
     }
     t.feature_type = ReadString(root, "feature_type");
@@ -111,6 +117,14 @@ ForestTables ReadForestTables(const fs::path& path) {
       std::vector<double> table(dims[0] * dims[1]);
       d.read(table.data(), H5::PredType::NATIVE_DOUBLE);
       t.trees.push_back(std::move(table));
+    }
+    if (file.nameExists("groups")) {
+      H5::DataSet g = file.openDataSet("groups");
+      hsize_t n = 0;
+      g.getSpace().getSimpleExtentDims(&n);
+      if (n != hsize_t(trees)) HT_THROW("groups has the wrong size");
+      t.groups.resize(n);
+      g.read(t.groups.data(), H5::PredType::NATIVE_INT32);
     }
   } catch (const Error& e) {
     HT_THROW("cannot read forest ", path.string(), ": ", e.what());

@@ -6,6 +6,7 @@
 
 #include "handtrack/learn/depth_feature.h"
 #include "handtrack/learn/forest.h"
+#include "handtrack/learn/jungle.h"
 #include "handtrack/learn/regression_stats.h"
 
 namespace handtrack {
@@ -60,19 +61,25 @@ struct Packing<VectorStats<D>> {
   }
 };
 
-// The raw form of a forest file (format "handtrack.forest", version 1):
-// per tree a row per node [left, right, threshold, feature..., stats...].
+// The raw form of a forest or jungle file (formats "handtrack.forest" and
+// "handtrack.jungle", version 1): node tables with a row per node [left,
+// right, threshold, feature..., stats...]; a forest has one table per tree,
+// a jungle one per DAG level, with `groups` naming each level's DAG.
 struct ForestTables {
+  std::string format = "handtrack.forest";
   std::string feature_type, stats_type;
   int feature_width = 0, stats_width = 0;
   std::vector<std::vector<double>> trees;  // row-major node tables
+  std::vector<int> groups;                 // jungles: DAG of each table
 };
 inline constexpr int kForestVersion = 1;
 
 void WriteForestTables(const std::filesystem::path& path,
                        const ForestTables& tables);
-// Throws naming the file on a wrong format, version or node table.
-ForestTables ReadForestTables(const std::filesystem::path& path);
+// Throws naming the file on a wrong format (`format` expected), version or
+// node table.
+ForestTables ReadForestTables(const std::filesystem::path& path,
+                              const std::string& format = "handtrack.forest");
 
 template <typename Feature, typename Stats>
 void SaveForest(const Forest<Feature, Stats>& forest,
@@ -137,6 +144,90 @@ Forest<Feature, Stats> LoadForest(const std::filesystem::path& path) {
     }
   }
   return forest;
+}
+
+template <typename Feature, typename Stats>
+void SaveJungle(const Jungle<Feature, Stats>& jungle,
+                const std::filesystem::path& path) {
+  HT_CHECK(!jungle.empty() && !jungle[0].levels.empty(),
+           "SaveJungle: empty jungle");
+  ForestTables t;
+  t.format = "handtrack.jungle";
+  t.feature_type = Packing<Feature>::Name();
+  t.stats_type = Packing<Stats>::Name();
+  const auto& first = jungle[0].levels[0][0];
+  t.feature_width = Packing<Feature>::Width(first.feature);
+  t.stats_width = Packing<Stats>::Width(first.stats);
+  const int row = 3 + t.feature_width + t.stats_width;
+  for (size_t g = 0; g < jungle.size(); ++g) {
+    for (const auto& level : jungle[g].levels) {
+      std::vector<double> table(level.size() * row);
+      for (size_t n = 0; n < level.size(); ++n) {
+        double* r = table.data() + n * row;
+        r[0] = level[n].left;
+        r[1] = level[n].right;
+        r[2] = level[n].threshold;
+        Packing<Feature>::Pack(level[n].feature, r + 3);
+        Packing<Stats>::Pack(level[n].stats, r + 3 + t.feature_width);
+      }
+      t.trees.push_back(std::move(table));
+      t.groups.push_back(int(g));
+    }
+  }
+  WriteForestTables(path, t);
+}
+
+template <typename Feature, typename Stats>
+Jungle<Feature, Stats> LoadJungle(const std::filesystem::path& path) {
+  const ForestTables t = ReadForestTables(path, "handtrack.jungle");
+  if (t.feature_type != Packing<Feature>::Name() ||
+      t.stats_type != Packing<Stats>::Name()) {
+    HT_THROW(path.string(), ": holds a jungle of ", t.feature_type, " / ",
+             t.stats_type, ", expected ", Packing<Feature>::Name(), " / ",
+             Packing<Stats>::Name());
+  }
+  if (t.groups.size() != t.trees.size()) {
+    HT_THROW(path.string(), ": jungle levels lack their DAG indices");
+  }
+  const int row = 3 + t.feature_width + t.stats_width;
+  Jungle<Feature, Stats> jungle;
+  for (size_t k = 0; k < t.trees.size(); ++k) {
+    if (t.groups[k] == int(jungle.size())) {
+      jungle.emplace_back();
+    } else if (t.groups[k] != int(jungle.size()) - 1) {
+      HT_THROW(path.string(), ": jungle levels out of order");
+    }
+    auto& levels = jungle.back().levels;
+    const auto& table = t.trees[k];
+    levels.emplace_back(table.size() / row);
+    for (size_t n = 0; n < levels.back().size(); ++n) {
+      const double* r = table.data() + n * row;
+      auto& node = levels.back()[n];
+      node.left = int(r[0]);
+      node.right = int(r[1]);
+      node.threshold = float(r[2]);
+      node.feature = Packing<Feature>::Unpack(r + 3, t.feature_width);
+      node.stats =
+          Packing<Stats>::Unpack(r + 3 + t.feature_width, t.stats_width);
+    }
+  }
+  // Children must exist on the next level.
+  for (size_t g = 0; g < jungle.size(); ++g) {
+    const auto& levels = jungle[g].levels;
+    for (size_t l = 0; l < levels.size(); ++l) {
+      const long next = l + 1 < levels.size() ? long(levels[l + 1].size()) : 0;
+      for (const auto& node : levels[l]) {
+        const bool leaf = node.left < 0 && node.right < 0;
+        const bool split = node.left >= 0 && node.left < next &&
+                           node.right >= 0 && node.right < next;
+        if (!leaf && !split) {
+          HT_THROW(path.string(), ": DAG ", g, " level ", l,
+                   " has invalid children");
+        }
+      }
+    }
+  }
+  return jungle;
 }
 
 }  // namespace handtrack

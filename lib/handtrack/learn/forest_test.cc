@@ -358,6 +358,34 @@ TEST(Jungle, RespectsWidthReachesEveryNodeAndBeatsChance) {
   EXPECT_GT(accuracy, chance + 0.2);
 }
 
+TEST(Jungle, SaveLoadGivesIdenticalPredictions) {
+  PartSet set(0, 30);
+  const PartJungle jungle = TrainPartJungle(set.data, set.labels, 0, 16);
+  const fs::path dir = fs::temp_directory_path() / "handtrack_jungle_io_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  SaveJungle(jungle, dir / "j.h5");
+  const PartJungle loaded =
+      LoadJungle<DepthPairFeature, ClassHistogram>(dir / "j.h5");
+  ASSERT_EQ(loaded.size(), jungle.size());
+  for (long i = 0; i < set.data.size(); ++i) {
+    for (size_t g = 0; g < jungle.size(); ++g) {
+      ASSERT_EQ(loaded[g].Leaf(set.data, i).counts,
+                jungle[g].Leaf(set.data, i).counts);
+    }
+  }
+  // A jungle file is not a forest file.
+  try {
+    LoadForest<DepthPairFeature, ClassHistogram>(dir / "j.h5");
+    ADD_FAILURE() << "loaded a jungle as a forest";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("expected handtrack.forest"),
+              std::string::npos)
+        << e.what();
+  }
+  fs::remove_all(dir);
+}
+
 TEST(Jungle, SameJungleWhateverTheThreadCount) {
   PartSet set(0, 30);
   const PixelData& data = set.data;
