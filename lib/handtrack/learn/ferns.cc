@@ -1,12 +1,16 @@
 #include "handtrack/learn/ferns.h"
 
+#include <H5Cpp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 
 #include "handtrack/util/error.h"
+#include "handtrack/util/file_util.h"
 #include "handtrack/util/parallel.h"
 #include "handtrack/util/random.h"
+#include "handtrack/util/version.h"
 
 namespace handtrack {
 
@@ -178,6 +182,142 @@ std::vector<float> FernEnsemble::Probabilities(const DepthImage& roi,
 int FernEnsemble::Classify(const DepthImage& roi, float z_bg) const {
   const std::vector<float> s = Scores(roi, z_bg);
   return int(std::max_element(s.begin(), s.end()) - s.begin());
+}
+
+namespace {
+
+constexpr int kFernsVersion = 1;
+
+template <typename T>
+void WriteVector(H5::H5File& f, const std::string& name,
+                 const H5::PredType& type, const std::vector<T>& v) {
+  const hsize_t n = v.size();
+  H5::DSetCreatPropList props;
+  if (n > 0) {
+    const hsize_t chunk = std::min<hsize_t>(n, 1 << 16);
+    props.setChunk(1, &chunk);
+    props.setDeflate(4);
+  }
+  f.createDataSet(name, type, H5::DataSpace(1, &n), props)
+      .write(v.data(), type);
+}
+
+template <typename T>
+std::vector<T> ReadVector(const H5::H5File& f, const std::string& name,
+                          const H5::PredType& type, size_t expected) {
+  if (!f.nameExists(name)) HT_THROW("missing dataset '", name, "'");
+  H5::DataSet d = f.openDataSet(name);
+  hsize_t n = 0;
+  if (d.getSpace().getSimpleExtentNdims() != 1) HT_THROW(name, " is not 1-D");
+  d.getSpace().getSimpleExtentDims(&n);
+  if (n != expected)
+    HT_THROW(name, " has ", n, " entries, expected ", expected);
+  std::vector<T> v(n);
+  if (n > 0) d.read(v.data(), type);
+  return v;
+}
+
+int ReadIntAttribute(const H5::H5Object& o, const std::string& name) {
+  if (!o.attrExists(name)) HT_THROW("missing attribute '", name, "'");
+  int v = 0;
+  o.openAttribute(name).read(H5::PredType::NATIVE_INT32, &v);
+  return v;
+}
+
+}  // namespace
+
+void FernEnsemble::Save(const std::filesystem::path& path) const {
+  H5::Exception::dontPrint();
+  WriteFileAtomically(path, [&](const std::filesystem::path& tmp) {
+    try {
+      H5::H5File f(tmp.string(), H5F_ACC_TRUNC);
+      H5::Group root = f.openGroup("/");
+      H5::StrType str(H5::PredType::C_S1, H5T_VARIABLE);
+      root.createAttribute("format", str, H5::DataSpace(H5S_SCALAR))
+          .write(str, std::string("handtrack.ferns"));
+      root.createAttribute("handtrack_version", str, H5::DataSpace(H5S_SCALAR))
+          .write(str, std::string(Version()));
+      for (const auto& [name, value] : std::vector<std::pair<const char*, int>>{
+               {"version", kFernsVersion},
+               {"num_ferns", options_.num_ferns},
+               {"bits", options_.bits},
+               {"roi_size", options_.roi_size},
+               {"num_classes", num_classes_}}) {
+        root.createAttribute(name, H5::PredType::NATIVE_INT32,
+                             H5::DataSpace(H5S_SCALAR))
+            .write(H5::PredType::NATIVE_INT32, &value);
+      }
+      std::vector<int32_t> a, b;
+      std::vector<float> t;
+      for (const Test& test : tests_) {
+        a.push_back(test.a);
+        b.push_back(test.b);
+        t.push_back(test.threshold);
+      }
+      WriteVector(f, "test_a", H5::PredType::NATIVE_INT32, a);
+      WriteVector(f, "test_b", H5::PredType::NATIVE_INT32, b);
+      WriteVector(f, "test_threshold", H5::PredType::NATIVE_FLOAT, t);
+      WriteVector(f, "table", H5::PredType::NATIVE_FLOAT, table_);
+      WriteVector(f, "bias", H5::PredType::NATIVE_FLOAT, bias_);
+    } catch (const H5::Exception& e) {
+      HT_THROW("cannot write ferns ", path.string(), ": ", e.getDetailMsg());
+    }
+  });
+}
+
+FernEnsemble FernEnsemble::Load(const std::filesystem::path& path) {
+  H5::Exception::dontPrint();
+  CheckFileExists(path, "ferns file");
+  FernEnsemble e;
+  try {
+    if (!H5::H5File::isHdf5(path.string())) HT_THROW("not an HDF5 file");
+    H5::H5File f(path.string(), H5F_ACC_RDONLY);
+    H5::Group root = f.openGroup("/");
+    std::string format;
+    if (root.attrExists("format")) {
+      H5::Attribute a = root.openAttribute("format");
+      a.read(a.getStrType(), format);
+    }
+    if (format != "handtrack.ferns") HT_THROW("format is not handtrack.ferns");
+    const int version = ReadIntAttribute(root, "version");
+    if (version != kFernsVersion) {
+      HT_THROW("unsupported handtrack.ferns version ", version,
+               " (this build reads version ", kFernsVersion, ")");
+    }
+    e.options_.num_ferns = ReadIntAttribute(root, "num_ferns");
+    e.options_.bits = ReadIntAttribute(root, "bits");
+    e.options_.roi_size = ReadIntAttribute(root, "roi_size");
+    e.num_classes_ = ReadIntAttribute(root, "num_classes");
+    const std::string problem = e.options_.Validate();
+    if (!problem.empty() || e.num_classes_ < 2)
+      HT_THROW("invalid header: ", problem);
+    const size_t tests = size_t(e.options_.num_ferns) * e.options_.bits;
+    const auto a =
+        ReadVector<int32_t>(f, "test_a", H5::PredType::NATIVE_INT32, tests);
+    const auto b =
+        ReadVector<int32_t>(f, "test_b", H5::PredType::NATIVE_INT32, tests);
+    const auto t = ReadVector<float>(f, "test_threshold",
+                                     H5::PredType::NATIVE_FLOAT, tests);
+    const int pixels = e.options_.roi_size * e.options_.roi_size;
+    for (size_t k = 0; k < tests; ++k) {
+      if (a[k] < 0 || a[k] >= pixels || b[k] < 0 || b[k] >= pixels) {
+        HT_THROW("test ", k, " probes a pixel outside the RoI");
+      }
+      e.tests_.push_back({a[k], b[k], t[k]});
+    }
+    e.table_ =
+        ReadVector<float>(f, "table", H5::PredType::NATIVE_FLOAT,
+                          size_t(e.options_.num_ferns) *
+                              (size_t(1) << e.options_.bits) * e.num_classes_);
+    e.bias_ = ReadVector<float>(f, "bias", H5::PredType::NATIVE_FLOAT,
+                                e.num_classes_);
+  } catch (const Error& err) {
+    HT_THROW("cannot read ferns ", path.string(), ": ", err.what());
+  } catch (const H5::Exception& err) {
+    HT_THROW("cannot read ferns ", path.string(), ": ", err.getDetailMsg(),
+             " (truncated or damaged file?)");
+  }
+  return e;
 }
 
 }  // namespace handtrack

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,11 @@ class FernEnsemble {
   // Softmax of the scores.
   std::vector<float> Probabilities(const DepthImage& roi, float z_bg) const;
   int Classify(const DepthImage& roi, float z_bg) const;
+
+  // HDF5, format "handtrack.ferns" version 1; Load throws naming the file on
+  // a wrong format, newer version or inconsistent sizes.
+  void Save(const std::filesystem::path& path) const;
+  static FernEnsemble Load(const std::filesystem::path& path);
 
   int num_classes() const { return num_classes_; }
   size_t MemoryBytes() const { return table_.size() * sizeof(float); }

@@ -4,9 +4,12 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 
 #include "handtrack/dataset/test_data.h"
 #include "handtrack/util/error.h"
+#include "handtrack/util/file_util.h"
 
 namespace handtrack {
 namespace {
@@ -84,6 +87,20 @@ TEST(Ferns, DeterministicAndRejectsBadInput) {
   for (const auto& roi : rois)
     EXPECT_EQ(a.Scores(roi, kBg), b.Scores(roi, kBg));
   EXPECT_THROW(a.Scores(DepthImage(16, 16, kBg), kBg), Error);
+  // Save -> load gives identical scores; damaged files are errors.
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / "handtrack_ferns_test";
+  std::filesystem::remove_all(dir);
+  a.Save(dir / "f.h5");
+  const FernEnsemble loaded = FernEnsemble::Load(dir / "f.h5");
+  for (const auto& roi : rois)
+    EXPECT_EQ(loaded.Scores(roi, kBg), a.Scores(roi, kBg));
+  const std::string bytes = ReadTextFile(dir / "f.h5");
+  std::ofstream(dir / "cut.h5", std::ios::binary)
+      .write(bytes.data(), bytes.size() / 2);
+  EXPECT_THROW(FernEnsemble::Load(dir / "cut.h5"), Error);
+  EXPECT_THROW(FernEnsemble::Load(dir / "missing.h5"), Error);
+  std::filesystem::remove_all(dir);
   options.training = "svm";
   EXPECT_THROW(FernEnsemble::Train(rois, labels, 6, kBg, options), Error);
   options.training = "naive_bayes";
