@@ -5,6 +5,7 @@
 
 #include <fstream>
 #include <functional>
+#include <map>
 
 #include "handtrack/dataset/fingerpaint_benchmark.h"
 #include "handtrack/dataset/test_data.h"
@@ -356,6 +357,34 @@ TEST(Jungle, RespectsWidthReachesEveryNodeAndBeatsChance) {
       "in the first DAG of %zu levels\n",
       accuracy, chance, jungle[0].NumNodes(), jungle[0].levels.size());
   EXPECT_GT(accuracy, chance + 0.2);
+}
+
+TEST(Jungle, LSearchLowersTheTrainingObjective) {
+  PartSet set(0, 40);
+  auto objective = [&](int iterations) {
+    JungleOptions options;
+    options.num_dags = 1;
+    options.max_width = 8;  // narrow: merged children make branches matter
+    options.max_depth = 6;
+    options.lsearch_iterations = iterations;
+    const auto jungle = TrainJungle<DepthPairFeature, ClassHistogram>(
+        set.data, options, [] { return ClassHistogram(kClasses); },
+        [&](ClassHistogram& h, long i) { h.Add(set.labels[i]); },
+        [](Rng& rng) { return DepthPairFeature::Random(0.1f, rng); });
+    // Weighted entropy of the training pixels at the leaves they reach.
+    std::map<const ClassHistogram*, ClassHistogram> leaves;
+    for (long i = 0; i < set.data.size(); ++i) {
+      const ClassHistogram* leaf = &jungle[0].Leaf(set.data, i);
+      leaves.try_emplace(leaf, kClasses).first->second.Add(set.labels[i]);
+    }
+    double total = 0.0;
+    for (const auto& [leaf, h] : leaves) total += h.Count() * h.Impurity();
+    return total / set.data.size();
+  };
+  const double without = objective(0), with = objective(3);
+  std::printf("leaf entropy %.3f bits without LSearch, %.3f with\n", without,
+              with);
+  EXPECT_LT(with, without);
 }
 
 TEST(Jungle, SaveLoadGivesIdenticalPredictions) {
