@@ -1,0 +1,45 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "handtrack/geometry/camera.h"
+#include "handtrack/image/image.h"
+#include "handtrack/learn/depth_feature.h"
+#include "handtrack/learn/forest.h"
+
+namespace handtrack {
+
+// The hand/arm pixel classifier of the paper's RoI extraction: a per-pixel
+// decision forest on full depth frames that labels foreground pixels hand
+// (palm and digits) or arm (forearm). Trained on rendered full frames
+// (handtrack-generate --full-frames).
+using SegmenterForest = Forest<DepthPairFeature, ClassHistogram>;
+inline constexpr int kSegmenterArm = 0;
+inline constexpr int kSegmenterHand = 1;
+
+struct SegmenterOptions {
+  ForestOptions forest;          // trees, depth, candidates, seed, threads
+  int pixels_per_frame = 200;    // foreground pixels sampled per frame
+  float feature_radius = 0.15f;  // metres at unit focal length
+  uint64_t seed = 1;             // pixel sampling
+
+  std::string Validate() const;
+};
+
+// Trains on full frames with their part labels (hand = label >= palm,
+// arm = forearm; background pixels are not sampled). The focal length is
+// the camera's, in pixels.
+SegmenterForest TrainSegmenter(const std::vector<DepthImage>& frames,
+                               const std::vector<LabelImage>& labels,
+                               const CameraIntrinsics& camera, float z_bg,
+                               const SegmenterOptions& options);
+
+// Probability that pixel (x, y) of `frame` shows the hand rather than the
+// arm (the frame's pixel must be foreground).
+double HandProbability(const SegmenterForest& forest, const DepthImage& frame,
+                       const CameraIntrinsics& camera, float z_bg, int x,
+                       int y);
+
+}  // namespace handtrack
