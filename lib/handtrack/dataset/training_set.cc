@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cmath>
 #include <sstream>
+#include <utility>
 
 #include "handtrack/util/error.h"
 #include "handtrack/util/version.h"
@@ -79,10 +80,10 @@ H5::DataSet CreateDataset(H5::H5File& file, const std::string& name,
       name, type, H5::DataSpace(int(dims.size()), dims.data()), props);
 }
 
-// Writes rows [first, first + rows) of a dataset whose first dimension
-// indexes samples.
-void WriteRows(H5::DataSet& dataset, const H5::PredType& type, long first,
-               long rows, const void* data) {
+// Selects rows [first, first + rows) of a dataset whose first dimension
+// indexes samples; returns the file selection and the matching memory space.
+std::pair<H5::DataSpace, H5::DataSpace> SelectRows(const H5::DataSet& dataset,
+                                                   long first, long rows) {
   H5::DataSpace file_space = dataset.getSpace();
   std::vector<hsize_t> dims(file_space.getSimpleExtentNdims());
   file_space.getSimpleExtentDims(dims.data());
@@ -90,20 +91,18 @@ void WriteRows(H5::DataSet& dataset, const H5::PredType& type, long first,
   start[0] = hsize_t(first);
   count[0] = hsize_t(rows);
   file_space.selectHyperslab(H5S_SELECT_SET, count.data(), start.data());
-  H5::DataSpace memory(int(count.size()), count.data());
+  return {file_space, H5::DataSpace(int(count.size()), count.data())};
+}
+
+void WriteRows(H5::DataSet& dataset, const H5::PredType& type, long first,
+               long rows, const void* data) {
+  const auto [file_space, memory] = SelectRows(dataset, first, rows);
   dataset.write(data, type, memory, file_space);
 }
 
 void ReadRows(const H5::DataSet& dataset, const H5::PredType& type, long first,
               long rows, void* data) {
-  H5::DataSpace file_space = dataset.getSpace();
-  std::vector<hsize_t> dims(file_space.getSimpleExtentNdims());
-  file_space.getSimpleExtentDims(dims.data());
-  std::vector<hsize_t> start(dims.size(), 0), count = dims;
-  start[0] = hsize_t(first);
-  count[0] = hsize_t(rows);
-  file_space.selectHyperslab(H5S_SELECT_SET, count.data(), start.data());
-  H5::DataSpace memory(int(count.size()), count.data());
+  const auto [file_space, memory] = SelectRows(dataset, first, rows);
   dataset.read(data, type, memory, file_space);
 }
 
