@@ -1,5 +1,5 @@
 handtrack_add_library(NAME learn
-  SOURCES depth_feature.cc forest.cc forest_io.cc ferns.cc
+  SOURCES depth_feature.cc forest.cc forest_io.cc ferns.cc h5_util.cc
   PUBLIC_LIBS handtrack_image handtrack_util
   PRIVATE_LIBS hdf5::hdf5_cpp hdf5::hdf5)
 handtrack_add_test(NAME learn/forest SOURCES forest_test.cc LIBS handtrack_learn handtrack_dataset handtrack_io hdf5::hdf5_cpp hdf5::hdf5)

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "handtrack/learn/h5_util.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
 #include "handtrack/util/parallel.h"
@@ -118,7 +119,10 @@ FernEnsemble FernEnsemble::Train(const std::vector<DepthImage>& rois,
     for (size_t k = 0; k < c; ++k) {
       f.bias_[k] = float(std::log((class_count[k] + 1.0) / (n + double(c))));
     }
-    if (nb) return f;
+    if (nb) {
+      f.Quantize();
+      return f;
+    }
   }
   // Discriminative: SGD on the softmax cross-entropy; each sample touches
   // only its M active rows. Fixed shuffles keep it deterministic.
@@ -150,6 +154,7 @@ FernEnsemble FernEnsemble::Train(const std::vector<DepthImage>& rois,
       for (size_t k = 0; k < c; ++k) f.bias_[k] -= rate * p[k];
     }
   }
+  f.Quantize();
   return f;
 }
 
@@ -185,46 +190,105 @@ int FernEnsemble::Classify(const DepthImage& roi, float z_bg) const {
 }
 
 namespace {
-
 constexpr int kFernsVersion = 1;
-
-template <typename T>
-void WriteVector(H5::H5File& f, const std::string& name,
-                 const H5::PredType& type, const std::vector<T>& v) {
-  const hsize_t n = v.size();
-  H5::DSetCreatPropList props;
-  if (n > 0) {
-    const hsize_t chunk = std::min<hsize_t>(n, 1 << 16);
-    props.setChunk(1, &chunk);
-    props.setDeflate(4);
-  }
-  f.createDataSet(name, type, H5::DataSpace(1, &n), props)
-      .write(v.data(), type);
-}
-
-template <typename T>
-std::vector<T> ReadVector(const H5::H5File& f, const std::string& name,
-                          const H5::PredType& type, size_t expected) {
-  if (!f.nameExists(name)) HT_THROW("missing dataset '", name, "'");
-  H5::DataSet d = f.openDataSet(name);
-  hsize_t n = 0;
-  if (d.getSpace().getSimpleExtentNdims() != 1) HT_THROW(name, " is not 1-D");
-  d.getSpace().getSimpleExtentDims(&n);
-  if (n != expected)
-    HT_THROW(name, " has ", n, " entries, expected ", expected);
-  std::vector<T> v(n);
-  if (n > 0) d.read(v.data(), type);
-  return v;
-}
-
-int ReadIntAttribute(const H5::H5Object& o, const std::string& name) {
-  if (!o.attrExists(name)) HT_THROW("missing attribute '", name, "'");
-  int v = 0;
-  o.openAttribute(name).read(H5::PredType::NATIVE_INT32, &v);
-  return v;
-}
-
 }  // namespace
+
+void FernEnsemble::Quantize() {
+  const size_t per_fern = table_.size() / size_t(options_.num_ferns);
+  scale_.assign(options_.num_ferns, 0.0f);
+  for (int m = 0; m < options_.num_ferns; ++m) {
+    float* t = table_.data() + size_t(m) * per_fern;
+    float top = 0.0f;
+    for (size_t k = 0; k < per_fern; ++k) top = std::max(top, std::abs(t[k]));
+    const float scale = top > 0 ? top / 32767.0f : 1.0f;
+    scale_[m] = scale;
+    for (size_t k = 0; k < per_fern; ++k) {
+      t[k] = float(int16_t(std::lround(t[k] / scale))) * scale;
+    }
+  }
+}
+
+void FernEnsemble::SaveTo(H5::Group& g) const {
+  h5::WriteString(g, "format", "handtrack.ferns");
+  h5::WriteString(g, "handtrack_version", Version());
+  h5::WriteInt(g, "version", kFernsVersion);
+  h5::WriteInt(g, "num_ferns", options_.num_ferns);
+  h5::WriteInt(g, "bits", options_.bits);
+  h5::WriteInt(g, "roi_size", options_.roi_size);
+  h5::WriteInt(g, "num_classes", num_classes_);
+  std::vector<int32_t> a, b;
+  std::vector<float> t;
+  for (const Test& test : tests_) {
+    a.push_back(test.a);
+    b.push_back(test.b);
+    t.push_back(test.threshold);
+  }
+  using H5::PredType;
+  h5::WriteVector(g, "test_a", PredType::NATIVE_INT32, a, PredType::STD_I32LE);
+  h5::WriteVector(g, "test_b", PredType::NATIVE_INT32, b, PredType::STD_I32LE);
+  h5::WriteVector(g, "test_threshold", PredType::NATIVE_FLOAT, t,
+                  PredType::IEEE_F32LE);
+  // The table as 16-bit integers with a scale per fern (Quantize()).
+  const size_t per_fern = table_.size() / size_t(options_.num_ferns);
+  std::vector<int16_t> q(table_.size());
+  for (size_t k = 0; k < table_.size(); ++k) {
+    q[k] = int16_t(std::lround(table_[k] / scale_[k / per_fern]));
+  }
+  h5::WriteVector(g, "table", PredType::NATIVE_INT16, q, PredType::STD_I16LE);
+  h5::WriteVector(g, "table_scale", PredType::NATIVE_FLOAT, scale_,
+                  PredType::IEEE_F32LE);
+  h5::WriteVector(g, "bias", PredType::NATIVE_FLOAT, bias_,
+                  PredType::IEEE_F32LE);
+}
+
+FernEnsemble FernEnsemble::LoadFrom(const H5::Group& g) {
+  using H5::PredType;
+  FernEnsemble e;
+  if (!g.attrExists("format") ||
+      h5::ReadString(g, "format") != "handtrack.ferns") {
+    HT_THROW("format is not handtrack.ferns");
+  }
+  const int version = h5::ReadInt(g, "version");
+  if (version != kFernsVersion) {
+    HT_THROW("unsupported handtrack.ferns version ", version,
+             " (this build reads version ", kFernsVersion, ")");
+  }
+  e.options_.num_ferns = h5::ReadInt(g, "num_ferns");
+  e.options_.bits = h5::ReadInt(g, "bits");
+  e.options_.roi_size = h5::ReadInt(g, "roi_size");
+  e.num_classes_ = h5::ReadInt(g, "num_classes");
+  const std::string problem = e.options_.Validate();
+  if (!problem.empty() || e.num_classes_ < 2) {
+    HT_THROW("invalid header: ", problem);
+  }
+  const long tests = long(e.options_.num_ferns) * e.options_.bits;
+  const auto a =
+      h5::ReadVector<int32_t>(g, "test_a", PredType::NATIVE_INT32, tests);
+  const auto b =
+      h5::ReadVector<int32_t>(g, "test_b", PredType::NATIVE_INT32, tests);
+  const auto t =
+      h5::ReadVector<float>(g, "test_threshold", PredType::NATIVE_FLOAT, tests);
+  const int pixels = e.options_.roi_size * e.options_.roi_size;
+  for (long k = 0; k < tests; ++k) {
+    if (a[k] < 0 || a[k] >= pixels || b[k] < 0 || b[k] >= pixels) {
+      HT_THROW("test ", k, " probes a pixel outside the RoI");
+    }
+    e.tests_.push_back({a[k], b[k], t[k]});
+  }
+  const size_t per_fern = (size_t(1) << e.options_.bits) * e.num_classes_;
+  const auto q =
+      h5::ReadVector<int16_t>(g, "table", PredType::NATIVE_INT16,
+                              long(size_t(e.options_.num_ferns) * per_fern));
+  e.scale_ = h5::ReadVector<float>(g, "table_scale", PredType::NATIVE_FLOAT,
+                                   e.options_.num_ferns);
+  e.table_.resize(q.size());
+  for (size_t k = 0; k < q.size(); ++k) {
+    e.table_[k] = float(q[k]) * e.scale_[k / per_fern];
+  }
+  e.bias_ =
+      h5::ReadVector<float>(g, "bias", PredType::NATIVE_FLOAT, e.num_classes_);
+  return e;
+}
 
 void FernEnsemble::Save(const std::filesystem::path& path) const {
   H5::Exception::dontPrint();
@@ -232,33 +296,7 @@ void FernEnsemble::Save(const std::filesystem::path& path) const {
     try {
       H5::H5File f(tmp.string(), H5F_ACC_TRUNC);
       H5::Group root = f.openGroup("/");
-      H5::StrType str(H5::PredType::C_S1, H5T_VARIABLE);
-      root.createAttribute("format", str, H5::DataSpace(H5S_SCALAR))
-          .write(str, std::string("handtrack.ferns"));
-      root.createAttribute("handtrack_version", str, H5::DataSpace(H5S_SCALAR))
-          .write(str, std::string(Version()));
-      for (const auto& [name, value] : std::vector<std::pair<const char*, int>>{
-               {"version", kFernsVersion},
-               {"num_ferns", options_.num_ferns},
-               {"bits", options_.bits},
-               {"roi_size", options_.roi_size},
-               {"num_classes", num_classes_}}) {
-        root.createAttribute(name, H5::PredType::NATIVE_INT32,
-                             H5::DataSpace(H5S_SCALAR))
-            .write(H5::PredType::NATIVE_INT32, &value);
-      }
-      std::vector<int32_t> a, b;
-      std::vector<float> t;
-      for (const Test& test : tests_) {
-        a.push_back(test.a);
-        b.push_back(test.b);
-        t.push_back(test.threshold);
-      }
-      WriteVector(f, "test_a", H5::PredType::NATIVE_INT32, a);
-      WriteVector(f, "test_b", H5::PredType::NATIVE_INT32, b);
-      WriteVector(f, "test_threshold", H5::PredType::NATIVE_FLOAT, t);
-      WriteVector(f, "table", H5::PredType::NATIVE_FLOAT, table_);
-      WriteVector(f, "bias", H5::PredType::NATIVE_FLOAT, bias_);
+      SaveTo(root);
     } catch (const H5::Exception& e) {
       HT_THROW("cannot write ferns ", path.string(), ": ", e.getDetailMsg());
     }
@@ -268,56 +306,16 @@ void FernEnsemble::Save(const std::filesystem::path& path) const {
 FernEnsemble FernEnsemble::Load(const std::filesystem::path& path) {
   H5::Exception::dontPrint();
   CheckFileExists(path, "ferns file");
-  FernEnsemble e;
   try {
     if (!H5::H5File::isHdf5(path.string())) HT_THROW("not an HDF5 file");
     H5::H5File f(path.string(), H5F_ACC_RDONLY);
-    H5::Group root = f.openGroup("/");
-    std::string format;
-    if (root.attrExists("format")) {
-      H5::Attribute a = root.openAttribute("format");
-      a.read(a.getStrType(), format);
-    }
-    if (format != "handtrack.ferns") HT_THROW("format is not handtrack.ferns");
-    const int version = ReadIntAttribute(root, "version");
-    if (version != kFernsVersion) {
-      HT_THROW("unsupported handtrack.ferns version ", version,
-               " (this build reads version ", kFernsVersion, ")");
-    }
-    e.options_.num_ferns = ReadIntAttribute(root, "num_ferns");
-    e.options_.bits = ReadIntAttribute(root, "bits");
-    e.options_.roi_size = ReadIntAttribute(root, "roi_size");
-    e.num_classes_ = ReadIntAttribute(root, "num_classes");
-    const std::string problem = e.options_.Validate();
-    if (!problem.empty() || e.num_classes_ < 2)
-      HT_THROW("invalid header: ", problem);
-    const size_t tests = size_t(e.options_.num_ferns) * e.options_.bits;
-    const auto a =
-        ReadVector<int32_t>(f, "test_a", H5::PredType::NATIVE_INT32, tests);
-    const auto b =
-        ReadVector<int32_t>(f, "test_b", H5::PredType::NATIVE_INT32, tests);
-    const auto t = ReadVector<float>(f, "test_threshold",
-                                     H5::PredType::NATIVE_FLOAT, tests);
-    const int pixels = e.options_.roi_size * e.options_.roi_size;
-    for (size_t k = 0; k < tests; ++k) {
-      if (a[k] < 0 || a[k] >= pixels || b[k] < 0 || b[k] >= pixels) {
-        HT_THROW("test ", k, " probes a pixel outside the RoI");
-      }
-      e.tests_.push_back({a[k], b[k], t[k]});
-    }
-    e.table_ =
-        ReadVector<float>(f, "table", H5::PredType::NATIVE_FLOAT,
-                          size_t(e.options_.num_ferns) *
-                              (size_t(1) << e.options_.bits) * e.num_classes_);
-    e.bias_ = ReadVector<float>(f, "bias", H5::PredType::NATIVE_FLOAT,
-                                e.num_classes_);
+    return LoadFrom(f.openGroup("/"));
   } catch (const Error& err) {
     HT_THROW("cannot read ferns ", path.string(), ": ", err.what());
   } catch (const H5::Exception& err) {
     HT_THROW("cannot read ferns ", path.string(), ": ", err.getDetailMsg(),
              " (truncated or damaged file?)");
   }
-  return e;
 }
 
 }  // namespace handtrack

@@ -7,6 +7,10 @@
 
 #include "handtrack/image/image.h"
 
+namespace H5 {
+class Group;
+}
+
 namespace handtrack {
 
 // Discriminative ferns ensemble (Krupka et al., "Discriminative ferns
@@ -49,13 +53,19 @@ class FernEnsemble {
   std::vector<float> Probabilities(const DepthImage& roi, float z_bg) const;
   int Classify(const DepthImage& roi, float z_bg) const;
 
-  // HDF5, format "handtrack.ferns" version 1; Load throws naming the file on
-  // a wrong format, newer version or inconsistent sizes.
+  // HDF5, format "handtrack.ferns" version 1 (docs/formats.md); Load throws
+  // naming the file on a wrong format, newer version or inconsistent sizes.
   void Save(const std::filesystem::path& path) const;
   static FernEnsemble Load(const std::filesystem::path& path);
+  // The same into / from a group of an open HDF5 file (model bundles);
+  // LoadFrom throws Error without naming the file.
+  void SaveTo(H5::Group& group) const;
+  static FernEnsemble LoadFrom(const H5::Group& group);
 
   int num_classes() const { return num_classes_; }
+  // In memory (float table); files store the table in 16 bits.
   size_t MemoryBytes() const { return table_.size() * sizeof(float); }
+  const FernOptions& options() const { return options_; }
 
  private:
   struct Test {
@@ -63,11 +73,15 @@ class FernEnsemble {
     float threshold;
   };
   std::vector<uint32_t> Codes(const std::vector<float>& normalized) const;
+  // Rounds the table to 16-bit integers times a per-fern scale, the
+  // precision files store, so that save -> load predicts identically.
+  void Quantize();
 
   FernOptions options_;
   int num_classes_ = 0;
   std::vector<Test> tests_;   // num_ferns * bits
   std::vector<float> table_;  // [fern][code][class]
+  std::vector<float> scale_;  // per fern (Quantize())
   std::vector<float> bias_;   // per class
 };
 

@@ -61,6 +61,22 @@ struct Packing<VectorStats<D>> {
   }
 };
 
+template <>
+struct Packing<QuaternionStats> {
+  static std::string Name() { return "quaternion_stats"; }
+  static int Width(const QuaternionStats&) { return 10; }
+  static void Pack(const QuaternionStats& s, double* out) {
+    Packing<VectorStats<4>>::Pack(s.stats, out);
+    for (int k = 0; k < 4; ++k) out[6 + k] = s.reference[k];
+  }
+  static QuaternionStats Unpack(const double* in, int) {
+    QuaternionStats s;
+    s.stats = Packing<VectorStats<4>>::Unpack(in, 6);
+    for (int k = 0; k < 4; ++k) s.reference[k] = in[6 + k];
+    return s;
+  }
+};
+
 // The raw form of a forest or jungle file (formats "handtrack.forest" and
 // "handtrack.jungle", version 1): node tables with a row per node [left,
 // right, threshold, feature..., stats...]; a forest has one table per tree,
@@ -71,6 +87,8 @@ struct ForestTables {
   int feature_width = 0, stats_width = 0;
   std::vector<std::vector<double>> trees;  // row-major node tables
   std::vector<int> groups;                 // jungles: DAG of each table
+  // Stored as float32 (compact model bundles) rather than float64.
+  bool single_precision = false;
 };
 inline constexpr int kForestVersion = 1;
 
@@ -81,9 +99,12 @@ void WriteForestTables(const std::filesystem::path& path,
 ForestTables ReadForestTables(const std::filesystem::path& path,
                               const std::string& format = "handtrack.forest");
 
+// How ToTables stores a model: `compact` drops the statistics of split
+// nodes (only leaves predict) and rounds everything to float32, the
+// precision it is then stored in.
 template <typename Feature, typename Stats>
-void SaveForest(const Forest<Feature, Stats>& forest,
-                const std::filesystem::path& path) {
+ForestTables ForestToTables(const Forest<Feature, Stats>& forest,
+                            bool compact = false) {
   HT_CHECK(!forest.empty() && !forest[0].nodes.empty(),
            "SaveForest: empty forest");
   ForestTables t;
@@ -91,9 +112,10 @@ void SaveForest(const Forest<Feature, Stats>& forest,
   t.stats_type = Packing<Stats>::Name();
   t.feature_width = Packing<Feature>::Width(forest[0].nodes[0].feature);
   t.stats_width = Packing<Stats>::Width(forest[0].nodes[0].stats);
+  t.single_precision = compact;
   const int row = 3 + t.feature_width + t.stats_width;
   for (const auto& tree : forest) {
-    std::vector<double> table(tree.nodes.size() * row);
+    std::vector<double> table(tree.nodes.size() * row, 0.0);
     for (size_t n = 0; n < tree.nodes.size(); ++n) {
       const auto& node = tree.nodes[n];
       double* r = table.data() + n * row;
@@ -103,20 +125,26 @@ void SaveForest(const Forest<Feature, Stats>& forest,
       Packing<Feature>::Pack(node.feature, r + 3);
       HT_CHECK(Packing<Stats>::Width(node.stats) == t.stats_width,
                "SaveForest: statistics of varying width");
-      Packing<Stats>::Pack(node.stats, r + 3 + t.feature_width);
+      if (!compact || node.left < 0) {
+        Packing<Stats>::Pack(node.stats, r + 3 + t.feature_width);
+      }
+    }
+    if (compact) {
+      for (double& v : table) v = double(float(v));
     }
     t.trees.push_back(std::move(table));
   }
-  WriteForestTables(path, t);
+  return t;
 }
 
+// `where` names the source in errors (a file, a bundle's group).
 template <typename Feature, typename Stats>
-Forest<Feature, Stats> LoadForest(const std::filesystem::path& path) {
-  const ForestTables t = ReadForestTables(path);
+Forest<Feature, Stats> ForestFromTables(const ForestTables& t,
+                                        const std::string& where) {
   if (t.feature_type != Packing<Feature>::Name() ||
       t.stats_type != Packing<Stats>::Name()) {
-    HT_THROW(path.string(), ": holds a forest of ", t.feature_type, " / ",
-             t.stats_type, ", expected ", Packing<Feature>::Name(), " / ",
+    HT_THROW(where, ": holds a forest of ", t.feature_type, " / ", t.stats_type,
+             ", expected ", Packing<Feature>::Name(), " / ",
              Packing<Stats>::Name());
   }
   const int row = 3 + t.feature_width + t.stats_width;
@@ -135,8 +163,7 @@ Forest<Feature, Stats> LoadForest(const std::filesystem::path& path) {
       const bool split = node.left > n && node.left < nodes && node.right > n &&
                          node.right < nodes;
       if (!leaf && !split) {
-        HT_THROW(path.string(), ": tree ", k, " node ", n,
-                 " has invalid children");
+        HT_THROW(where, ": tree ", k, " node ", n, " has invalid children");
       }
       node.feature = Packing<Feature>::Unpack(r + 3, t.feature_width);
       node.stats =
@@ -147,8 +174,8 @@ Forest<Feature, Stats> LoadForest(const std::filesystem::path& path) {
 }
 
 template <typename Feature, typename Stats>
-void SaveJungle(const Jungle<Feature, Stats>& jungle,
-                const std::filesystem::path& path) {
+ForestTables JungleToTables(const Jungle<Feature, Stats>& jungle,
+                            bool compact = false) {
   HT_CHECK(!jungle.empty() && !jungle[0].levels.empty(),
            "SaveJungle: empty jungle");
   ForestTables t;
@@ -158,36 +185,42 @@ void SaveJungle(const Jungle<Feature, Stats>& jungle,
   const auto& first = jungle[0].levels[0][0];
   t.feature_width = Packing<Feature>::Width(first.feature);
   t.stats_width = Packing<Stats>::Width(first.stats);
+  t.single_precision = compact;
   const int row = 3 + t.feature_width + t.stats_width;
   for (size_t g = 0; g < jungle.size(); ++g) {
     for (const auto& level : jungle[g].levels) {
-      std::vector<double> table(level.size() * row);
+      std::vector<double> table(level.size() * row, 0.0);
       for (size_t n = 0; n < level.size(); ++n) {
         double* r = table.data() + n * row;
         r[0] = level[n].left;
         r[1] = level[n].right;
         r[2] = level[n].threshold;
         Packing<Feature>::Pack(level[n].feature, r + 3);
-        Packing<Stats>::Pack(level[n].stats, r + 3 + t.feature_width);
+        if (!compact || level[n].left < 0) {
+          Packing<Stats>::Pack(level[n].stats, r + 3 + t.feature_width);
+        }
+      }
+      if (compact) {
+        for (double& v : table) v = double(float(v));
       }
       t.trees.push_back(std::move(table));
       t.groups.push_back(int(g));
     }
   }
-  WriteForestTables(path, t);
+  return t;
 }
 
 template <typename Feature, typename Stats>
-Jungle<Feature, Stats> LoadJungle(const std::filesystem::path& path) {
-  const ForestTables t = ReadForestTables(path, "handtrack.jungle");
+Jungle<Feature, Stats> JungleFromTables(const ForestTables& t,
+                                        const std::string& where) {
   if (t.feature_type != Packing<Feature>::Name() ||
       t.stats_type != Packing<Stats>::Name()) {
-    HT_THROW(path.string(), ": holds a jungle of ", t.feature_type, " / ",
-             t.stats_type, ", expected ", Packing<Feature>::Name(), " / ",
+    HT_THROW(where, ": holds a jungle of ", t.feature_type, " / ", t.stats_type,
+             ", expected ", Packing<Feature>::Name(), " / ",
              Packing<Stats>::Name());
   }
   if (t.groups.size() != t.trees.size()) {
-    HT_THROW(path.string(), ": jungle levels lack their DAG indices");
+    HT_THROW(where, ": jungle levels lack their DAG indices");
   }
   const int row = 3 + t.feature_width + t.stats_width;
   Jungle<Feature, Stats> jungle;
@@ -195,7 +228,7 @@ Jungle<Feature, Stats> LoadJungle(const std::filesystem::path& path) {
     if (t.groups[k] == int(jungle.size())) {
       jungle.emplace_back();
     } else if (t.groups[k] != int(jungle.size()) - 1) {
-      HT_THROW(path.string(), ": jungle levels out of order");
+      HT_THROW(where, ": jungle levels out of order");
     }
     auto& levels = jungle.back().levels;
     const auto& table = t.trees[k];
@@ -221,13 +254,49 @@ Jungle<Feature, Stats> LoadJungle(const std::filesystem::path& path) {
         const bool split = node.left >= 0 && node.left < next &&
                            node.right >= 0 && node.right < next;
         if (!leaf && !split) {
-          HT_THROW(path.string(), ": DAG ", g, " level ", l,
-                   " has invalid children");
+          HT_THROW(where, ": DAG ", g, " level ", l, " has invalid children");
         }
       }
     }
   }
   return jungle;
+}
+
+template <typename Feature, typename Stats>
+void SaveForest(const Forest<Feature, Stats>& forest,
+                const std::filesystem::path& path) {
+  WriteForestTables(path, ForestToTables(forest));
+}
+
+template <typename Feature, typename Stats>
+Forest<Feature, Stats> LoadForest(const std::filesystem::path& path) {
+  return ForestFromTables<Feature, Stats>(ReadForestTables(path),
+                                          path.string());
+}
+
+template <typename Feature, typename Stats>
+void SaveJungle(const Jungle<Feature, Stats>& jungle,
+                const std::filesystem::path& path) {
+  WriteForestTables(path, JungleToTables(jungle));
+}
+
+template <typename Feature, typename Stats>
+Jungle<Feature, Stats> LoadJungle(const std::filesystem::path& path) {
+  return JungleFromTables<Feature, Stats>(
+      ReadForestTables(path, "handtrack.jungle"), path.string());
+}
+
+// The model as compact storage keeps it (see ForestToTables): saving and
+// loading a compacted model then gives identical predictions.
+template <typename Feature, typename Stats>
+void Compact(Forest<Feature, Stats>* forest) {
+  *forest =
+      ForestFromTables<Feature, Stats>(ForestToTables(*forest, true), "forest");
+}
+template <typename Feature, typename Stats>
+void Compact(Jungle<Feature, Stats>* jungle) {
+  *jungle =
+      JungleFromTables<Feature, Stats>(JungleToTables(*jungle, true), "jungle");
 }
 
 }  // namespace handtrack

@@ -39,11 +39,16 @@ struct VectorStats {
 
 // Statistics of unit quaternions, for the rotation-refinement regressor:
 // q and -q are the same rotation, so each is first aligned with a fixed
-// reference (the first one added) before the 4D mean and variance are
-// taken. The mean, renormalized, is the leaf's rotation estimate.
+// reference (given, e.g. a rotation bin's centre, or else the first one
+// added) before the 4D mean and variance are taken. The mean, renormalized,
+// is the leaf's rotation estimate. Merge() assumes both share a reference.
 struct QuaternionStats {
   VectorStats<4> stats;
   Eigen::Vector4d reference = Eigen::Vector4d::Zero();
+
+  QuaternionStats() = default;
+  explicit QuaternionStats(const Eigen::Quaterniond& ref)
+      : reference(ref.w(), ref.x(), ref.y(), ref.z()) {}
 
   void Add(const Eigen::Quaterniond& q, double weight = 1.0) {
     Eigen::Vector4d v(q.w(), q.x(), q.y(), q.z());
@@ -53,6 +58,10 @@ struct QuaternionStats {
   }
   double Count() const { return stats.Count(); }
   double Impurity() const { return stats.Impurity(); }
+  void Merge(const QuaternionStats& other, double sign = 1.0) {
+    if (reference.isZero()) reference = other.reference;
+    stats.Merge(other.stats, sign);
+  }
   Eigen::Quaterniond Mean() const {
     const Eigen::Vector4d m = stats.Mean();
     if (m.norm() < 1e-12) return Eigen::Quaterniond::Identity();

@@ -1,0 +1,160 @@
+#include "handtrack/learn/h5_util.h"
+
+#include <algorithm>
+#include <cstdint>
+
+#include "handtrack/util/error.h"
+#include "handtrack/util/version.h"
+
+namespace handtrack::h5 {
+
+void WriteString(H5::H5Object& o, const std::string& name,
+                 const std::string& value) {
+  H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
+  o.createAttribute(name, type, H5::DataSpace(H5S_SCALAR)).write(type, value);
+}
+
+void WriteInt(H5::H5Object& o, const std::string& name, int value) {
+  o.createAttribute(name, H5::PredType::NATIVE_INT32, H5::DataSpace(H5S_SCALAR))
+      .write(H5::PredType::NATIVE_INT32, &value);
+}
+
+std::string ReadString(const H5::H5Object& o, const std::string& name) {
+  if (!o.attrExists(name)) HT_THROW("missing attribute '", name, "'");
+  H5::Attribute a = o.openAttribute(name);
+  std::string value;
+  a.read(a.getStrType(), value);
+  return value;
+}
+
+int ReadInt(const H5::H5Object& o, const std::string& name) {
+  if (!o.attrExists(name)) HT_THROW("missing attribute '", name, "'");
+  int value = 0;
+  o.openAttribute(name).read(H5::PredType::NATIVE_INT32, &value);
+  return value;
+}
+
+template <typename T>
+void WriteVector(H5::Group& g, const std::string& name,
+                 const H5::PredType& memory_type, const std::vector<T>& v,
+                 const H5::PredType& file_type) {
+  const hsize_t n = v.size();
+  H5::DSetCreatPropList props;
+  if (n > 0) {
+    const hsize_t chunk = std::min<hsize_t>(n, 1 << 16);
+    props.setChunk(1, &chunk);
+    props.setShuffle();
+    props.setDeflate(4);
+  }
+  g.createDataSet(name, file_type, H5::DataSpace(1, &n), props)
+      .write(v.data(), memory_type);
+}
+
+template <typename T>
+std::vector<T> ReadVector(const H5::Group& g, const std::string& name,
+                          const H5::PredType& memory_type, long expected) {
+  if (!g.nameExists(name)) HT_THROW("missing dataset '", name, "'");
+  H5::DataSet d = g.openDataSet(name);
+  if (d.getSpace().getSimpleExtentNdims() != 1) HT_THROW(name, " is not 1-D");
+  hsize_t n = 0;
+  d.getSpace().getSimpleExtentDims(&n);
+  if (expected >= 0 && n != hsize_t(expected)) {
+    HT_THROW(name, " has ", n, " entries, expected ", expected);
+  }
+  std::vector<T> v(n);
+  if (n > 0) d.read(v.data(), memory_type);
+  return v;
+}
+
+template void WriteVector(H5::Group&, const std::string&, const H5::PredType&,
+                          const std::vector<int32_t>&, const H5::PredType&);
+template void WriteVector(H5::Group&, const std::string&, const H5::PredType&,
+                          const std::vector<int16_t>&, const H5::PredType&);
+template void WriteVector(H5::Group&, const std::string&, const H5::PredType&,
+                          const std::vector<float>&, const H5::PredType&);
+template void WriteVector(H5::Group&, const std::string&, const H5::PredType&,
+                          const std::vector<double>&, const H5::PredType&);
+template std::vector<int32_t> ReadVector(const H5::Group&, const std::string&,
+                                         const H5::PredType&, long);
+template std::vector<int16_t> ReadVector(const H5::Group&, const std::string&,
+                                         const H5::PredType&, long);
+template std::vector<float> ReadVector(const H5::Group&, const std::string&,
+                                       const H5::PredType&, long);
+template std::vector<double> ReadVector(const H5::Group&, const std::string&,
+                                        const H5::PredType&, long);
+
+void WriteForestTables(H5::Group& g, const ForestTables& t) {
+  const int row = 3 + t.feature_width + t.stats_width;
+  WriteString(g, "format", t.format);
+  WriteInt(g, "version", kForestVersion);
+  WriteString(g, "handtrack_version", Version());
+  WriteString(g, "feature_type", t.feature_type);
+  WriteString(g, "stats_type", t.stats_type);
+  WriteInt(g, "feature_width", t.feature_width);
+  WriteInt(g, "stats_width", t.stats_width);
+  WriteInt(g, "num_trees", int(t.trees.size()));
+  WriteString(g, "precision", t.single_precision ? "float32" : "float64");
+  if (!t.groups.empty()) {
+    const hsize_t n = t.groups.size();
+    g.createDataSet("groups", H5::PredType::NATIVE_INT32, H5::DataSpace(1, &n))
+        .write(t.groups.data(), H5::PredType::NATIVE_INT32);
+  }
+  const H5::PredType& file_type =
+      t.single_precision ? H5::PredType::IEEE_F32LE : H5::PredType::IEEE_F64LE;
+  for (size_t k = 0; k < t.trees.size(); ++k) {
+    const hsize_t dims[2] = {hsize_t(t.trees[k].size() / row), hsize_t(row)};
+    H5::DSetCreatPropList props;
+    const hsize_t chunk[2] = {
+        std::max<hsize_t>(1, std::min<hsize_t>(dims[0], 4096)), hsize_t(row)};
+    props.setChunk(2, chunk);
+    props.setShuffle();
+    props.setDeflate(4);
+    H5::DataSet d = g.createDataSet("tree_" + std::to_string(k), file_type,
+                                    H5::DataSpace(2, dims), props);
+    d.write(t.trees[k].data(), H5::PredType::NATIVE_DOUBLE);
+  }
+}
+
+ForestTables ReadForestTables(const H5::Group& g, const std::string& format) {
+  ForestTables t;
+  t.format = ReadString(g, "format");
+  if (t.format != format)
+    HT_THROW("format is ", t.format, ", expected ", format);
+  const int version = ReadInt(g, "version");
+  if (version != kForestVersion) {
+    HT_THROW("unsupported ", format, " version ", version,
+             " (this build reads version ", kForestVersion, ")");
+  }
+  t.feature_type = ReadString(g, "feature_type");
+  t.stats_type = ReadString(g, "stats_type");
+  t.feature_width = ReadInt(g, "feature_width");
+  t.stats_width = ReadInt(g, "stats_width");
+  t.single_precision =
+      g.attrExists("precision") && ReadString(g, "precision") == "float32";
+  const int trees = ReadInt(g, "num_trees");
+  if (trees < 1 || t.feature_width < 0 || t.stats_width < 0) {
+    HT_THROW("invalid forest header");
+  }
+  const hsize_t row = hsize_t(3 + t.feature_width + t.stats_width);
+  for (int k = 0; k < trees; ++k) {
+    const std::string name = "tree_" + std::to_string(k);
+    if (!g.nameExists(name)) HT_THROW("missing dataset '", name, "'");
+    H5::DataSet d = g.openDataSet(name);
+    hsize_t dims[2] = {0, 0};
+    if (d.getSpace().getSimpleExtentNdims() != 2) {
+      HT_THROW(name, " is not a table");
+    }
+    d.getSpace().getSimpleExtentDims(dims);
+    if (dims[1] != row || dims[0] == 0) HT_THROW(name, " has the wrong shape");
+    std::vector<double> table(dims[0] * dims[1]);
+    d.read(table.data(), H5::PredType::NATIVE_DOUBLE);
+    t.trees.push_back(std::move(table));
+  }
+  if (g.nameExists("groups")) {
+    t.groups =
+        ReadVector<int32_t>(g, "groups", H5::PredType::NATIVE_INT32, trees);
+  }
+  return t;
+}
+
+}  // namespace handtrack::h5
