@@ -7,6 +7,7 @@
 #include "handtrack/util/version.h"
 
 namespace handtrack::h5 {
+using H5::PredType;
 
 void WriteString(H5::H5Object& o, const std::string& name,
                  const std::string& value) {
@@ -31,6 +32,19 @@ int ReadInt(const H5::H5Object& o, const std::string& name) {
   if (!o.attrExists(name)) HT_THROW("missing attribute '", name, "'");
   int value = 0;
   o.openAttribute(name).read(H5::PredType::NATIVE_INT32, &value);
+  return value;
+}
+
+void WriteDouble(H5::H5Object& o, const std::string& name, double value) {
+  o.createAttribute(name, H5::PredType::NATIVE_DOUBLE,
+                    H5::DataSpace(H5S_SCALAR))
+      .write(H5::PredType::NATIVE_DOUBLE, &value);
+}
+
+double ReadDouble(const H5::H5Object& o, const std::string& name) {
+  if (!o.attrExists(name)) HT_THROW("missing attribute '", name, "'");
+  double value = 0;
+  o.openAttribute(name).read(H5::PredType::NATIVE_DOUBLE, &value);
   return value;
 }
 
@@ -99,20 +113,28 @@ void WriteForestTables(H5::Group& g, const ForestTables& t) {
     g.createDataSet("groups", H5::PredType::NATIVE_INT32, H5::DataSpace(1, &n))
         .write(t.groups.data(), H5::PredType::NATIVE_INT32);
   }
-  const H5::PredType& file_type =
-      t.single_precision ? H5::PredType::IEEE_F32LE : H5::PredType::IEEE_F64LE;
-  for (size_t k = 0; k < t.trees.size(); ++k) {
-    const hsize_t dims[2] = {hsize_t(t.trees[k].size() / row), hsize_t(row)};
-    H5::DSetCreatPropList props;
-    const hsize_t chunk[2] = {
-        std::max<hsize_t>(1, std::min<hsize_t>(dims[0], 4096)), hsize_t(row)};
-    props.setChunk(2, chunk);
-    props.setShuffle();
-    props.setDeflate(4);
-    H5::DataSet d = g.createDataSet("tree_" + std::to_string(k), file_type,
-                                    H5::DataSpace(2, dims), props);
-    d.write(t.trees[k].data(), H5::PredType::NATIVE_DOUBLE);
+  // All node tables in one dataset (a jungle has a table per level; one
+  // dataset each would cost more in HDF5 overhead than the nodes).
+  std::vector<int32_t> rows;
+  std::vector<double> nodes;
+  for (const auto& table : t.trees) {
+    rows.push_back(int32_t(table.size() / row));
+    nodes.insert(nodes.end(), table.begin(), table.end());
   }
+  WriteVector(g, "table_rows", PredType::NATIVE_INT32, rows,
+              PredType::STD_I32LE);
+  const hsize_t dims[2] = {hsize_t(nodes.size() / row), hsize_t(row)};
+  H5::DSetCreatPropList props;
+  const hsize_t chunk[2] = {
+      std::max<hsize_t>(1, std::min<hsize_t>(dims[0], 8192)), hsize_t(row)};
+  props.setChunk(2, chunk);
+  props.setShuffle();
+  props.setDeflate(4);
+  g.createDataSet(
+       "nodes",
+       t.single_precision ? PredType::IEEE_F32LE : PredType::IEEE_F64LE,
+       H5::DataSpace(2, dims), props)
+      .write(nodes.data(), PredType::NATIVE_DOUBLE);
 }
 
 ForestTables ReadForestTables(const H5::Group& g, const std::string& format) {
@@ -136,19 +158,30 @@ ForestTables ReadForestTables(const H5::Group& g, const std::string& format) {
     HT_THROW("invalid forest header");
   }
   const hsize_t row = hsize_t(3 + t.feature_width + t.stats_width);
-  for (int k = 0; k < trees; ++k) {
-    const std::string name = "tree_" + std::to_string(k);
-    if (!g.nameExists(name)) HT_THROW("missing dataset '", name, "'");
-    H5::DataSet d = g.openDataSet(name);
-    hsize_t dims[2] = {0, 0};
-    if (d.getSpace().getSimpleExtentNdims() != 2) {
-      HT_THROW(name, " is not a table");
-    }
-    d.getSpace().getSimpleExtentDims(dims);
-    if (dims[1] != row || dims[0] == 0) HT_THROW(name, " has the wrong shape");
-    std::vector<double> table(dims[0] * dims[1]);
-    d.read(table.data(), H5::PredType::NATIVE_DOUBLE);
-    t.trees.push_back(std::move(table));
+  const auto rows =
+      ReadVector<int32_t>(g, "table_rows", PredType::NATIVE_INT32, trees);
+  if (!g.nameExists("nodes")) HT_THROW("missing dataset 'nodes'");
+  H5::DataSet d = g.openDataSet("nodes");
+  hsize_t dims[2] = {0, 0};
+  if (d.getSpace().getSimpleExtentNdims() != 2) {
+    HT_THROW("nodes is not a table");
+  }
+  d.getSpace().getSimpleExtentDims(dims);
+  hsize_t total = 0;
+  for (int32_t r : rows) {
+    if (r < 1) HT_THROW("table_rows holds an empty table");
+    total += hsize_t(r);
+  }
+  if (dims[1] != row || dims[0] != total) {
+    HT_THROW("nodes is ", dims[0], "x", dims[1], ", expected ", total, "x",
+             row);
+  }
+  std::vector<double> nodes(dims[0] * dims[1]);
+  d.read(nodes.data(), PredType::NATIVE_DOUBLE);
+  size_t at = 0;
+  for (int32_t r : rows) {
+    t.trees.emplace_back(nodes.begin() + at, nodes.begin() + at + r * row);
+    at += size_t(r) * row;
   }
   if (g.nameExists("groups")) {
     t.groups =

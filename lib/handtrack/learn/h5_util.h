@@ -15,9 +15,11 @@ namespace handtrack::h5 {
 void WriteString(H5::H5Object& o, const std::string& name,
                  const std::string& value);
 void WriteInt(H5::H5Object& o, const std::string& name, int value);
+void WriteDouble(H5::H5Object& o, const std::string& name, double value);
 // Throw Error on a missing attribute.
 std::string ReadString(const H5::H5Object& o, const std::string& name);
 int ReadInt(const H5::H5Object& o, const std::string& name);
+double ReadDouble(const H5::H5Object& o, const std::string& name);
 
 // 1-D datasets (chunked, deflated). Read throws unless it holds `expected`
 // entries (any count if expected < 0).

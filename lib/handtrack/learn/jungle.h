@@ -1,12 +1,14 @@
 #pragma once
 
 #include <algorithm>
+#include <atomic>
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include "handtrack/learn/forest.h"
 #include "handtrack/util/error.h"
+#include "handtrack/util/logging.h"
 #include "handtrack/util/parallel.h"
 #include "handtrack/util/random.h"
 
@@ -81,11 +83,20 @@ Jungle<Feature, Stats> TrainJungle(const Data& data,
                                    const JungleOptions& options,
                                    const MakeStats& make_stats,
                                    const AddTarget& add,
-                                   const RandomFeature& random_feature) {
+                                   const RandomFeature& random_feature,
+                                   const ProgressFn& progress = nullptr) {
   const std::string problem = options.Validate();
   HT_CHECK(problem.empty(), "jungle options: ", problem);
   HT_CHECK(data.size() > 0, "jungle training: no training data");
   Jungle<Feature, Stats> jungle(options.num_dags);
+  // Progress in levels: each DAG counts max_depth, and one that stops early
+  // reports its remaining levels at its end.
+  std::atomic<long> levels_done{0};
+  const long total_levels = long(options.num_dags) * options.max_depth;
+  auto report = [&](long n) {
+    const long done = levels_done += n;
+    if (progress && n > 0) progress(done, total_levels);
+  };
   ParallelFor(0, options.num_dags, options.num_threads, [&](long g, int) {
     Rng rng(options.seed, uint64_t(g));
     using Dag = DecisionDag<Feature, Stats>;
@@ -97,7 +108,8 @@ Jungle<Feature, Stats> TrainJungle(const Data& data,
     dag.levels[0][0].stats = make_stats();
     for (long i : items[0]) add(dag.levels[0][0].stats, i);
 
-    for (int depth = 0; depth < options.max_depth; ++depth) {
+    int depth = 0;
+    for (; depth < options.max_depth; ++depth) {
       auto& level = dag.levels.back();
       const int num_nodes = int(level.size());
       std::vector<int> parents;  // nodes that split
@@ -270,7 +282,9 @@ Jungle<Feature, Stats> TrainJungle(const Data& data,
       }
       dag.levels.push_back(std::move(next));
       items = std::move(next_items);
+      report(1);
     }
+    report(options.max_depth - depth);
   });
   return jungle;
 }

@@ -1,0 +1,287 @@
+// handtrack-bench: measurements of the toolchain's parts on held-out data.
+// `handtrack-bench reinit` evaluates reinitializer models (the paper's
+// Table 2 and its layer-2 experiments).
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "common/app_main.h"
+#include "handtrack/geometry/rotation.h"
+#include "handtrack/hand/hand_shape.h"
+#include "handtrack/hand/pose_layout.h"
+#include "handtrack/hand/skeleton.h"
+#include "handtrack/io/config_io.h"
+#include "handtrack/track/reinitializer.h"
+#include "handtrack/util/error.h"
+#include "handtrack/util/file_util.h"
+#include "handtrack/util/memory.h"
+#include "handtrack/util/parallel.h"
+#include "handtrack/util/random.h"
+
+namespace fs = std::filesystem;
+using namespace handtrack;
+using nlohmann::json;
+
+namespace {
+
+struct Row {
+  std::string file, model;
+  int count = 0, depth = 0, width = 0;
+  double memory_mb = 0, top1 = 0, top5 = 0;
+  double train_s = -1, train_peak_mb = -1;
+  double layer1_ms = 0;
+  // Layer 2 (NaN-free only when the model has it).
+  bool has_layer2 = false;
+  double rot_err_deg = 0, trans_err_cm = 0, proto_acc = 0;
+  double oracle_rot_err_deg = 0, oracle_trans_err_cm = 0, oracle_proto_acc = 0;
+  double best_of_k = 0;
+  double infer_ms = 0, draw_us = 0;
+};
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+double Mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / double(v.size());
+}
+
+Row Evaluate(const fs::path& path, const ReinitData& data, int samples,
+             double max_angle_deg, double max_dist, int threads,
+             int timing_frames, const Skeleton& skeleton,
+             const JointLimits& limits) {
+  const ReinitModel model = ReinitModel::Load(path);
+  if (!model.layer1) HT_THROW(path.string(), ": has no layer 1");
+  if (model.roi_size() != data.rois[0].width()) {
+    HT_THROW(path.string(), ": expects ", model.roi_size(), "x",
+             model.roi_size(), " RoIs, the data has ", data.rois[0].width());
+  }
+  Row row;
+  row.file = path.filename().string();
+  const Layer1Classifier& l1 = *model.layer1;
+  row.model = l1.model();
+  row.count = l1.Count();
+  row.depth = l1.Depth();
+  row.width = l1.Width();
+  row.memory_mb = double(l1.MemoryBytes()) / 1e6;
+  const json config = json::parse(model.config_json(), nullptr, false);
+  if (config.is_object() && config.contains("timings") &&
+      config["timings"].contains("layer1")) {
+    row.train_s = config["timings"]["layer1"].get<double>();
+    if (config.contains("peak_memory")) {
+      row.train_peak_mb = config["peak_memory"].value("layer1", 0.0) / 1e6;
+    }
+  }
+  row.has_layer2 = false;
+  for (bool d : model.layer2_done) row.has_layer2 = row.has_layer2 || d;
+
+  const long n = data.size();
+  std::vector<int> top1(n, 0), top5(n, 0), proto_ok(n, 0),
+      oracle_proto_ok(n, 0), best(n, 0);
+  std::vector<double> rot(n, 0), trans(n, 0), oracle_rot(n, 0),
+      oracle_trans(n, 0);
+  ParallelFor(0, n, threads, [&](long i, int) {
+    const uint64_t seed = MixSeed(12345, uint64_t(i));
+    if (!row.has_layer2) {
+      Rng rng(seed);
+      const auto p =
+          l1.Predict(data.rois[i], float(data.cameras[i].fx), data.z_bg, rng);
+      std::vector<int> order(p.size());
+      std::iota(order.begin(), order.end(), 0);
+      std::partial_sort(order.begin(), order.begin() + 5, order.end(),
+                        [&](int a, int b) { return p[a] > p[b]; });
+      top1[i] = order[0] == data.bins[i];
+      top5[i] = std::find(order.begin(), order.begin() + 5, data.bins[i]) !=
+                order.begin() + 5;
+      return;
+    }
+    const PoseDistribution d = model.Infer(data.rois[i], data.cameras[i], seed);
+    std::vector<int> order(d.layer1.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::partial_sort(order.begin(), order.begin() + 5, order.end(),
+                      [&](int a, int b) { return d.layer1[a] > d.layer1[b]; });
+    top1[i] = order[0] == data.bins[i];
+    top5[i] = std::find(order.begin(), order.begin() + 5, data.bins[i]) !=
+              order.begin() + 5;
+    const BinEstimate& e = d.bins[0];
+    rot[i] = RotationAngle(e.BestRotation(), data.rotations[i]) * 180 / M_PI;
+    trans[i] = (e.BestTranslation() - data.wrists[i]).norm() * 100;
+    proto_ok[i] = e.BestProtoPose() == data.proto_poses[i];
+    const BinEstimate o =
+        model.EstimateBin(data.bins[i], data.rois[i], data.cameras[i], seed);
+    oracle_rot[i] =
+        RotationAngle(o.BestRotation(), data.rotations[i]) * 180 / M_PI;
+    oracle_trans[i] = (o.BestTranslation() - data.wrists[i]).norm() * 100;
+    oracle_proto_ok[i] = o.BestProtoPose() == data.proto_poses[i];
+    Rng rng(seed, 2);
+    for (int k = 0; k < samples; ++k) {
+      const Eigen::VectorXd theta = model.Sample(d, skeleton, limits, rng);
+      const double a = RotationAngle(PoseLayout::Rotation(theta).normalized(),
+                                     data.rotations[i]) *
+                       180 / M_PI;
+      const double t = (PoseLayout::Translation(theta) - data.wrists[i]).norm();
+      if (a <= max_angle_deg && t <= max_dist) {
+        best[i] = 1;
+        break;
+      }
+    }
+  });
+  auto share = [n](const std::vector<int>& v) {
+    long s = 0;
+    for (int x : v) s += x;
+    return double(s) / double(n);
+  };
+  row.top1 = share(top1);
+  row.top5 = share(top5);
+  if (row.has_layer2) {
+    row.rot_err_deg = Median(rot);
+    row.trans_err_cm = Median(trans);
+    row.proto_acc = share(proto_ok);
+    row.oracle_rot_err_deg = Median(oracle_rot);
+    row.oracle_trans_err_cm = Median(oracle_trans);
+    row.oracle_proto_acc = share(oracle_proto_ok);
+    row.best_of_k = share(best);
+  }
+  // Timing on one thread.
+  using Clock = std::chrono::steady_clock;
+  const long frames = std::min<long>(timing_frames, n);
+  std::vector<double> l1_ms, infer_ms, draw_us;
+  for (long i = 0; i < frames; ++i) {
+    Rng rng(i);
+    auto t0 = Clock::now();
+    l1.Predict(data.rois[i], float(data.cameras[i].fx), data.z_bg, rng);
+    l1_ms.push_back(
+        std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    if (!row.has_layer2) continue;
+    t0 = Clock::now();
+    const PoseDistribution d = model.Infer(data.rois[i], data.cameras[i], i);
+    infer_ms.push_back(
+        std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    t0 = Clock::now();
+    for (int k = 0; k < 10; ++k) model.Sample(d, skeleton, limits, rng);
+    draw_us.push_back(
+        std::chrono::duration<double, std::micro>(Clock::now() - t0).count() /
+        10);
+  }
+  row.layer1_ms = Mean(l1_ms);
+  row.infer_ms = Mean(infer_ms);
+  row.draw_us = Mean(draw_us);
+  return row;
+}
+
+void Reinit(int argc, char** argv) {
+  cxxopts::Options cli(
+      "handtrack-bench reinit",
+      "Evaluate reinitializer models on a held-out training set: layer-1 "
+      "top-1 / top-5 bin accuracy, model memory and training time (the "
+      "paper's Table 2); with layer 2, rotation / translation / proto-pose "
+      "quality and the share of frames with a sampled pose near the truth.");
+  // clang-format off
+  cli.add_options()
+      ("m,model", "Model file(s) (handtrack-train output); one row each",
+       cxxopts::value<std::vector<std::string>>())
+      ("d,data", "Held-out training set (.h5)", cxxopts::value<std::string>())
+      ("count", "Evaluate only the first N samples", cxxopts::value<long>())
+      ("samples", "K: poses drawn per frame for best-of-K",
+       cxxopts::value<int>()->default_value("100"))
+      ("max-angle", "Best-of-K: rotation within this many degrees",
+       cxxopts::value<double>()->default_value("30"))
+      ("max-dist", "Best-of-K: translation within this many metres",
+       cxxopts::value<double>()->default_value("0.05"))
+      ("timing-frames", "Frames timed on one thread",
+       cxxopts::value<int>()->default_value("300"))
+      ("csv", "Also write the table as CSV here", cxxopts::value<std::string>())
+      ("threads", "Worker threads for the accuracy pass (0 = all cores)",
+       cxxopts::value<int>()->default_value("0"));
+  // clang-format on
+  cxxopts::ParseResult args;
+  if (!ParseOrHelp(cli, argc, argv, &args)) return;
+  if (!args.count("model")) HT_THROW("--model is required");
+  if (!args.count("data")) HT_THROW("--data is required");
+  const fs::path data_path = args["data"].as<std::string>();
+  const long count = args.count("count") ? args["count"].as<long>() : -1;
+  const ReinitData data = ReinitData::Read(data_path, 0, count);
+  if (data.size() == 0) HT_THROW(data_path.string(), ": no samples");
+  const Skeleton skeleton = BuildSkeleton(DefaultHandShape());
+  const JointLimits limits = DefaultJointLimits();
+  std::vector<Row> rows;
+  for (const auto& m : args["model"].as<std::vector<std::string>>()) {
+    rows.push_back(Evaluate(
+        m, data, args["samples"].as<int>(), args["max-angle"].as<double>(),
+        args["max-dist"].as<double>(), args["threads"].as<int>(),
+        args["timing-frames"].as<int>(), skeleton, limits));
+  }
+  const int k = args["samples"].as<int>();
+  std::printf("%ld held-out frames of %s\n", data.size(),
+              data_path.filename().c_str());
+  std::printf("%-24s %-7s %5s %5s %5s %9s %7s %7s %9s %9s %8s\n", "file",
+              "model", "count", "depth", "width", "memory", "top-1", "top-5",
+              "train", "peak mem", "L1 ms");
+  for (const Row& r : rows) {
+    std::printf(
+        "%-24s %-7s %5d %5d %5d %7.1fMB %6.1f%% %6.1f%% %8.0fs %7.0fMB "
+        "%8.3f\n",
+        r.file.c_str(), r.model.c_str(), r.count, r.depth, r.width, r.memory_mb,
+        100 * r.top1, 100 * r.top5, r.train_s, r.train_peak_mb, r.layer1_ms);
+  }
+  for (const Row& r : rows) {
+    if (!r.has_layer2) continue;
+    std::printf(
+        "%s layer 2 (top-1 bin / true bin): rotation %.1f / %.1f deg, "
+        "translation %.1f / %.1f cm (medians), proto-pose %.1f%% / %.1f%%; "
+        "best of %d within %.0f deg and %.0f cm: %.1f%%; inference %.2f ms, "
+        "draw %.1f us\n",
+        r.file.c_str(), r.rot_err_deg, r.oracle_rot_err_deg, r.trans_err_cm,
+        r.oracle_trans_err_cm, 100 * r.proto_acc, 100 * r.oracle_proto_acc, k,
+        args["max-angle"].as<double>(), 100 * args["max-dist"].as<double>(),
+        100 * r.best_of_k, r.infer_ms, r.draw_us);
+  }
+  if (args.count("csv")) {
+    std::ostringstream csv;
+    csv << "file,model,count,depth,width,memory_mb,top1,top5,train_s,"
+           "train_peak_mb,layer1_ms,rotation_err_deg,translation_err_cm,"
+           "proto_acc,true_bin_rotation_err_deg,true_bin_translation_err_cm,"
+           "true_bin_proto_acc,best_of_k,k,infer_ms,draw_us\n";
+    for (const Row& r : rows) {
+      csv << r.file << ',' << r.model << ',' << r.count << ',' << r.depth << ','
+          << r.width << ',' << r.memory_mb << ',' << r.top1 << ',' << r.top5
+          << ',' << r.train_s << ',' << r.train_peak_mb << ',' << r.layer1_ms;
+      if (r.has_layer2) {
+        csv << ',' << r.rot_err_deg << ',' << r.trans_err_cm << ','
+            << r.proto_acc << ',' << r.oracle_rot_err_deg << ','
+            << r.oracle_trans_err_cm << ',' << r.oracle_proto_acc << ','
+            << r.best_of_k << ',' << k << ',' << r.infer_ms << ',' << r.draw_us;
+      } else {
+        csv << ",,,,,,,,,,";
+      }
+      csv << '\n';
+    }
+    WriteTextFile(args["csv"].as<std::string>(), csv.str());
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return RunTool("handtrack-bench", [&] {
+    if (argc > 1 && std::string(argv[1]) == "reinit") {
+      Reinit(argc - 1, argv + 1);
+    } else if (argc > 1 && (std::string(argv[1]) == "--help" ||
+                            std::string(argv[1]) == "-h")) {
+      std::cout << "Usage: handtrack-bench reinit [OPTION...]\n"
+                   "  reinit   evaluate reinitializer models "
+                   "(handtrack-bench reinit --help)\n";
+    } else {
+      HT_THROW(
+          "unknown or missing benchmark; usage: handtrack-bench reinit "
+          "--help");
+    }
+  });
+}
