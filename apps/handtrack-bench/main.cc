@@ -5,7 +5,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <sstream>
 
 #include "common/app_main.h"
@@ -39,7 +41,18 @@ struct Row {
   double oracle_rot_err_deg = 0, oracle_trans_err_cm = 0, oracle_proto_acc = 0;
   double best_of_k = 0;
   double infer_ms = 0, draw_us = 0;
+  std::vector<double> top1_by_depth;  // per kDepthBands band
+  std::vector<long> frames_by_depth;
 };
+
+// Wrist-depth bands (metres) of the per-depth layer-1 accuracy.
+const double kDepthBands[] = {0.0, 1.0, 2.0, 3.0, 1e9};
+constexpr int kNumBands = 4;
+int DepthBand(double z) {
+  int b = 0;
+  while (b + 1 < kNumBands && z >= kDepthBands[b + 1]) ++b;
+  return b;
+}
 
 double Median(std::vector<double> v) {
   if (v.empty()) return 0.0;
@@ -53,11 +66,20 @@ double Mean(const std::vector<double>& v) {
   return v.empty() ? 0.0 : s / double(v.size());
 }
 
-Row Evaluate(const fs::path& path, const ReinitData& data, int samples,
+Row Evaluate(const fs::path& path, const fs::path& data_path, long count,
+             std::map<RotationFrame, ReinitData>* cache, int samples,
              double max_angle_deg, double max_dist, int threads,
              int timing_frames, const Skeleton& skeleton,
              const JointLimits& limits) {
   const ReinitModel model = ReinitModel::Load(path);
+  if (!cache->count(model.rotation_frame)) {
+    (*cache)[model.rotation_frame] =
+        ReinitData::Read(data_path, model.rotation_frame, 0, count);
+    if (cache->at(model.rotation_frame).size() == 0) {
+      HT_THROW(data_path.string(), ": no samples");
+    }
+  }
+  const ReinitData& data = cache->at(model.rotation_frame);
   if (!model.layer1) HT_THROW(path.string(), ": has no layer 1");
   if (model.roi_size() != data.rois[0].width()) {
     HT_THROW(path.string(), ": expects ", model.roi_size(), "x",
@@ -111,20 +133,21 @@ Row Evaluate(const fs::path& path, const ReinitData& data, int samples,
     top5[i] = std::find(order.begin(), order.begin() + 5, data.bins[i]) !=
               order.begin() + 5;
     const BinEstimate& e = d.bins[0];
-    rot[i] = RotationAngle(e.BestRotation(), data.rotations[i]) * 180 / M_PI;
+    rot[i] =
+        RotationAngle(e.BestRotation(), data.camera_rotations[i]) * 180 / M_PI;
     trans[i] = (e.BestTranslation() - data.wrists[i]).norm() * 100;
     proto_ok[i] = e.BestProtoPose() == data.proto_poses[i];
     const BinEstimate o =
         model.EstimateBin(data.bins[i], data.rois[i], data.cameras[i], seed);
     oracle_rot[i] =
-        RotationAngle(o.BestRotation(), data.rotations[i]) * 180 / M_PI;
+        RotationAngle(o.BestRotation(), data.camera_rotations[i]) * 180 / M_PI;
     oracle_trans[i] = (o.BestTranslation() - data.wrists[i]).norm() * 100;
     oracle_proto_ok[i] = o.BestProtoPose() == data.proto_poses[i];
     Rng rng(seed, 2);
     for (int k = 0; k < samples; ++k) {
       const Eigen::VectorXd theta = model.Sample(d, skeleton, limits, rng);
       const double a = RotationAngle(PoseLayout::Rotation(theta).normalized(),
-                                     data.rotations[i]) *
+                                     data.camera_rotations[i]) *
                        180 / M_PI;
       const double t = (PoseLayout::Translation(theta) - data.wrists[i]).norm();
       if (a <= max_angle_deg && t <= max_dist) {
@@ -139,6 +162,18 @@ Row Evaluate(const fs::path& path, const ReinitData& data, int samples,
     return double(s) / double(n);
   };
   row.top1 = share(top1);
+  row.top1_by_depth.assign(kNumBands, 0.0);
+  row.frames_by_depth.assign(kNumBands, 0);
+  for (long i = 0; i < n; ++i) {
+    const int b = DepthBand(data.wrists[i].z());
+    row.top1_by_depth[b] += top1[i];
+    ++row.frames_by_depth[b];
+  }
+  for (int b = 0; b < kNumBands; ++b) {
+    if (row.frames_by_depth[b] > 0) {
+      row.top1_by_depth[b] /= double(row.frames_by_depth[b]);
+    }
+  }
   row.top5 = share(top5);
   if (row.has_layer2) {
     row.rot_err_deg = Median(rot);
@@ -207,19 +242,19 @@ void Reinit(int argc, char** argv) {
   if (!args.count("data")) HT_THROW("--data is required");
   const fs::path data_path = args["data"].as<std::string>();
   const long count = args.count("count") ? args["count"].as<long>() : -1;
-  const ReinitData data = ReinitData::Read(data_path, 0, count);
-  if (data.size() == 0) HT_THROW(data_path.string(), ": no samples");
+  std::map<RotationFrame, ReinitData> cache;
   const Skeleton skeleton = BuildSkeleton(DefaultHandShape());
   const JointLimits limits = DefaultJointLimits();
   std::vector<Row> rows;
   for (const auto& m : args["model"].as<std::vector<std::string>>()) {
-    rows.push_back(Evaluate(
-        m, data, args["samples"].as<int>(), args["max-angle"].as<double>(),
-        args["max-dist"].as<double>(), args["threads"].as<int>(),
-        args["timing-frames"].as<int>(), skeleton, limits));
+    rows.push_back(
+        Evaluate(m, data_path, count, &cache, args["samples"].as<int>(),
+                 args["max-angle"].as<double>(), args["max-dist"].as<double>(),
+                 args["threads"].as<int>(), args["timing-frames"].as<int>(),
+                 skeleton, limits));
   }
   const int k = args["samples"].as<int>();
-  std::printf("%ld held-out frames of %s\n", data.size(),
+  std::printf("%ld held-out frames of %s\n", cache.begin()->second.size(),
               data_path.filename().c_str());
   std::printf("%-24s %-7s %5s %5s %5s %9s %7s %7s %9s %9s %8s\n", "file",
               "model", "count", "depth", "width", "memory", "top-1", "top-5",
@@ -230,6 +265,17 @@ void Reinit(int argc, char** argv) {
         "%8.3f\n",
         r.file.c_str(), r.model.c_str(), r.count, r.depth, r.width, r.memory_mb,
         100 * r.top1, 100 * r.top5, r.train_s, r.train_peak_mb, r.layer1_ms);
+  }
+  for (const Row& r : rows) {
+    std::printf("%s top-1 by wrist depth:", r.file.c_str());
+    for (int b = 0; b < kNumBands; ++b) {
+      std::printf(
+          " %s%.0f-%s m: %.1f%% (%ld)", b > 0 ? "| " : "", kDepthBands[b],
+          b + 1 < kNumBands ? std::to_string(int(kDepthBands[b + 1])).c_str()
+                            : "",
+          100 * r.top1_by_depth[b], r.frames_by_depth[b]);
+    }
+    std::printf("\n");
   }
   for (const Row& r : rows) {
     if (!r.has_layer2) continue;

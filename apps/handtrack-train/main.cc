@@ -105,6 +105,11 @@ void Train(int argc, char** argv) {
        cxxopts::value<int>()->default_value(std::to_string(l1.ferns.num_ferns)))
       ("bits", "Ferns: bits per fern",
        cxxopts::value<int>()->default_value(std::to_string(l1.ferns.bits)))
+      ("patch", "Ferns: tests of a fern within +-patch pixels of its centre "
+       "(0 = anywhere in the RoI)",
+       cxxopts::value<int>()->default_value(std::to_string(l1.ferns.patch_radius)))
+      ("max-threshold", "Ferns: test thresholds within +-this many metres",
+       cxxopts::value<double>()->default_value(std::to_string(l1.ferns.max_threshold)))
       ("epochs", "Ferns: SGD epochs",
        cxxopts::value<int>()->default_value(std::to_string(l1.ferns.epochs)))
       ("fern-training", "Ferns: discriminative or naive_bayes",
@@ -131,6 +136,9 @@ void Train(int argc, char** argv) {
        cxxopts::value<long>())
       ("protoposes", "Proto-pose directory (default: the shipped ones)",
        cxxopts::value<std::string>()->default_value(""))
+      ("rotation-frame", "Layers 1-2: bin and regress rotations in the camera "
+       "frame or relative to the RoI's viewing ray (view)",
+       cxxopts::value<std::string>()->default_value("view"))
       ("seed", "Seed", cxxopts::value<uint64_t>()->default_value("1"))
       ("threads", "Worker threads (0 = all cores)",
        cxxopts::value<int>()->default_value("0"))
@@ -230,13 +238,18 @@ void Train(int argc, char** argv) {
                            {"seed", seed}};
     config["timings"]["segmenter"] = Seconds(start);
   } else {
+    const RotationFrame frame =
+        ParseRotationFrame(args["rotation-frame"].as<std::string>());
+    model.rotation_frame = frame;
     const ReinitData data =
-        ReinitData::Read(data_path, 0, count, progress("read RoIs"));
+        ReinitData::Read(data_path, frame, 0, count, progress("read RoIs"));
     if (stage == "layer1") {
       l1.model = args["model"].as<std::string>();
       l1.ferns.num_ferns = args["ferns"].as<int>();
       l1.ferns.bits = args["bits"].as<int>();
       l1.ferns.epochs = args["epochs"].as<int>();
+      l1.ferns.patch_radius = args["patch"].as<int>();
+      l1.ferns.max_threshold = args["max-threshold"].as<double>();
       l1.ferns.training = args["fern-training"].as<std::string>();
       l1.ferns.seed = seed;
       l1.pixels.train_pixels = 20;  // x 100k images: 2M training pixels
@@ -271,6 +284,8 @@ void Train(int argc, char** argv) {
         o["ferns"] = l1.ferns.num_ferns;
         o["bits"] = l1.ferns.bits;
         o["epochs"] = l1.ferns.epochs;
+        o["patch_radius"] = l1.ferns.patch_radius;
+        o["max_threshold"] = l1.ferns.max_threshold;
         o["training"] = l1.ferns.training;
       } else {
         const bool forest = l1.model == "forest";
@@ -283,6 +298,7 @@ void Train(int argc, char** argv) {
         o["test_pixels"] = l1.pixels.test_pixels;
         o["feature_radius"] = l1.pixels.feature_radius;
       }
+      o["rotation_frame"] = RotationFrameName(frame);
       config["layer1"] = {{"training_set", TrainingSetJson(info, data_path)},
                           {"options", o}};
       config["timings"]["layer1"] = Seconds(start);

@@ -20,6 +20,7 @@ std::string FernOptions::Validate() const {
   if (bits < 1 || bits > 20) return "bits must be in [1, 20]";
   if (roi_size < 2) return "roi_size must be >= 2";
   if (!(max_threshold >= 0)) return "max_threshold must be >= 0";
+  if (patch_radius < 0) return "patch_radius must be >= 0";
   if (training != "discriminative" && training != "naive_bayes") {
     return "training must be discriminative or naive_bayes, got '" + training +
            "'";
@@ -77,10 +78,23 @@ FernEnsemble FernEnsemble::Train(const std::vector<DepthImage>& rois,
   f.options_ = options;
   f.num_classes_ = num_classes;
   Rng rng(options.seed);
-  for (int i = 0; i < options.num_ferns * options.bits; ++i) {
-    f.tests_.push_back(
-        {rng.UniformInt(s * s), rng.UniformInt(s * s),
-         float(rng.Uniform(-options.max_threshold, options.max_threshold))});
+  const int r = options.patch_radius;
+  for (int m = 0; m < options.num_ferns; ++m) {
+    // A fern's pixels lie in a patch around its centre (the whole RoI when
+    // patch_radius is 0).
+    const int cx = rng.UniformInt(s), cy = rng.UniformInt(s);
+    auto pixel = [&] {
+      if (r <= 0) return rng.UniformInt(s * s);
+      const int x = std::clamp(cx + rng.UniformInt(2 * r + 1) - r, 0, s - 1);
+      const int y = std::clamp(cy + rng.UniformInt(2 * r + 1) - r, 0, s - 1);
+      return y * s + x;
+    };
+    for (int k = 0; k < options.bits; ++k) {
+      const int a = pixel(), b = pixel();
+      f.tests_.push_back(
+          {a, b,
+           float(rng.Uniform(-options.max_threshold, options.max_threshold))});
+    }
   }
   const long n = long(rois.size());
   std::vector<std::vector<uint32_t>> codes(n);

@@ -24,8 +24,11 @@ namespace handtrack {
 struct FernOptions {
   int num_ferns = 20;
   int bits = 12;
-  int roi_size = 64;                        // S: RoIs must be S x S
-  double max_threshold = 0.05;              // metres: |test threshold| <= this
+  int roi_size = 64;            // S: RoIs must be S x S
+  double max_threshold = 0.05;  // metres: |test threshold| <= this
+  // Pixels of one fern's tests lie within +-patch_radius pixels of a random
+  // centre (local depth-gradient codes, as in Krupka et al.); 0 = anywhere.
+  int patch_radius = 0;
   std::string training = "discriminative";  // or "naive_bayes"
   int epochs = 8;                           // SGD passes
   double learning_rate = 0.05;

@@ -16,35 +16,68 @@ namespace handtrack {
 
 // ---- Data ------------------------------------------------------------------
 
-void ReinitData::Add(const TrainingSetInfo& info, const TrainingSample& s) {
+RotationFrame ParseRotationFrame(const std::string& name) {
+  if (name == "camera") return RotationFrame::kCamera;
+  if (name == "view") return RotationFrame::kView;
+  HT_THROW("rotation frame must be camera or view, got '", name, "'");
+}
+
+std::string RotationFrameName(RotationFrame frame) {
+  return frame == RotationFrame::kCamera ? "camera" : "view";
+}
+
+Eigen::Quaterniond FrameRotation(RotationFrame frame,
+                                 const CameraIntrinsics& roi_camera) {
+  if (frame == RotationFrame::kCamera) return Eigen::Quaterniond::Identity();
+  const Eigen::Vector3d ray =
+      roi_camera
+          .BackProject(0.5 * roi_camera.width - 0.5,
+                       0.5 * roi_camera.height - 0.5, 1.0)
+          .normalized();
+  return Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), ray);
+}
+
+void ReinitData::Add(const TrainingSetInfo& info, const RotationBins& bin_set,
+                     const TrainingSample& s) {
   const int size = info.roi_size;
   HT_CHECK(s.roi_depth.width() == size && s.roi_depth.height() == size,
            "reinitializer data: RoI is not ", size, "x", size);
   rois.push_back(s.roi_depth);
   cameras.push_back(info.camera.Crop(s.box, size, size));
-  bins.push_back(s.rotation_bin);
-  rotations.push_back(PoseLayout::Rotation(s.theta).normalized());
+  const Eigen::Quaterniond q = PoseLayout::Rotation(s.theta).normalized();
+  camera_rotations.push_back(q);
+  const Eigen::Quaterniond r =
+      (FrameRotation(frame, cameras.back()).conjugate() * q).normalized();
+  rotations.push_back(r);
+  bins.push_back(frame == RotationFrame::kCamera ? s.rotation_bin
+                                                 : bin_set.Nearest(r));
   wrists.push_back(PoseLayout::Translation(s.theta));
   proto_poses.push_back(s.proto_pose);
   z_bg = info.background_depth;
 }
 
-ReinitData ReinitData::Read(const std::filesystem::path& path, long first,
-                            long count, const ProgressFn& progress) {
+ReinitData ReinitData::Read(const std::filesystem::path& path,
+                            RotationFrame frame, long first, long count,
+                            const ProgressFn& progress) {
   TrainingSetReader reader(path);
   const TrainingSetInfo& info = reader.info();
   if (count < 0) count = info.count - first;
   HT_CHECK(first >= 0 && count >= 0 && first + count <= info.count,
            path.string(), ": samples [", first, ", ", first + count,
            ") outside the set's ", info.count);
+  std::vector<Eigen::Quaterniond> qs;
+  for (const auto& q : info.rotation_bins)
+    qs.emplace_back(q[0], q[1], q[2], q[3]);
+  const RotationBins bin_set(qs);
   ReinitData data;
+  data.frame = frame;
   data.z_bg = info.background_depth;
   data.rois.reserve(count);
   constexpr long kBatch = 2048;
   for (long b = 0; b < count; b += kBatch) {
     const long n = std::min(kBatch, count - b);
     for (const TrainingSample& s : reader.Read(first + b, n)) {
-      data.Add(info, s);
+      data.Add(info, bin_set, s);
     }
     if (progress) progress(b + n, count);
   }
@@ -516,12 +549,17 @@ BinEstimate ReinitModel::EstimateBin(
     const auto& px = data.pixel(i);
     points[i] = camera.BackProject(px.x, px.y, roi(px.x, px.y));
   }
+  // Rotations come out in the camera frame.
+  const Eigen::Quaterniond view = FrameRotation(rotation_frame, camera);
+  auto to_camera = [&](const Eigen::Quaterniond& q) {
+    const Eigen::Quaterniond c = (view * q).normalized();
+    return Eigen::Vector4d(c.w(), c.x(), c.y(), c.z());
+  };
   if (!p) {
     // No training data for this bin: its centre, the RoI's centroid and
     // uniform proto-poses.
     e.trained = false;
-    const Eigen::Quaterniond& q = bins_[bin];
-    e.rotations.push_back({Eigen::Vector4d(q.w(), q.x(), q.y(), q.z()), 1.0});
+    e.rotations.push_back({to_camera(bins_[bin]), 1.0});
     Eigen::Vector3d c = Eigen::Vector3d::Zero();
     for (const auto& x : points) c += x;
     if (!points.empty()) c /= double(points.size());
@@ -547,13 +585,13 @@ BinEstimate ReinitModel::EstimateBin(
   }
   Normalize(&e.proto_pose);
   e.rotations = MeanShiftModes<4>(rotation_votes, sampling.rotation_bandwidth);
-  for (auto& m : e.rotations) m.value.normalize();
+  for (auto& m : e.rotations) {
+    const Eigen::Vector4d v = m.value.normalized();
+    m.value = to_camera(Eigen::Quaterniond(v[0], v[1], v[2], v[3]));
+  }
   e.translations =
       MeanShiftModes<3>(translation_votes, sampling.translation_bandwidth);
-  if (e.rotations.empty()) {
-    const Eigen::Quaterniond& q = bins_[bin];
-    e.rotations.push_back({Eigen::Vector4d(q.w(), q.x(), q.y(), q.z()), 1.0});
-  }
+  if (e.rotations.empty()) e.rotations.push_back({to_camera(bins_[bin]), 1.0});
   if (e.translations.empty()) {
     e.translations.push_back({Eigen::Vector3d::Zero(), 1.0});
   }

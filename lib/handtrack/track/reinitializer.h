@@ -34,25 +34,43 @@ struct TrainingSetInfo;
 // bin's images. Inference evaluates layer 2 for the top bins and yields a
 // hierarchical pose distribution to draw full pose vectors from.
 
+// The frame global rotations are binned and regressed in. "camera": the
+// camera frame. "view": relative to the ray through the RoI's centre (the
+// camera frame turned so that its optical axis runs along that ray), so that
+// one rotation looks the same wherever the hand is in the image
+// (docs/reinitializer.md).
+enum class RotationFrame { kCamera, kView };
+RotationFrame ParseRotationFrame(const std::string& name);
+std::string RotationFrameName(RotationFrame frame);
+
+// The rotation taking the optical axis onto the ray through the centre of
+// the RoI whose camera is `roi_camera` (identity for the camera frame).
+Eigen::Quaterniond FrameRotation(RotationFrame frame,
+                                 const CameraIntrinsics& roi_camera);
+
 // Training or test RoIs with their targets (structure of arrays: a 100k
 // set holds 1.6 GB of RoI depth, which is never copied).
 struct ReinitData {
   std::vector<DepthImage> rois;           // S x S metres, z_bg where empty
   std::vector<CameraIntrinsics> cameras;  // full camera cropped to the box
-  std::vector<int> bins;                  // nearest rotation bin
-  std::vector<Eigen::Quaterniond> rotations;
+  std::vector<int> bins;                  // nearest rotation bin, in `frame`
+  std::vector<Eigen::Quaterniond> rotations;         // in `frame`
+  std::vector<Eigen::Quaterniond> camera_rotations;  // in the camera frame
   std::vector<Eigen::Vector3d> wrists;  // global translation, metres
   std::vector<int> proto_poses;
   float z_bg = 10.0f;
+  RotationFrame frame = RotationFrame::kView;
 
   long size() const { return long(rois.size()); }
   // Appends a training-set sample (its RoI camera is `info.camera` cropped to
-  // the sample's box).
-  void Add(const TrainingSetInfo& info, const TrainingSample& sample);
+  // the sample's box); `bins` are the set's rotation bins.
+  void Add(const TrainingSetInfo& info, const RotationBins& bins,
+           const TrainingSample& sample);
   // Reads samples [first, first + count) of a training set (count < 0: to the
   // end), with progress.
-  static ReinitData Read(const std::filesystem::path& path, long first = 0,
-                         long count = -1, const ProgressFn& progress = nullptr);
+  static ReinitData Read(const std::filesystem::path& path, RotationFrame frame,
+                         long first = 0, long count = -1,
+                         const ProgressFn& progress = nullptr);
 };
 
 // Pixel sampling of the per-pixel predictors.
@@ -212,6 +230,7 @@ class ReinitModel {
   std::vector<bool> layer2_done;  // bins this file covers (may lack data)
   PixelSampling layer2_pixels;
   SamplingOptions sampling;
+  RotationFrame rotation_frame = RotationFrame::kView;
 
   const RotationBins& bins() const { return bins_; }
   const std::vector<ProtoPose>& proto_poses() const { return proto_poses_; }

@@ -130,6 +130,8 @@ void ReinitModel::Save(const fs::path& path) const {
       h5::WriteString(root, "config", config_json_);
       h5::WriteInt(root, "num_bins", bins_.size());
       h5::WriteInt(root, "complete", Complete() ? 1 : 0);
+      h5::WriteString(root, "rotation_frame",
+                      RotationFrameName(rotation_frame));
       std::vector<double> q;
       for (const auto& b : bins_.bins()) {
         q.insert(q.end(), {b.w(), b.x(), b.y(), b.z()});
@@ -214,6 +216,8 @@ ReinitModel ReinitModel::Load(const fs::path& path) {
     m.roi_size_ = h5::ReadInt(root, "roi_size");
     m.z_bg_ = float(h5::ReadDouble(root, "background_depth"));
     m.config_json_ = h5::ReadString(root, "config");
+    m.rotation_frame =
+        ParseRotationFrame(h5::ReadString(root, "rotation_frame"));
     const int num_bins = h5::ReadInt(root, "num_bins");
     if (num_bins < 1 || m.roi_size_ < 2 || !(m.z_bg_ > 0)) {
       HT_THROW("invalid header");
@@ -336,7 +340,7 @@ ReinitModel ReinitModel::Merge(const std::vector<ReinitModel>& parts,
   out.layer2.assign(out.bins_.size(), std::nullopt);
   out.layer2_done.assign(out.bins_.size(), false);
   json config = json::object();
-  std::string layer2_source;
+  bool frame_set = false;
   for (size_t k = 0; k < parts.size(); ++k) {
     const ReinitModel& p = parts[k];
     const std::string& name = names[k];
@@ -357,6 +361,16 @@ ReinitModel ReinitModel::Merge(const std::vector<ReinitModel>& parts,
       if (p.proto_poses_[i].name != out.proto_poses_[i].name) {
         HT_THROW(name, ": proto-poses differ from ", names[0]);
       }
+    }
+    const bool predicts = p.layer1 || std::count(p.layer2_done.begin(),
+                                                 p.layer2_done.end(), true) > 0;
+    if (predicts && !frame_set) {
+      out.rotation_frame = p.rotation_frame;
+      frame_set = true;
+    } else if (predicts && p.rotation_frame != out.rotation_frame) {
+      HT_THROW(name, ": rotations in the ", RotationFrameName(p.rotation_frame),
+               " frame, an earlier part's in the ",
+               RotationFrameName(out.rotation_frame), " frame");
     }
     // Stage configurations: each stage's entry must agree where two parts
     // both have it (the slices of layer 2 share theirs).

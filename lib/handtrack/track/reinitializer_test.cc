@@ -1,0 +1,360 @@
+#include "handtrack/track/reinitializer.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <map>
+
+#include "handtrack/dataset/test_data.h"
+#include "handtrack/dataset/training_set.h"
+#include "handtrack/geometry/rotation.h"
+#include "handtrack/hand/hand_shape.h"
+#include "handtrack/hand/pose_layout.h"
+#include "handtrack/learn/forest_io.h"
+#include "handtrack/util/file_util.h"
+#include "handtrack/util/parallel.h"
+#include "handtrack/util/random.h"
+
+namespace handtrack {
+namespace {
+
+std::filesystem::path MakeTempDirectory(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("handtrack_" + name + "_" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+// Rotations within 50 degrees of palm-toward-camera span a handful of bins:
+// what a unit test can afford to learn (the full 128-bin problem needs the
+// 100k sets of scripts/train_default.sh).
+struct SmallSet {
+  TrainingSetInfo info;
+  ReinitData train, test;
+};
+
+ReinitData Generate(long begin, long end, TrainingSetInfo* info_out) {
+  const GeneratorInputs in = TestGeneratorInputs();
+  GeneratorOptions o = SmallTestOptions(false);
+  o.prior.rotation_spread_deg = 50.0;
+  TrainingSetInfo info;
+  info.roi_size = o.roi_size;
+  info.camera = in.camera;
+  info.background_depth = in.render.background_depth;
+  ReinitData data;
+  data.frame = RotationFrame::kView;
+  const RotationBins& bins = RotationBins::Default();
+  GenerateSamples(in, o, begin, end,
+                  [&](long, const std::vector<TrainingSample>& samples) {
+                    for (const auto& s : samples) data.Add(info, bins, s);
+                  });
+  for (const auto& p : in.proto_poses) info.proto_pose_names.push_back(p.name);
+  if (info_out) *info_out = info;
+  return data;
+}
+
+const SmallSet& Data() {
+  static const SmallSet set = [] {
+    SmallSet s;
+    s.train = Generate(0, 1500, &s.info);
+    s.test = Generate(5000, 5300, nullptr);
+    return s;
+  }();
+  return set;
+}
+
+double MajorityShare(const std::vector<int>& train,
+                     const std::vector<int>& test) {
+  std::map<int, int> count;
+  for (int c : train) ++count[c];
+  int best = -1, n = 0;
+  for (auto [c, k] : count) {
+    if (k > n) best = c, n = k;
+  }
+  long hits = 0;
+  for (int c : test) hits += c == best;
+  return double(hits) / double(test.size());
+}
+
+double Top1(const Layer1Classifier& l1, const ReinitData& test) {
+  long hits = 0;
+  for (long i = 0; i < test.size(); ++i) {
+    Rng rng(7, uint64_t(i));
+    const auto p =
+        l1.Predict(test.rois[i], float(test.cameras[i].fx), test.z_bg, rng);
+    hits +=
+        int(std::max_element(p.begin(), p.end()) - p.begin()) == test.bins[i];
+  }
+  return double(hits) / double(test.size());
+}
+
+Layer1Options SmallLayer1(const std::string& model) {
+  Layer1Options o;
+  o.model = model;
+  o.ferns.num_ferns = 20;
+  o.ferns.bits = 8;
+  o.forest.num_trees = 3;
+  o.forest.max_depth = 14;
+  o.jungle.num_dags = 3;
+  o.jungle.max_width = 128;
+  o.jungle.max_depth = 14;
+  o.pixels.train_pixels = 32;
+  o.pixels.test_pixels = 32;
+  return o;
+}
+
+Layer2Options SmallLayer2(int threads) {
+  Layer2Options o;
+  o.jungle.max_width = 32;
+  o.jungle.max_depth = 10;
+  o.pixels.train_pixels = 48;
+  o.pixels.test_pixels = 48;
+  o.num_threads = threads;
+  return o;
+}
+
+ReinitModel EmptyModel() {
+  return ReinitModel(RotationBins::Default(), DefaultProtoPoses(), 32, 10.0f,
+                     "{}");
+}
+
+// Layer 2 for every bin of the training data (bins in parallel, as
+// handtrack-train does).
+void TrainLayer2(const ReinitData& data, int first, int last,
+                 const Layer2Options& o, ReinitModel* model) {
+  std::vector<std::optional<BinPredictors>> out(last - first + 1);
+  ParallelFor(first, last + 1, o.num_threads, [&](long b, int) {
+    out[b - first] = TrainBin(data, int(b), model->bins()[int(b)],
+                              int(model->proto_poses().size()), o);
+  });
+  for (int b = first; b <= last; ++b) {
+    model->layer2[b] = std::move(out[b - first]);
+    model->layer2_done[b] = true;
+  }
+  model->layer2_pixels = o.pixels;
+}
+
+const ReinitModel& Model() {
+  static const ReinitModel model = [] {
+    ReinitModel m = EmptyModel();
+    m.layer1 =
+        Layer1Classifier::Train(Data().train, 128, SmallLayer1("forest"));
+    m.layer1->Compact();
+    TrainLayer2(Data().train, 0, 127, SmallLayer2(0), &m);
+    return m;
+  }();
+  return model;
+}
+
+class Layer1Models : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(Layer1Models, BeatsTheMajorityBinOnHeldOutRoIs) {
+  const SmallSet& d = Data();
+  const Layer1Classifier l1 =
+      Layer1Classifier::Train(d.train, 128, SmallLayer1(GetParam()));
+  const double top1 = Top1(l1, d.test);
+  const double chance = MajorityShare(d.train.bins, d.test.bins);
+  std::printf("%s: top-1 %.3f, majority bin %.3f, %zu bytes\n",
+              GetParam().c_str(), top1, chance, l1.MemoryBytes());
+  EXPECT_GT(top1, chance + 0.15);
+}
+
+INSTANTIATE_TEST_SUITE_P(Reinit, Layer1Models,
+                         ::testing::Values("ferns", "forest", "jungle"));
+
+TEST(Layer2, RefinesRotationLocatesTheWristAndClassifiesProtoPoses) {
+  const SmallSet& d = Data();
+  const ReinitModel& m = Model();
+  std::vector<double> refined, centre, located, centroid;
+  std::vector<int> proto_train(d.train.proto_poses), proto_test;
+  long proto_hits = 0;
+  for (long i = 0; i < d.test.size(); ++i) {
+    const int bin = d.test.bins[i];
+    if (!m.layer2[bin]) continue;
+    const BinEstimate e =
+        m.EstimateBin(bin, d.test.rois[i], d.test.cameras[i], i);
+    const Eigen::Quaterniond truth = d.test.camera_rotations[i];
+    refined.push_back(RotationAngle(e.BestRotation(), truth));
+    const Eigen::Quaterniond bin_centre =
+        FrameRotation(RotationFrame::kView, d.test.cameras[i]) * m.bins()[bin];
+    centre.push_back(RotationAngle(bin_centre, truth));
+    located.push_back((e.BestTranslation() - d.test.wrists[i]).norm());
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (int y = 0; y < 32; ++y) {
+      for (int x = 0; x < 32; ++x) {
+        const float z = d.test.rois[i](x, y);
+        if (z >= d.test.z_bg) continue;
+        c += d.test.cameras[i].BackProject(x, y, z);
+        ++n;
+      }
+    }
+    centroid.push_back((c / n - d.test.wrists[i]).norm());
+    proto_hits += e.BestProtoPose() == d.test.proto_poses[i];
+    proto_test.push_back(d.test.proto_poses[i]);
+  }
+  ASSERT_GT(refined.size(), 200u);
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  const double proto = double(proto_hits) / double(proto_test.size());
+  const double proto_chance = MajorityShare(proto_train, proto_test);
+  std::printf(
+      "rotation %.1f deg (bin centre %.1f), wrist %.1f cm (RoI centroid "
+      "%.1f), proto-pose %.3f (majority %.3f)\n",
+      median(refined) * 180 / M_PI, median(centre) * 180 / M_PI,
+      100 * median(located), 100 * median(centroid), proto, proto_chance);
+  EXPECT_LT(median(refined), 0.8 * median(centre));
+  EXPECT_LT(median(located), 0.7 * median(centroid));
+  EXPECT_GT(proto, proto_chance + 0.1);
+}
+
+TEST(Reinitializer, SomeOfAHundredDrawsLandNearTheTruth) {
+  const SmallSet& d = Data();
+  const ReinitModel& m = Model();
+  const Skeleton skeleton = BuildSkeleton(DefaultHandShape());
+  const JointLimits limits = DefaultJointLimits();
+  long good = 0;
+  for (long i = 0; i < d.test.size(); ++i) {
+    const PoseDistribution dist = m.Infer(d.test.rois[i], d.test.cameras[i], i);
+    ASSERT_EQ(int(dist.bins.size()), m.sampling.top_bins);
+    double mass = 0;
+    for (const auto& b : dist.bins) mass += b.probability;
+    EXPECT_NEAR(mass, 1.0, 1e-9);
+    Rng rng(3, uint64_t(i));
+    for (int k = 0; k < 100; ++k) {
+      const Eigen::VectorXd theta = m.Sample(dist, skeleton, limits, rng);
+      ASSERT_TRUE(PoseLayout::Hand().Validate(theta).empty());
+      if (RotationAngle(PoseLayout::Rotation(theta),
+                        d.test.camera_rotations[i]) < 30 * M_PI / 180 &&
+          (PoseLayout::Translation(theta) - d.test.wrists[i]).norm() < 0.05) {
+        ++good;
+        break;
+      }
+    }
+  }
+  const double share = double(good) / double(d.test.size());
+  std::printf("best of 100 within 30 deg / 5 cm: %.3f\n", share);
+  EXPECT_GT(share, 0.6);
+}
+
+TEST(Reinitializer, SaveLoadGivesIdenticalInference) {
+  const ReinitModel& m = Model();
+  const auto dir = MakeTempDirectory("reinit_io");
+  m.Save(dir / "m.h5");
+  const ReinitModel loaded = ReinitModel::Load(dir / "m.h5");
+  const SmallSet& d = Data();
+  for (long i = 0; i < 40; ++i) {
+    const PoseDistribution a = m.Infer(d.test.rois[i], d.test.cameras[i], i);
+    const PoseDistribution b =
+        loaded.Infer(d.test.rois[i], d.test.cameras[i], i);
+    ASSERT_EQ(a.layer1, b.layer1);
+    ASSERT_EQ(a.bins.size(), b.bins.size());
+    for (size_t k = 0; k < a.bins.size(); ++k) {
+      EXPECT_EQ(a.bins[k].bin, b.bins[k].bin);
+      EXPECT_EQ(a.bins[k].proto_pose, b.bins[k].proto_pose);
+      ASSERT_EQ(a.bins[k].rotations.size(), b.bins[k].rotations.size());
+      for (size_t r = 0; r < a.bins[k].rotations.size(); ++r) {
+        EXPECT_EQ(a.bins[k].rotations[r].value, b.bins[k].rotations[r].value);
+      }
+      EXPECT_EQ(a.bins[k].BestTranslation(), b.bins[k].BestTranslation());
+    }
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Reinitializer, SlicesMergeIntoTheWholeAndThreadsDoNotMatter) {
+  const SmallSet& d = Data();
+  ReinitModel whole = EmptyModel(), a = EmptyModel(), b = EmptyModel();
+  TrainLayer2(d.train, 0, 127, SmallLayer2(1), &whole);
+  TrainLayer2(d.train, 0, 63, SmallLayer2(2), &a);
+  TrainLayer2(d.train, 64, 127, SmallLayer2(2), &b);
+  ReinitModel l1 = EmptyModel();
+  l1.layer1 = Model().layer1;
+  whole.layer1 = Model().layer1;
+  const ReinitModel merged = ReinitModel::Merge({l1, a, b}, {"l1", "a", "b"});
+  EXPECT_EQ(merged.Missing(), "the segmenter");
+  for (long i = 0; i < 40; ++i) {
+    const PoseDistribution x =
+        whole.Infer(d.test.rois[i], d.test.cameras[i], i);
+    const PoseDistribution y =
+        merged.Infer(d.test.rois[i], d.test.cameras[i], i);
+    for (size_t k = 0; k < x.bins.size(); ++k) {
+      EXPECT_EQ(x.bins[k].BestRotation().coeffs(),
+                y.bins[k].BestRotation().coeffs());
+      EXPECT_EQ(x.bins[k].BestTranslation(), y.bins[k].BestTranslation());
+      EXPECT_EQ(x.bins[k].proto_pose, y.bins[k].proto_pose);
+    }
+  }
+  EXPECT_THROW(ReinitModel::Merge({a, a}, {"a", "a2"}), Error);
+}
+
+TEST(Reinitializer, RejectsDamagedAndForeignFiles) {
+  const auto dir = MakeTempDirectory("reinit_bad");
+  Model().Save(dir / "m.h5");
+  auto expect_error = [](const std::filesystem::path& p,
+                         const std::string& what) {
+    try {
+      ReinitModel::Load(p);
+      ADD_FAILURE() << "no error for " << p;
+    } catch (const Error& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find(p.string()), std::string::npos) << msg;
+      EXPECT_NE(msg.find(what), std::string::npos) << msg;
+    }
+  };
+  // Truncated.
+  {
+    std::ifstream in(dir / "m.h5", std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    std::ofstream out(dir / "truncated.h5", std::ios::binary);
+    out.write(bytes.data(), long(bytes.size() / 2));
+  }
+  expect_error(dir / "truncated.h5", "cannot read reinitializer");
+  WriteTextFile(dir / "text.h5", "not a model\n");
+  expect_error(dir / "text.h5", "not an HDF5 file");
+  expect_error(dir / "absent.h5", "not found");
+  // A forest file is not a reinitializer.
+  SaveForest(Model().segmenter.value_or(
+                 SegmenterForest{DecisionTree<DepthPairFeature, ClassHistogram>{
+                     {{DepthPairFeature{}, 0.0f, -1, -1, ClassHistogram(2)}}}}),
+             dir / "forest.h5");
+  expect_error(dir / "forest.h5", "expected handtrack.reinitializer");
+  std::filesystem::remove_all(dir);
+}
+
+TEST(MeanShift, FindsBothClustersWithTheirShares) {
+  std::vector<Eigen::Vector3d> votes;
+  Rng rng(5);
+  for (int i = 0; i < 48; ++i) {
+    const bool first = i % 4 != 0;  // 3/4 near a, 1/4 near b
+    const Eigen::Vector3d c =
+        first ? Eigen::Vector3d(0, 0, 1) : Eigen::Vector3d(0.3, 0, 1);
+    votes.push_back(
+        c + 0.005 * Eigen::Vector3d(rng.Normal(), rng.Normal(), rng.Normal()));
+  }
+  const auto modes = MeanShiftModes<3>(votes, 0.03);
+  ASSERT_EQ(modes.size(), 2u);
+  EXPECT_NEAR(modes[0].value.x(), 0.0, 0.005);
+  EXPECT_NEAR(modes[1].value.x(), 0.3, 0.005);
+  EXPECT_NEAR(modes[0].weight, 0.75, 0.1);
+  EXPECT_NEAR(modes[0].weight + modes[1].weight, 1.0, 1e-12);
+}
+
+TEST(RotationFrame, ViewFrameTurnsTheOpticalAxisOntoTheRoIRay) {
+  const CameraIntrinsics camera = ResolveCamera("kinect_v2");
+  const Box2d box{400, 50, 464, 114};
+  const CameraIntrinsics roi = camera.Crop(box, 32, 32);
+  const Eigen::Quaterniond v = FrameRotation(RotationFrame::kView, roi);
+  const Eigen::Vector3d ray = camera.BackProject(431.5, 81.5, 1.0).normalized();
+  EXPECT_LT((v * Eigen::Vector3d::UnitZ() - ray).norm(), 1e-9);
+  EXPECT_EQ(FrameRotation(RotationFrame::kCamera, roi).coeffs(),
+            Eigen::Quaterniond::Identity().coeffs());
+}
+
+}  // namespace
+}  // namespace handtrack
