@@ -96,3 +96,54 @@ cli_test(benchmark_fingerpaint ok "2 subjects x 3 sequences x 4 frames" ${BENCH}
   --frames 4 --subjects child,slender --quiet --output ${WORK}/benchmark_fingerpaint/fp)
 cli_test(benchmark_fingerpaint_unknown_subject fail "subject 'octopus'" ${BENCH} fingerpaint
   --frames 4 --subjects octopus --output ${WORK}/benchmark_fingerpaint_unknown_subject/fp)
+
+# Reinitializer tools. A fixture makes tiny training sets (32x32 RoIs, near
+# hands) and a layer-1 part shared by the tests below.
+set(TRAIN $<TARGET_FILE:handtrack-train>)
+set(RBENCH $<TARGET_FILE:handtrack-bench>)
+set(RI ${PROJECT_BINARY_DIR}/cli_reinit_inputs)
+add_test(NAME cli/reinit_inputs COMMAND sh -c
+  "rm -rf ${RI} && mkdir -p ${RI} && \
+   ${GENERATE} --count 300 --roi-size 32 --far 1.5 --quiet --output ${RI}/train.h5 && \
+   ${GENERATE} --count 40 --seed 2 --roi-size 32 --far 1.5 --quiet --output ${RI}/val.h5 && \
+   ${GENERATE} --count 8 --seed 3 --roi-size 32 --far 1.5 --full-frames --quiet --output ${RI}/frames.h5 && \
+   ${TRAIN} --stage layer1 --ferns 10 --bits 6 --data ${RI}/train.h5 --quiet --output ${RI}/l1.h5 && \
+   head -c 3000 ${RI}/l1.h5 > ${RI}/l1_truncated.h5 && cp ${RI}/l1.h5 ${RI}/l1_v2.h5 && \
+   /usr/bin/python3 -c \"import h5py,sys; f=h5py.File(sys.argv[1],'r+'); f.attrs['version']=2\" ${RI}/l1_v2.h5")
+set_tests_properties(cli/reinit_inputs PROPERTIES FIXTURES_SETUP reinit TIMEOUT 300
+  ENVIRONMENT "HANDTRACK_DATA_DIR=${DATA}")
+function(reinit_test name expect regex)
+  cli_test(${name} ${expect} "${regex}" ${ARGN})
+  set_tests_properties(cli/${name} PROPERTIES FIXTURES_REQUIRED reinit)
+endfunction()
+
+set(P ${WORK}/train_pipeline)
+reinit_test(train_pipeline ok "best of 20 within 30 deg and 5 cm" sh -c
+  "${TRAIN} --stage segmenter --data ${RI}/frames.h5 --trees 2 --depth 8 --quiet --output ${P}/seg.h5 && \
+   ${TRAIN} --stage layer2 --bins 0-63 --width 16 --depth 6 --data ${RI}/train.h5 --quiet --output ${P}/a.h5 && \
+   ${TRAIN} --stage layer2 --bins 64-127 --width 16 --depth 6 --data ${RI}/train.h5 --quiet --output ${P}/b.h5 && \
+   ${TRAIN} --stage bundle --output ${P}/reinit.h5 ${P}/seg.h5 ${RI}/l1.h5 ${P}/a.h5 ${P}/b.h5 && \
+   ${RBENCH} reinit --model ${RI}/l1.h5 --model ${P}/reinit.h5 --data ${RI}/val.h5 --samples 20 --csv ${P}/table.csv && \
+   test -s ${P}/table.csv")
+reinit_test(train_help ok "--stage" ${TRAIN} --help)
+reinit_test(train_bad_bins fail "--bins must be A-B with 0 <= A <= B < 128" ${TRAIN}
+  --stage layer2 --bins 100-200 --data ${RI}/train.h5 --output ${WORK}/train_bad_bins/l2.h5)
+reinit_test(train_bad_stage fail "--stage must be segmenter, layer1, layer2 or bundle" ${TRAIN}
+  --stage layer3 --data ${RI}/train.h5 --output ${WORK}/train_bad_stage/m.h5)
+reinit_test(train_bad_model fail "layer-1 model must be ferns, forest or jungle" ${TRAIN}
+  --stage layer1 --model svm --data ${RI}/train.h5 --output ${WORK}/train_bad_model/m.h5)
+reinit_test(train_no_frames fail "train.h5: has no full frames" ${TRAIN}
+  --stage segmenter --data ${RI}/train.h5 --output ${WORK}/train_no_frames/s.h5)
+reinit_test(train_missing_data fail "not found.*absent.h5" ${TRAIN}
+  --stage layer1 --data ${RI}/absent.h5 --output ${WORK}/train_missing_data/m.h5)
+reinit_test(train_bundle_incomplete fail "the parts lack the segmenter, 128 layer-2 bins" ${TRAIN}
+  --stage bundle --output ${WORK}/train_bundle_incomplete/m.h5 ${RI}/l1.h5)
+reinit_test(train_bundle_twice fail "a second layer 1" ${TRAIN}
+  --stage bundle --output ${WORK}/train_bundle_twice/m.h5 ${RI}/l1.h5 ${RI}/l1.h5)
+reinit_test(bench_truncated_model fail "l1_truncated.h5.*(truncated|not an HDF5)" ${RBENCH} reinit
+  --model ${RI}/l1_truncated.h5 --data ${RI}/val.h5)
+reinit_test(bench_newer_model fail "l1_v2.h5: unsupported handtrack.reinitializer version 2" ${RBENCH} reinit
+  --model ${RI}/l1_v2.h5 --data ${RI}/val.h5)
+reinit_test(bench_not_a_model fail "train.h5.*expected handtrack.reinitializer" ${RBENCH} reinit
+  --model ${RI}/train.h5 --data ${RI}/val.h5)
+reinit_test(bench_unknown fail "unknown or missing benchmark" ${RBENCH} fit)

@@ -139,6 +139,9 @@ void Train(int argc, char** argv) {
       ("rotation-frame", "Layers 1-2: bin and regress rotations in the camera "
        "frame or relative to the RoI's viewing ray (view)",
        cxxopts::value<std::string>()->default_value("view"))
+      ("turns", "Layers 1-2: add 1 or 3 copies of each RoI turned by 180 or "
+       "90 degree steps about its viewing ray (1 = none, 2, 4)",
+       cxxopts::value<int>()->default_value("1"))
       ("seed", "Seed", cxxopts::value<uint64_t>()->default_value("1"))
       ("threads", "Worker threads (0 = all cores)",
        cxxopts::value<int>()->default_value("0"))
@@ -241,8 +244,10 @@ void Train(int argc, char** argv) {
     const RotationFrame frame =
         ParseRotationFrame(args["rotation-frame"].as<std::string>());
     model.rotation_frame = frame;
-    const ReinitData data =
+    ReinitData data =
         ReinitData::Read(data_path, frame, 0, count, progress("read RoIs"));
+    const int turns = args["turns"].as<int>();
+    data.AddTurnedCopies(turns, model.bins());
     if (stage == "layer1") {
       l1.model = args["model"].as<std::string>();
       l1.ferns.num_ferns = args["ferns"].as<int>();
@@ -299,6 +304,7 @@ void Train(int argc, char** argv) {
         o["feature_radius"] = l1.pixels.feature_radius;
       }
       o["rotation_frame"] = RotationFrameName(frame);
+      o["turns"] = turns;
       config["layer1"] = {{"training_set", TrainingSetJson(info, data_path)},
                           {"options", o}};
       config["timings"]["layer1"] = Seconds(start);

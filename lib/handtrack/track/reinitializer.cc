@@ -84,6 +84,48 @@ ReinitData ReinitData::Read(const std::filesystem::path& path,
   return data;
 }
 
+void ReinitData::AddTurnedCopies(int copies, const RotationBins& bin_set) {
+  HT_CHECK(copies == 1 || copies == 2 || copies == 4,
+           "turned copies must be 1, 2 or 4, got ", copies);
+  HT_CHECK(frame == RotationFrame::kView,
+           "turned copies need rotations in the view frame");
+  const long n = size();
+  for (int k = 1; k < copies; ++k) {
+    const int quarter = k * 4 / copies;  // quarter turns
+    const double angle = quarter * M_PI / 2;
+    const Eigen::Quaterniond turn(
+        Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()));
+    for (long i = 0; i < n; ++i) {
+      const DepthImage& src = rois[i];
+      const int s = src.width();
+      DepthImage out(s, s);
+      for (int y = 0; y < s; ++y) {
+        for (int x = 0; x < s; ++x) {
+          // Pixel (x, y) of the turned image shows the source at the
+          // inverse turn about the centre: (x, y) -> (y, s - 1 - x) per
+          // quarter.
+          int u = x, v = y;
+          for (int q = 0; q < quarter; ++q) {
+            const int nu = v, nv = s - 1 - u;
+            u = nu;
+            v = nv;
+          }
+          out(x, y) = src(u, v);
+        }
+      }
+      const Eigen::Quaterniond view = FrameRotation(frame, cameras[i]);
+      rois.push_back(std::move(out));
+      cameras.push_back(cameras[i]);
+      const Eigen::Quaterniond r = (turn * rotations[i]).normalized();
+      rotations.push_back(r);
+      camera_rotations.push_back((view * r).normalized());
+      bins.push_back(bin_set.Nearest(r));
+      wrists.push_back(view * (turn * (view.conjugate() * wrists[i])));
+      proto_poses.push_back(proto_poses[i]);
+    }
+  }
+}
+
 std::string PixelSampling::Validate() const {
   if (train_pixels < 1 || test_pixels < 1) {
     return "pixels per image must be >= 1";

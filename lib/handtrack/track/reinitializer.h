@@ -66,6 +66,14 @@ struct ReinitData {
   // the sample's box); `bins` are the set's rotation bins.
   void Add(const TrainingSetInfo& info, const RotationBins& bins,
            const TrainingSample& sample);
+  // Appends `copies` - 1 turned copies of every RoI (turns by k * 360 /
+  // copies degrees about the RoI centre, k = 1 .. copies - 1; copies must be
+  // 1, 2 or 4, so that pixels map exactly). A turn of the image is a turn of
+  // the hand about the RoI's viewing ray, so the copies' rotations and bins
+  // follow (view frame only; the wrist turns about the same ray). The
+  // paper trains on its 100k renders as they are; this is an option
+  // (docs/reinitializer.md).
+  void AddTurnedCopies(int copies, const RotationBins& bins);
   // Reads samples [first, first + count) of a training set (count < 0: to the
   // end), with progress.
   static ReinitData Read(const std::filesystem::path& path, RotationFrame frame,
