@@ -69,9 +69,13 @@ double Mean(const std::vector<double>& v) {
 Row Evaluate(const fs::path& path, const fs::path& data_path, long count,
              std::map<RotationFrame, ReinitData>* cache, int samples,
              double max_angle_deg, double max_dist, int threads,
-             int timing_frames, const Skeleton& skeleton,
+             int timing_frames, int test_pixels, const Skeleton& skeleton,
              const JointLimits& limits) {
-  const ReinitModel model = ReinitModel::Load(path);
+  ReinitModel model = ReinitModel::Load(path);
+  if (test_pixels > 0) {
+    if (model.layer1) model.layer1->set_test_pixels(test_pixels);
+    model.layer2_pixels.test_pixels = test_pixels;
+  }
   if (!cache->count(model.rotation_frame)) {
     (*cache)[model.rotation_frame] =
         ReinitData::Read(data_path, model.rotation_frame, 0, count);
@@ -232,6 +236,9 @@ void Reinit(int argc, char** argv) {
        cxxopts::value<double>()->default_value("0.05"))
       ("timing-frames", "Frames timed on one thread",
        cxxopts::value<int>()->default_value("300"))
+      ("test-pixels", "Per-pixel models: evaluate this many pixels per RoI "
+       "instead of the model's setting (0 = the model's)",
+       cxxopts::value<int>()->default_value("0"))
       ("csv", "Also write the table as CSV here", cxxopts::value<std::string>())
       ("threads", "Worker threads for the accuracy pass (0 = all cores)",
        cxxopts::value<int>()->default_value("0"));
@@ -251,7 +258,7 @@ void Reinit(int argc, char** argv) {
         Evaluate(m, data_path, count, &cache, args["samples"].as<int>(),
                  args["max-angle"].as<double>(), args["max-dist"].as<double>(),
                  args["threads"].as<int>(), args["timing-frames"].as<int>(),
-                 skeleton, limits));
+                 args["test-pixels"].as<int>(), skeleton, limits));
   }
   const int k = args["samples"].as<int>();
   std::printf("%ld held-out frames of %s\n", cache.begin()->second.size(),

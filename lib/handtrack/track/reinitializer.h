@@ -134,6 +134,7 @@ class Layer1Classifier {
   int Count() const;
   int Width() const;
   const PixelSampling& pixels() const { return pixels_; }
+  void set_test_pixels(int n) { pixels_.test_pixels = n; }
 
   // Compact storage (float32 tables; ferns 16-bit), see forest_io.h.
   void Compact();
