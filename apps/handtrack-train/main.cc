@@ -258,6 +258,7 @@ void Train(int argc, char** argv) {
       l1.ferns.training = args["fern-training"].as<std::string>();
       l1.ferns.seed = seed;
       l1.pixels.train_pixels = 20;  // x 100k images: 2M training pixels
+      l1.pixels.test_pixels = 256;
       opt_int("trees", &l1.forest.num_trees);
       opt_int("dags", &l1.jungle.num_dags);
       opt_int("width", &l1.jungle.max_width);
