@@ -171,13 +171,14 @@ TEST(RegressionStats, QuaternionSignsAreAligned) {
   EXPECT_NEAR(v.Impurity(), 1.0, 1e-12);
 }
 
-TEST(Forest, OffsetRegressionReducesVarianceOnHeldOutImages) {
+TEST(Regression, ForestsAndJunglesReduceVarianceOnHeldOutImages) {
   // Per-pixel 3D offsets from each hand pixel to the wrist, as the paper's
   // offset-translation regressor learns them.
   std::vector<DepthImage> images[2];
   std::vector<float> focal[2];
   std::vector<PixelData::Pixel> pixels[2];
   std::vector<Eigen::Vector3d> offsets[2];
+  std::vector<Eigen::Quaterniond> rotations[2];
   const GeneratorInputs in = TestGeneratorInputs();
   const GeneratorOptions o = SmallTestOptions(true);
   for (int split = 0; split < 2; ++split) {
@@ -196,6 +197,7 @@ TEST(Forest, OffsetRegressionReducesVarianceOnHeldOutImages) {
                 if (z >= kBg) continue;
                 pixels[split].push_back({image, x, y});
                 offsets[split].push_back(wrist - tile.BackProject(x, y, z));
+                rotations[split].push_back(PoseLayout::Rotation(t.theta));
               }
             }
           }
@@ -226,6 +228,69 @@ TEST(Forest, OffsetRegressionReducesVarianceOnHeldOutImages) {
   std::printf("held-out offset error %.1f mm (predicting the mean: %.1f mm)\n",
               1e3 * forest_error, 1e3 * mean_error);
   EXPECT_LT(forest_error, 0.7 * mean_error);
+
+  // Regression jungles: the same offsets, and the images' rotations as
+  // quaternions (the paper's rotation-refinement target).
+  JungleOptions jo;
+  jo.num_dags = 2;
+  jo.max_width = 64;
+  jo.max_depth = 12;
+  auto feature = [](Rng& rng) { return DepthPairFeature::Random(0.1f, rng); };
+  const auto offset_jungle = TrainJungle<DepthPairFeature, VectorStats<3>>(
+      train, jo, [] { return VectorStats<3>(); },
+      [&](VectorStats<3>& s, long i) { s.Add(offsets[0][i]); }, feature);
+  const Eigen::Quaterniond reference = rotations[0][0];
+  const auto rotation_jungle = TrainJungle<DepthPairFeature, QuaternionStats>(
+      train, jo, [&] { return QuaternionStats(reference); },
+      [&](QuaternionStats& s, long i) { s.Add(rotations[0][i]); }, feature);
+  QuaternionStats all_q(reference);
+  for (const auto& q : rotations[0]) all_q.Add(q);
+  double jungle_error = 0.0, rotation_error = 0.0, rotation_mean_error = 0.0;
+  for (long i = 0; i < test.size(); ++i) {
+    Eigen::Vector3d prediction = Eigen::Vector3d::Zero();
+    QuaternionStats q(reference);
+    for (size_t g = 0; g < offset_jungle.size(); ++g) {
+      prediction += offset_jungle[g].Leaf(test, i).Mean();
+      q.Merge(rotation_jungle[g].Leaf(test, i));
+    }
+    prediction /= double(offset_jungle.size());
+    jungle_error += (prediction - offsets[1][i]).norm();
+    rotation_error += q.Mean().angularDistance(rotations[1][i]);
+    rotation_mean_error += all_q.Mean().angularDistance(rotations[1][i]);
+  }
+  jungle_error /= test.size();
+  std::printf(
+      "jungles: offset error %.1f mm; rotation error %.1f deg (predicting "
+      "the mean: %.1f deg)\n",
+      1e3 * jungle_error, rotation_error / test.size() * 180 / M_PI,
+      rotation_mean_error / test.size() * 180 / M_PI);
+  EXPECT_LT(jungle_error, 0.7 * mean_error);
+  // Per-pixel rotation is the harder target (160 training images, each its
+  // own rotation, inferred from local context): a smaller held-out gain.
+  EXPECT_LT(rotation_error, 0.9 * rotation_mean_error);
+  // Training variance at the leaves against the root's.
+  auto leaf_share = [](const auto& jungle) {
+    double leaf = 0.0, count = 0.0, root = 0.0;
+    for (const auto& dag : jungle) {
+      for (const auto& level : dag.levels) {
+        for (const auto& node : level) {
+          if (node.left >= 0) continue;
+          leaf += node.stats.Count() * node.stats.Impurity();
+          count += node.stats.Count();
+        }
+      }
+      root += dag.levels[0][0].stats.Impurity() / double(jungle.size());
+    }
+    return leaf / count / root;
+  };
+  const double offset_share = leaf_share(offset_jungle);
+  const double rotation_share = leaf_share(rotation_jungle);
+  std::printf(
+      "training leaf variance / root variance: offsets %.2f, "
+      "rotations %.2f\n",
+      offset_share, rotation_share);
+  EXPECT_LT(offset_share, 0.5);
+  EXPECT_LT(rotation_share, 0.8);
 }
 
 }  // namespace
