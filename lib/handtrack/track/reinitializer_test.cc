@@ -11,8 +11,10 @@
 #include "handtrack/dataset/training_set.h"
 #include "handtrack/geometry/rotation.h"
 #include "handtrack/hand/hand_shape.h"
+#include "handtrack/hand/kinematics.h"
 #include "handtrack/hand/pose_layout.h"
 #include "handtrack/learn/forest_io.h"
+#include "handtrack/render/depth_renderer.h"
 #include "handtrack/util/file_util.h"
 #include "handtrack/util/parallel.h"
 #include "handtrack/util/random.h"
@@ -361,6 +363,78 @@ TEST(RotationFrame, ViewFrameTurnsTheOpticalAxisOntoTheRoIRay) {
   EXPECT_LT((v * Eigen::Vector3d::UnitZ() - ray).norm(), 1e-9);
   EXPECT_EQ(FrameRotation(RotationFrame::kCamera, roi).coeffs(),
             Eigen::Quaterniond::Identity().coeffs());
+}
+
+}  // namespace
+}  // namespace handtrack
+
+namespace handtrack {
+namespace {
+
+// A hand turned by 90 degrees about the ray through the RoI centre renders
+// as the RoI turned by 90 degrees: what AddTurnedCopies assumes.
+TEST(TurnedCopies, MatchARenderOfTheTurnedHand) {
+  const GeneratorInputs in = TestGeneratorInputs(1);
+  auto renderer = CreateDepthRenderer(in.render);
+  renderer->SetMesh(in.model.mesh);
+  const CameraIntrinsics& camera = in.camera;
+  // A box centred on the principal point: its ray is the optical axis.
+  const int s = 48;
+  const double half = 0.12 * camera.fx / 0.6;  // a 24 cm box at 0.6 m
+  const Box2d box{camera.cx + 0.5 - half, camera.cy + 0.5 - half,
+                  camera.cx + 0.5 + half, camera.cy + 0.5 + half};
+  const RenderView view{camera, box, s, s};
+  Eigen::VectorXd theta = PoseLayout::Hand().RestPose();
+  const Eigen::Quaterniond q =
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitX())) *
+      Eigen::Quaterniond(0.0, 1.0, 0.0, 0.0);
+  PoseLayout::SetRotation(q, &theta);
+  theta.segment<3>(PoseLayout::kTranslation) = Eigen::Vector3d(0.0, 0.05, 0.6);
+  const Eigen::Quaterniond turn(
+      Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
+  Eigen::VectorXd turned = theta;
+  PoseLayout::SetRotation(turn * q, &turned);
+  turned.segment<3>(PoseLayout::kTranslation) =
+      turn * PoseLayout::Translation(theta);
+  PoseBatch batch;
+  for (const auto* t : {&theta, &turned}) {
+    batch.Append(SkinningMatrices(
+        in.model.skeleton,
+        ForwardKinematics(in.model.skeleton, PoseLayout::Hand(), *t)));
+  }
+  std::vector<DepthImage> depths;
+  std::vector<LabelImage> labels;
+  renderer->Render(view, batch, &depths, &labels);
+
+  ReinitData data;
+  data.z_bg = 10.0f;
+  data.rois.push_back(depths[0]);
+  data.cameras.push_back(view.OutputCamera());
+  data.camera_rotations.push_back(q);
+  data.rotations.push_back(
+      FrameRotation(RotationFrame::kView, data.cameras[0]).conjugate() * q);
+  data.bins.push_back(RotationBins::Default().Nearest(data.rotations[0]));
+  data.wrists.push_back(PoseLayout::Translation(theta));
+  data.proto_poses.push_back(0);
+  data.AddTurnedCopies(4, RotationBins::Default());
+  ASSERT_EQ(data.size(), 4);
+  const DepthImage& copy = data.rois[1];  // the quarter turn
+  long both = 0, either = 0, close = 0;
+  for (int y = 0; y < s; ++y) {
+    for (int x = 0; x < s; ++x) {
+      const bool a = copy(x, y) < 10.0f, b = depths[1](x, y) < 10.0f;
+      either += a || b;
+      both += a && b;
+      close += a && b && std::abs(copy(x, y) - depths[1](x, y)) < 0.003f;
+    }
+  }
+  std::printf("turned copy vs render: overlap %.3f, within 3 mm %.3f\n",
+              double(both) / either, double(close) / both);
+  EXPECT_GT(double(both) / either, 0.95);
+  EXPECT_GT(double(close) / both, 0.95);
+  EXPECT_LT(RotationAngle(data.camera_rotations[1], turn * q), 1e-6);
+  EXPECT_LT((data.wrists[1] - turn * PoseLayout::Translation(theta)).norm(),
+            1e-9);
 }
 
 }  // namespace
