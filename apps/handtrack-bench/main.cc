@@ -69,9 +69,19 @@ double Mean(const std::vector<double>& v) {
 Row Evaluate(const fs::path& path, const fs::path& data_path, long count,
              std::map<RotationFrame, ReinitData>* cache, int samples,
              double max_angle_deg, double max_dist, int threads,
-             int timing_frames, int test_pixels, const Skeleton& skeleton,
+             int timing_frames, int test_pixels,
+             const SamplingOptions& sampling_overrides, const Skeleton& skeleton,
              const JointLimits& limits) {
   ReinitModel model = ReinitModel::Load(path);
+  if (sampling_overrides.rotation_noise_deg >= 0) {
+    model.sampling.rotation_noise_deg = sampling_overrides.rotation_noise_deg;
+  }
+  if (sampling_overrides.translation_noise >= 0) {
+    model.sampling.translation_noise = sampling_overrides.translation_noise;
+  }
+  if (sampling_overrides.top_bins > 0) {
+    model.sampling.top_bins = sampling_overrides.top_bins;
+  }
   if (test_pixels > 0) {
     if (model.layer1) model.layer1->set_test_pixels(test_pixels);
     model.layer2_pixels.test_pixels = test_pixels;
@@ -239,6 +249,12 @@ void Reinit(int argc, char** argv) {
       ("test-pixels", "Per-pixel models: evaluate this many pixels per RoI "
        "instead of the model's setting (0 = the model's)",
        cxxopts::value<int>()->default_value("0"))
+      ("rotation-noise", "Sampling: per-axis rotation sigma in degrees "
+       "(negative = the model's)", cxxopts::value<double>()->default_value("-1"))
+      ("translation-noise", "Sampling: per-axis translation sigma in metres "
+       "(negative = the model's)", cxxopts::value<double>()->default_value("-1"))
+      ("top-bins", "Layer-2 bins evaluated per RoI (0 = the model's)",
+       cxxopts::value<int>()->default_value("0"))
       ("csv", "Also write the table as CSV here", cxxopts::value<std::string>())
       ("threads", "Worker threads for the accuracy pass (0 = all cores)",
        cxxopts::value<int>()->default_value("0"));
@@ -252,13 +268,17 @@ void Reinit(int argc, char** argv) {
   std::map<RotationFrame, ReinitData> cache;
   const Skeleton skeleton = BuildSkeleton(DefaultHandShape());
   const JointLimits limits = DefaultJointLimits();
+  SamplingOptions overrides;
+  overrides.rotation_noise_deg = args["rotation-noise"].as<double>();
+  overrides.translation_noise = args["translation-noise"].as<double>();
+  overrides.top_bins = args["top-bins"].as<int>();
   std::vector<Row> rows;
   for (const auto& m : args["model"].as<std::vector<std::string>>()) {
     rows.push_back(
         Evaluate(m, data_path, count, &cache, args["samples"].as<int>(),
                  args["max-angle"].as<double>(), args["max-dist"].as<double>(),
                  args["threads"].as<int>(), args["timing-frames"].as<int>(),
-                 args["test-pixels"].as<int>(), skeleton, limits));
+                 args["test-pixels"].as<int>(), overrides, skeleton, limits));
   }
   const int k = args["samples"].as<int>();
   std::printf("%ld held-out frames of %s\n", cache.begin()->second.size(),

@@ -212,7 +212,7 @@ struct PoseDistribution {
 
 struct SamplingOptions {
   int top_bins = 5;
-  double rotation_noise_deg = 8.0;      // per-axis sigma around a mode
+  double rotation_noise_deg = 15.0;     // per-axis sigma around a mode
   double translation_noise = 0.01;      // metres, per-axis sigma
   double rotation_bandwidth = 0.12;     // mean-shift, quaternion chord
   double translation_bandwidth = 0.03;  // mean-shift, metres
