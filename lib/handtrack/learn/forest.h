@@ -75,7 +75,13 @@ Forest<Feature, Stats> TrainForest(const Data& data,
   HT_CHECK(problem.empty(), "forest options: ", problem);
   HT_CHECK(data.size() > 0, "forest training: no training data");
   Forest<Feature, Stats> forest(options.num_trees);
-  std::atomic<long> trees_done{0};
+  // Progress in training items settled in leaves, over all trees.
+  std::atomic<long> settled{0};
+  const long total = long(options.num_trees) * data.size();
+  auto settle = [&](long n) {
+    const long done = settled += n;
+    if (progress) progress(done, total);
+  };
   ParallelFor(0, options.num_trees, options.num_threads, [&](long t, int) {
     Rng rng(options.seed, uint64_t(t));
     using Tree = DecisionTree<Feature, Stats>;
@@ -99,6 +105,7 @@ Forest<Feature, Stats> TrainForest(const Data& data,
       const long n = task.end - task.begin;
       if (task.depth >= options.max_depth || n < options.min_samples_split ||
           all.Impurity() <= 0.0) {
+        settle(n);
         continue;
       }
       double best_gain = 0.0;
@@ -128,7 +135,10 @@ Forest<Feature, Stats> TrainForest(const Data& data,
           }
         }
       }
-      if (best_gain <= 0.0) continue;
+      if (best_gain <= 0.0) {
+        settle(n);
+        continue;
+      }
       // Partition the node's items in place (stable: keeps determinism).
       std::vector<long> left_items, right_items;
       for (long k = task.begin; k < task.end; ++k) {
@@ -152,7 +162,6 @@ Forest<Feature, Stats> TrainForest(const Data& data,
       stack.push_back({left + 1, mid, task.end, task.depth + 1});
       stack.push_back({left, task.begin, mid, task.depth + 1});
     }
-    if (progress) progress(++trees_done, options.num_trees);
   });
   return forest;
 }
