@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Set-up, build, then the main job on shipped defaults: build the default
 # hand mesh, render the demo poses (depth EXR/PNG, false colour, labels),
-# generate a small training set and a contact sheet of prior samples, all
-# into out/demo/.
+# generate a small training set and a contact sheet of prior samples, and
+# evaluate the shipped reinitializer on fresh RoIs, all into out/demo/.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${BUILD_DIR:-$root/build}"
@@ -23,4 +23,9 @@ mkdir -p "$out"
 # Small SYNTHETIC and FINGERPAINT benchmarks (full: --count 1000, --frames 300).
 "$bin/handtrack-make-benchmark" synthetic --count 50 --output "$out/synthetic"
 "$bin/handtrack-make-benchmark" fingerpaint --frames 30 --output "$out/fingerpaint"
-echo "demo: outputs in $out (demo_*_colour.png, demo_*_labels_colour.png and prior_sheet.png to look at; train.h5, synthetic/, fingerpaint/)"
+# The shipped reinitializer on 300 fresh held-out RoIs (seed 5; the model
+# was trained on seed 1): layer-1 accuracy, layer-2 errors, best of 100.
+"$bin/handtrack-generate" --count 300 --seed 5 --quiet --output "$out/heldout.h5"
+"$bin/handtrack-bench" reinit --model "$root/models/reinit/default.h5" \
+  --data "$out/heldout.h5" --csv "$out/reinit_bench.csv"
+echo "demo: outputs in $out (demo_*_colour.png, demo_*_labels_colour.png and prior_sheet.png to look at; train.h5, synthetic/, fingerpaint/, reinit_bench.csv)"

@@ -231,7 +231,8 @@ void Train(int argc, char** argv) {
     }
     const CameraIntrinsics& camera = info.camera;
     model.segmenter =
-        TrainSegmenter(frames, labels, camera, info.background_depth, seg);
+        TrainSegmenter(frames, labels, camera, info.background_depth, seg,
+                       progress("segmenter"));
     model.segmenter_options = seg;
     config["segmenter"] = {{"training_set", TrainingSetJson(info, data_path)},
                            {"trees", seg.forest.num_trees},

@@ -15,7 +15,8 @@ std::string SegmenterOptions::Validate() const {
 SegmenterForest TrainSegmenter(const std::vector<DepthImage>& frames,
                                const std::vector<LabelImage>& labels,
                                const CameraIntrinsics& camera, float z_bg,
-                               const SegmenterOptions& options) {
+                               const SegmenterOptions& options,
+                               const ProgressFn& progress) {
   const std::string problem = options.Validate();
   HT_CHECK(problem.empty(), "segmenter options: ", problem);
   HT_CHECK(!frames.empty() && frames.size() == labels.size(),
@@ -51,7 +52,8 @@ SegmenterForest TrainSegmenter(const std::vector<DepthImage>& frames,
   return TrainForest<DepthPairFeature, ClassHistogram>(
       data, options.forest, [] { return ClassHistogram(2); },
       [&](ClassHistogram& h, long i) { h.Add(targets[i]); },
-      [radius](Rng& rng) { return DepthPairFeature::Random(radius, rng); });
+      [radius](Rng& rng) { return DepthPairFeature::Random(radius, rng); },
+      progress);
 }
 
 double HandProbability(const SegmenterForest& forest, const DepthImage& frame,

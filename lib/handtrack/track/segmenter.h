@@ -8,6 +8,7 @@
 #include "handtrack/image/image.h"
 #include "handtrack/learn/depth_feature.h"
 #include "handtrack/learn/forest.h"
+#include "handtrack/util/logging.h"
 
 namespace handtrack {
 
@@ -34,7 +35,8 @@ struct SegmenterOptions {
 SegmenterForest TrainSegmenter(const std::vector<DepthImage>& frames,
                                const std::vector<LabelImage>& labels,
                                const CameraIntrinsics& camera, float z_bg,
-                               const SegmenterOptions& options);
+                               const SegmenterOptions& options,
+                               const ProgressFn& progress = nullptr);
 
 // Probability that pixel (x, y) of `frame` shows the hand rather than the
 // arm (the frame's pixel must be foreground).
