@@ -70,8 +70,8 @@ Row Evaluate(const fs::path& path, const fs::path& data_path, long count,
              std::map<RotationFrame, ReinitData>* cache, int samples,
              double max_angle_deg, double max_dist, int threads,
              int timing_frames, int test_pixels,
-             const SamplingOptions& sampling_overrides, const Skeleton& skeleton,
-             const JointLimits& limits) {
+             const SamplingOptions& sampling_overrides,
+             const Skeleton& skeleton, const JointLimits& limits) {
   ReinitModel model = ReinitModel::Load(path);
   if (sampling_overrides.rotation_noise_deg >= 0) {
     model.sampling.rotation_noise_deg = sampling_overrides.rotation_noise_deg;

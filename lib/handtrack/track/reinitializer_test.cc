@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <numeric>
 
 #include "handtrack/dataset/test_data.h"
 #include "handtrack/dataset/training_set.h"
@@ -13,6 +14,7 @@
 #include "handtrack/hand/hand_shape.h"
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/hand/pose_layout.h"
+#include "handtrack/io/data_path.h"
 #include "handtrack/learn/forest_io.h"
 #include "handtrack/render/depth_renderer.h"
 #include "handtrack/util/file_util.h"
@@ -435,6 +437,45 @@ TEST(TurnedCopies, MatchARenderOfTheTurnedHand) {
   EXPECT_LT(RotationAngle(data.camera_rotations[1], turn * q), 1e-6);
   EXPECT_LT((data.wrists[1] - turn * PoseLayout::Translation(theta)).norm(),
             1e-9);
+}
+
+}  // namespace
+}  // namespace handtrack
+
+namespace handtrack {
+namespace {
+
+TEST(ShippedModel, LoadsCompleteAndInfers) {
+  const auto path = DataDir() / "models/reinit/default.h5";
+  const ReinitModel m = ReinitModel::Load(path);
+  EXPECT_TRUE(m.Complete()) << m.Missing();
+  EXPECT_EQ(m.bins().size(), 128);
+  EXPECT_EQ(m.roi_size(), 64);
+  EXPECT_EQ(m.proto_poses().size(), 6u);
+  ASSERT_TRUE(m.layer1.has_value());
+  // A generated RoI of the shipped camera and mesh size.
+  GeneratorInputs in = TestGeneratorInputs();
+  GeneratorOptions o;
+  o.roi_size = 64;
+  o.prior.far_depth = 1.5;
+  TrainingSetInfo info;
+  info.roi_size = 64;
+  info.camera = in.camera;
+  info.background_depth = 10.0f;
+  ReinitData data;
+  GenerateSamples(in, o, 0, 4,
+                  [&](long, const std::vector<TrainingSample>& samples) {
+                    for (const auto& s : samples) {
+                      data.Add(info, RotationBins::Default(), s);
+                    }
+                  });
+  for (long i = 0; i < data.size(); ++i) {
+    const PoseDistribution d = m.Infer(data.rois[i], data.cameras[i], 1);
+    EXPECT_EQ(int(d.bins.size()), m.sampling.top_bins);
+    EXPECT_NEAR(std::accumulate(d.layer1.begin(), d.layer1.end(), 0.0), 1.0,
+                1e-6);
+    for (const auto& b : d.bins) EXPECT_TRUE(b.trained);
+  }
 }
 
 }  // namespace
