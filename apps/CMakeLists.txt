@@ -17,4 +17,4 @@ handtrack_add_app(NAME handtrack-make-benchmark SOURCES handtrack-make-benchmark
 handtrack_add_app(NAME handtrack-train SOURCES handtrack-train/main.cc
   LIBS handtrack_app_common handtrack_track handtrack_dataset handtrack_io nlohmann_json::nlohmann_json)
 handtrack_add_app(NAME handtrack-bench SOURCES handtrack-bench/main.cc
-  LIBS handtrack_app_common handtrack_track handtrack_io handtrack_hand nlohmann_json::nlohmann_json)
+  LIBS handtrack_app_common handtrack_track handtrack_dataset handtrack_io handtrack_hand nlohmann_json::nlohmann_json)

@@ -147,3 +147,9 @@ reinit_test(bench_newer_model fail "l1_v2.h5: unsupported handtrack.reinitialize
 reinit_test(bench_not_a_model fail "train.h5.*expected handtrack.reinitializer" ${RBENCH} reinit
   --model ${RI}/train.h5 --data ${RI}/val.h5)
 reinit_test(bench_unknown fail "unknown or missing benchmark" ${RBENCH} fit)
+reinit_test(bench_segmenter ok "foreground pixels correct" ${RBENCH} segmenter
+  --model ${DATA}/models/reinit/default.h5 --data ${RI}/frames.h5)
+reinit_test(bench_segmenter_missing fail "l1.h5: has no segmenter" ${RBENCH} segmenter
+  --model ${RI}/l1.h5 --data ${RI}/frames.h5)
+reinit_test(bench_segmenter_no_frames fail "val.h5: has no full frames" ${RBENCH} segmenter
+  --model ${DATA}/models/reinit/default.h5 --data ${RI}/val.h5)

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "common/app_main.h"
+#include "handtrack/dataset/training_set.h"
 #include "handtrack/geometry/rotation.h"
 #include "handtrack/hand/hand_shape.h"
 #include "handtrack/hand/pose_layout.h"
@@ -340,21 +341,104 @@ void Reinit(int argc, char** argv) {
   }
 }
 
+void Segmenter(int argc, char** argv) {
+  cxxopts::Options cli(
+      "handtrack-bench segmenter",
+      "Evaluate a model's hand/arm segmenter on the full frames of a "
+      "held-out set (made with handtrack-generate --full-frames): the share "
+      "of foreground pixels labelled correctly, per class and overall.");
+  // clang-format off
+  cli.add_options()
+      ("m,model", "Model file with a segmenter", cxxopts::value<std::string>())
+      ("d,data", "Held-out set with full frames (.h5)", cxxopts::value<std::string>())
+      ("count", "Evaluate only the first N frames", cxxopts::value<long>())
+      ("stride", "Evaluate every STRIDE-th pixel in x and y",
+       cxxopts::value<int>()->default_value("2"))
+      ("threads", "Worker threads (0 = all cores)",
+       cxxopts::value<int>()->default_value("0"));
+  // clang-format on
+  cxxopts::ParseResult args;
+  if (!ParseOrHelp(cli, argc, argv, &args)) return;
+  if (!args.count("model")) HT_THROW("--model is required");
+  if (!args.count("data")) HT_THROW("--data is required");
+  const fs::path model_path = args["model"].as<std::string>();
+  const ReinitModel model = ReinitModel::Load(model_path);
+  if (!model.segmenter) HT_THROW(model_path.string(), ": has no segmenter");
+  const fs::path data_path = args["data"].as<std::string>();
+  TrainingSetReader reader(data_path);
+  const TrainingSetInfo& info = reader.info();
+  if (!info.full_frames) {
+    HT_THROW(data_path.string(),
+             ": has no full frames (generate it with --full-frames)");
+  }
+  const long count = args.count("count")
+                         ? std::min(args["count"].as<long>(), info.count)
+                         : info.count;
+  const int stride = std::max(1, args["stride"].as<int>());
+  std::vector<long> hits(2 * count, 0), totals(2 * count, 0);
+  for (long b = 0; b < count; b += 64) {
+    const auto samples = reader.Read(b, std::min(64L, count - b));
+    ParallelFor(
+        0, long(samples.size()), args["threads"].as<int>(), [&](long k, int) {
+          const auto& s = samples[k];
+          const long f = b + k;
+          std::vector<Eigen::Vector2i> pixels;
+          std::vector<int> truth;
+          for (int y = 0; y < s.frame_depth.height(); y += stride) {
+            for (int x = 0; x < s.frame_depth.width(); x += stride) {
+              const uint8_t l = s.frame_labels(x, y);
+              if (s.frame_depth(x, y) >= info.background_depth ||
+                  l == kLabelBackground) {
+                continue;
+              }
+              pixels.emplace_back(x, y);
+              truth.push_back(l >= kLabelPalm ? 1 : 0);
+            }
+          }
+          const std::vector<double> p =
+              HandProbabilities(*model.segmenter, s.frame_depth, info.camera,
+                                info.background_depth, pixels);
+          for (size_t i = 0; i < p.size(); ++i) {
+            hits[2 * f + truth[i]] += int(p[i] > 0.5) == truth[i];
+            ++totals[2 * f + truth[i]];
+          }
+        });
+  }
+  long h[2] = {0, 0}, t[2] = {0, 0};
+  for (long f = 0; f < count; ++f) {
+    for (int c = 0; c < 2; ++c) {
+      h[c] += hits[2 * f + c];
+      t[c] += totals[2 * f + c];
+    }
+  }
+  auto pct = [](long a, long b) { return b > 0 ? 100.0 * a / b : 0.0; };
+  std::printf(
+      "%s on %ld frames of %s: %.1f%% of %ld foreground pixels correct "
+      "(hand %.1f%% of %ld, arm %.1f%% of %ld; majority class %.1f%%)\n",
+      model_path.filename().c_str(), count, data_path.filename().c_str(),
+      pct(h[0] + h[1], t[0] + t[1]), t[0] + t[1], pct(h[1], t[1]), t[1],
+      pct(h[0], t[0]), t[0], pct(std::max(t[0], t[1]), t[0] + t[1]));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   return RunTool("handtrack-bench", [&] {
     if (argc > 1 && std::string(argv[1]) == "reinit") {
       Reinit(argc - 1, argv + 1);
+    } else if (argc > 1 && std::string(argv[1]) == "segmenter") {
+      Segmenter(argc - 1, argv + 1);
     } else if (argc > 1 && (std::string(argv[1]) == "--help" ||
                             std::string(argv[1]) == "-h")) {
-      std::cout << "Usage: handtrack-bench reinit [OPTION...]\n"
-                   "  reinit   evaluate reinitializer models "
-                   "(handtrack-bench reinit --help)\n";
+      std::cout << "Usage: handtrack-bench reinit|segmenter [OPTION...]\n"
+                   "  reinit     evaluate reinitializer models "
+                   "(handtrack-bench reinit --help)\n"
+                   "  segmenter  evaluate a model's hand/arm segmenter "
+                   "(handtrack-bench segmenter --help)\n";
     } else {
       HT_THROW(
-          "unknown or missing benchmark; usage: handtrack-bench reinit "
-          "--help");
+          "unknown or missing benchmark; usage: handtrack-bench "
+          "reinit|segmenter --help");
     }
   });
 }

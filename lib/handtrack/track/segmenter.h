@@ -1,5 +1,6 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -43,5 +44,10 @@ SegmenterForest TrainSegmenter(const std::vector<DepthImage>& frames,
 double HandProbability(const SegmenterForest& forest, const DepthImage& frame,
                        const CameraIntrinsics& camera, float z_bg, int x,
                        int y);
+// The same for many foreground pixels of one frame.
+std::vector<double> HandProbabilities(
+    const SegmenterForest& forest, const DepthImage& frame,
+    const CameraIntrinsics& camera, float z_bg,
+    const std::vector<Eigen::Vector2i>& pixels);
 
 }  // namespace handtrack
