@@ -237,6 +237,8 @@ class BackendAgreementTest : public ::testing::Test {
                   "4.5 context: "
                << *probe_description_;
       }
+      // Machines without EGL cannot compare backends; CI sets
+      // HANDTRACK_REQUIRE_EGL (Mesa llvmpipe), so there this fails instead.
       GTEST_SKIP() << "no EGL OpenGL 4.5 context: " << *probe_description_;
     }
   }
