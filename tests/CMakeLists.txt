@@ -153,3 +153,52 @@ reinit_test(bench_segmenter_missing fail "l1.h5: has no segmenter" ${RBENCH} seg
   --model ${RI}/l1.h5 --data ${RI}/frames.h5)
 reinit_test(bench_segmenter_no_frames fail "val.h5: has no full frames" ${RBENCH} segmenter
   --model ${DATA}/models/reinit/default.h5 --data ${RI}/val.h5)
+
+# handtrack-track. A fixture makes a tiny FINGERPAINT sequence (adult_medium,
+# 4 frames per sequence), folders with a wrong-size frame and a truncated
+# PNG, and 3 full frames in HDF5; the tests track with a small swarm.
+set(TRACK $<TARGET_FILE:handtrack-track>)
+set(TI ${PROJECT_BINARY_DIR}/cli_track_inputs)
+set(SEQ ${TI}/fp/adult_medium/combined)
+# Strings, for sh -c (a list would join with ';'): a small swarm, CPU.
+set(CHECK_TRACK "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/check_track_output.py")
+set(FAST "--particles 32 --generations 9 --backend cpu --quiet")
+set(FAST_TRACK --particles 32 --generations 9 --backend cpu --quiet)
+add_test(NAME cli/track_inputs COMMAND sh -c
+  "rm -rf ${TI} && mkdir -p ${TI}/wrong_size ${TI}/truncated && \
+   ${BENCH} fingerpaint --frames 4 --subjects adult_medium --quiet --output ${TI}/fp && \
+   cp ${SEQ}/depth/*.png ${TI}/wrong_size/ && cp ${SEQ}/depth/*.png ${TI}/truncated/ && \
+   ${RENDER} --pose ${DATA}/configs/poses/demo.json --box 0,0,320,320 --size 240 --backend cpu --output-dir ${TI}/small && \
+   cp ${TI}/small/pose_0000.png ${TI}/wrong_size/000002_small.png && \
+   head -c 400 ${SEQ}/depth/000001.png > ${TI}/truncated/000001.png && \
+   ${GENERATE} --count 3 --seed 5 --full-frames --quiet --output ${TI}/frames.h5")
+set_tests_properties(cli/track_inputs PROPERTIES FIXTURES_SETUP track TIMEOUT 300
+  ENVIRONMENT "HANDTRACK_DATA_DIR=${DATA}")
+function(track_test name expect regex)
+  cli_test(${name} ${expect} "${regex}" ${ARGN})
+  set_tests_properties(cli/${name} PROPERTIES FIXTURES_REQUIRED track)
+endfunction()
+
+cli_test(track_help ok "--start-pose" ${TRACK} --help)
+track_test(track_sequence ok "track output ok: 4 frames" sh -c
+  "${TRACK} --input ${SEQ} ${FAST} --out ${WORK}/track_sequence/poses.jsonl --overlay ${WORK}/track_sequence/overlay && \
+   test -s ${WORK}/track_sequence/poses.config.json && test -s ${WORK}/track_sequence/overlay/000003.png && \
+   ${CHECK_TRACK} ${WORK}/track_sequence/poses.jsonl 4")
+set(S ${WORK}/track_summary)
+track_test(track_summary ok "mean ms per frame: roi [0-9.]+, reinit [0-9.]+, fit [0-9.]+, total [0-9.]+; [0-9.]+ fps" sh -c
+  "${TRACK} --input ${SEQ}/depth --first 1 --count 2 ${FAST} --start-pose ${DATA}/configs/poses/demo.json --out ${S}/p.jsonl > ${S}/summary.txt &&    cat ${S}/summary.txt && grep -q 'tracked 2 frames' ${S}/summary.txt && ${CHECK_TRACK} ${S}/p.jsonl 2 &&    grep -q '\"id\":\"000001\"' ${S}/p.jsonl")
+track_test(track_missing_input fail "input not found: .*/absent_frames" ${TRACK}
+  --input ${TI}/absent_frames ${FAST_TRACK} --out ${WORK}/track_missing_input/p.jsonl)
+track_test(track_truncated_frame fail "truncated/000001.png" ${TRACK}
+  --input ${TI}/truncated ${FAST_TRACK} --out ${WORK}/track_truncated_frame/p.jsonl
+  --overlay ${WORK}/track_truncated_frame/overlay)
+track_test(track_wrong_size_frame ok "track output ok: 5 frames" sh -c
+  "${TRACK} --input ${TI}/wrong_size ${FAST} --out ${WORK}/track_wrong_size_frame/p.jsonl && \
+   ${CHECK_TRACK} ${WORK}/track_wrong_size_frame/p.jsonl 5 3 240x240")
+track_test(track_hdf5 ok "track output ok: 3 frames" sh -c
+  "${TRACK} --input ${TI}/frames.h5 ${FAST} --format hdf5 --out ${WORK}/track_hdf5/p.h5 && \
+   ${CHECK_TRACK} ${WORK}/track_hdf5/p.h5 3")
+cli_test(track_bad_roi_size fail "--roi-size 128 does not match" ${TRACK}
+  --input ${SEQ} --roi-size 128 --out ${WORK}/track_bad_roi_size/p.jsonl)
+cli_test(track_bad_format fail "--format must be jsonl, hdf5 or auto" ${TRACK}
+  --input ${SEQ} --format xml --out ${WORK}/track_bad_format/p.jsonl)

@@ -1,9 +1,11 @@
 // handtrack-bench: measurements of the toolchain's parts on held-out data.
 // `handtrack-bench reinit` evaluates reinitializer models (the paper's
 // Table 2 and its layer-2 experiments).
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -11,13 +13,18 @@
 #include <sstream>
 
 #include "common/app_main.h"
+#include "handtrack/dataset/fingerpaint_benchmark.h"
 #include "handtrack/dataset/training_set.h"
 #include "handtrack/geometry/rotation.h"
 #include "handtrack/hand/hand_shape.h"
+#include "handtrack/hand/kinematics.h"
+#include "handtrack/hand/mesh_io.h"
 #include "handtrack/hand/pose_layout.h"
 #include "handtrack/hand/skeleton.h"
 #include "handtrack/io/config_io.h"
+#include "handtrack/io/data_path.h"
 #include "handtrack/track/reinitializer.h"
+#include "handtrack/track/tracker.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
 #include "handtrack/util/memory.h"
@@ -420,6 +427,213 @@ void Segmenter(int argc, char** argv) {
       pct(h[0], t[0]), t[0], pct(std::max(t[0], t[1]), t[0] + t[1]));
 }
 
+// Tracks a generated FINGERPAINT-style sequence (optionally with a forced
+// loss: the hand jumps and turns over) and reports joint errors, losses,
+// recovery and per-stage times.
+void Track(int argc, char** argv) {
+  cxxopts::Options cli(
+      "handtrack-bench track",
+      "Track a generated sequence of the FINGERPAINT kind (global, poses or "
+      "combined motion) rendered with the camera's noise, and report the "
+      "mean joint error against the ground truth, the share of frames under "
+      "--good metres, frames lost, recovery after a forced loss and "
+      "milliseconds per stage.");
+  // clang-format off
+  cli.add_options()
+      ("m,model", "Reinitializer bundle (default: models/reinit/default.h5)",
+       cxxopts::value<std::string>())
+      ("hand", "Hand mesh: a .glb path or a name in models/hands/",
+       cxxopts::value<std::string>()->default_value("adult_medium"))
+      ("c,camera", "Camera (name or YAML path)",
+       cxxopts::value<std::string>()->default_value("kinect_v2"))
+      ("noise", "camera (the camera's noise model) or none",
+       cxxopts::value<std::string>()->default_value("camera"))
+      ("sequence", "global, poses or combined",
+       cxxopts::value<std::string>()->default_value("combined"))
+      ("frames", "Frames to track", cxxopts::value<int>()->default_value("300"))
+      ("distance", "Mean hand distance, metres",
+       cxxopts::value<double>()->default_value("0.7"))
+      ("seed", "Sequence seed", cxxopts::value<uint64_t>()->default_value("3003"))
+      ("jump-at", "Forced loss: from this frame on the hand is --jump metres "
+       "to the side and turned over (-1 = none)",
+       cxxopts::value<int>()->default_value("-1"))
+      ("jump", "Forced loss: sideways jump, metres",
+       cxxopts::value<double>()->default_value("0.3"))
+      ("particles", "PSO particles", cxxopts::value<int>()->default_value("100"))
+      ("generations", "PSO generations", cxxopts::value<int>()->default_value("30"))
+      ("roi-size", "RoI tile size S (must match the model)",
+       cxxopts::value<int>()->default_value("64"))
+      ("no-ages", "Ablation: one swarm, no particle ages")
+      ("no-finger-adjust", "Ablation: no per-generation finger adjustments")
+      ("no-rerandomize", "Ablation: no every-third-generation re-randomization")
+      ("no-reinit", "Ablation: no reinitializer draws (perturbations and "
+       "splices only; needs a tracked start)")
+      ("good", "A frame is good when its mean joint error is below this, metres",
+       cxxopts::value<double>()->default_value("0.03"))
+      ("backend", "Renderer: cpu, egl or auto",
+       cxxopts::value<std::string>()->default_value("cpu"))
+      ("threads", "Renderer threads (0 = all cores)",
+       cxxopts::value<int>()->default_value("0"))
+      ("csv", "Append a result row to this CSV", cxxopts::value<std::string>())
+      ("per-frame", "Print every frame's error");
+  // clang-format on
+  cxxopts::ParseResult args;
+  if (!ParseOrHelp(cli, argc, argv, &args)) return;
+  const std::string kinds[] = {"global", "poses", "combined"};
+  const std::string kind = args["sequence"].as<std::string>();
+  const int sequence = int(std::find(std::begin(kinds), std::end(kinds), kind) -
+                           std::begin(kinds));
+  if (sequence == 3) {
+    HT_THROW("--sequence must be global, poses or combined, not '", kind, "'");
+  }
+  const fs::path model_path = args.count("model")
+                                  ? fs::path(args["model"].as<std::string>())
+                                  : DataDir() / "models/reinit/default.h5";
+  auto model =
+      std::make_shared<const ReinitModel>(ReinitModel::Load(model_path));
+
+  GeneratorInputs in;
+  const fs::path camera_path = ResolveConfig(args["camera"].as<std::string>(),
+                                             "configs/cameras", "camera");
+  in.camera = LoadCamera(camera_path);
+  in.noise = ResolveSensorNoise(camera_path, args["noise"].as<std::string>());
+  in.limits = DefaultJointLimits();
+  in.proto_poses = DefaultProtoPoses();
+  const fs::path hand_path = ResolveHandMesh(args["hand"].as<std::string>());
+  in.model = LoadHandModel(hand_path);
+  in.model.limits = in.limits;
+  in.render.backend = args["backend"].as<std::string>();
+  in.render.num_threads = args["threads"].as<int>();
+  in.render.background_depth = model->background_depth();
+
+  FingerpaintOptions fo;
+  fo.frames = args["frames"].as<int>();
+  fo.seed = args["seed"].as<uint64_t>();
+  fo.distance = args["distance"].as<double>();
+  const std::string bad = fo.Validate();
+  if (!bad.empty()) HT_THROW(bad);
+  std::vector<Eigen::VectorXd> poses =
+      FingerpaintSequencePoses(in, in.model, fo, sequence, 0);
+  const int jump_at = args["jump-at"].as<int>();
+  const PoseLayout& layout = in.model.layout();
+  for (int f = std::max(jump_at, 0); jump_at >= 0 && f < fo.frames; ++f) {
+    poses[f].segment<3>(layout.kTranslation) -=
+        Eigen::Vector3d(args["jump"].as<double>(), 0, 0);
+    layout.SetRotation(
+        Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY())) *
+            layout.Rotation(poses[f]),
+        &poses[f]);
+  }
+  std::fprintf(stderr, "rendering %d frames...\n", fo.frames);
+  const std::vector<DepthImage> frames =
+      RenderSequenceFrames(in, in.model, poses, fo.seed, 0);
+
+  TrackerOptions to;
+  to.render = in.render;
+  to.roi.size = args["roi-size"].as<int>();
+  to.fitter.pso.particles = args["particles"].as<int>();
+  to.fitter.pso.generations = args["generations"].as<int>();
+  to.fitter.pso.use_ages = !args.count("no-ages");
+  to.fitter.adjust_fingers = !args.count("no-finger-adjust");
+  to.fitter.rerandomize = !args.count("no-rerandomize");
+  if (args.count("no-reinit")) to.fitter.reinit_share = 0.0;
+  Tracker tracker(model, in.model, in.camera, to);
+  if (args.count("no-reinit")) tracker.SetPose(poses[0]);
+
+  const double good = args["good"].as<double>();
+  std::vector<double> errors;
+  long lost = 0, not_found = 0, n_good = 0;
+  int recovered = -1;
+  TrackTimings sum;
+  const auto start = std::chrono::steady_clock::now();
+  for (int f = 0; f < fo.frames; ++f) {
+    const TrackResult r = tracker.Track(frames[f]);
+    const Eigen::Matrix3Xd truth = KeypointPositions(
+        ForwardKinematics(in.model.skeleton, layout, poses[f]));
+    const double e = r.hand_found ? (r.joints - truth).colwise().norm().mean()
+                                  : std::numeric_limits<double>::infinity();
+    errors.push_back(e);
+    lost += r.lost;
+    not_found += !r.hand_found;
+    n_good += e < good;
+    if (jump_at >= 0 && f >= jump_at && recovered < 0 && e < good) {
+      recovered = f - jump_at;
+    }
+    sum.roi_ms += r.timings.roi_ms;
+    sum.reinit_ms += r.timings.reinit_ms;
+    sum.fit_ms += r.timings.fit_ms;
+    sum.total_ms += r.timings.total_ms;
+    if (args.count("per-frame")) {
+      std::printf("frame %4d: error %7.1f mm, confidence %.2f, %6.1f ms%s%s\n",
+                  f, e * 1e3, r.confidence, r.timings.total_ms,
+                  r.lost ? ", lost: " : "", r.lost ? r.reason.c_str() : "");
+    } else if (f % 10 == 9 || f + 1 == fo.frames) {
+      std::fprintf(stderr, "\rtracked %d/%d frames", f + 1, fo.frames);
+    }
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  std::fprintf(stderr, "\n");
+  std::vector<double> finite;
+  for (double e : errors) {
+    if (std::isfinite(e)) finite.push_back(e);
+  }
+  const int n = fo.frames;
+  const double mean_mm = finite.empty() ? NAN : Mean(finite) * 1e3;
+  const double median_mm = finite.empty() ? NAN : Median(finite) * 1e3;
+  std::printf(
+      "%s sequence, %d frames, %s at %.2f m, %d particles x %d generations, "
+      "%dx%d RoI\n",
+      kind.c_str(), n, hand_path.stem().c_str(), fo.distance,
+      to.fitter.pso.particles, to.fitter.pso.generations, to.roi.size,
+      to.roi.size);
+  std::printf(
+      "mean joint error %.1f mm (median %.1f, over %zu frames with a hand); "
+      "%.1f%% of frames under %.0f mm; %ld lost, %ld without a hand found\n",
+      mean_mm, median_mm, finite.size(), 100.0 * n_good / n, good * 1e3, lost,
+      not_found);
+  if (jump_at >= 0) {
+    if (recovered >= 0) {
+      std::printf(
+          "forced loss at frame %d: back under %.0f mm after %d frames\n",
+          jump_at, good * 1e3, recovered);
+    } else {
+      std::printf("forced loss at frame %d: not back under %.0f mm\n", jump_at,
+                  good * 1e3);
+    }
+  }
+  std::printf(
+      "ms per frame: roi %.2f, reinit %.2f, fit %.2f, total %.2f (%.1f fps; "
+      "wall %.1f s)\n",
+      sum.roi_ms / n, sum.reinit_ms / n, sum.fit_ms / n, sum.total_ms / n,
+      1000.0 * n / sum.total_ms, seconds);
+  if (args.count("csv")) {
+    const fs::path csv = args["csv"].as<std::string>();
+    const bool header = !fs::exists(csv);
+    std::ofstream out(csv, std::ios::app);
+    if (header) {
+      out << "sequence,frames,hand,particles,generations,roi,ablation,"
+             "mean_mm,median_mm,good_pct,lost,not_found,recovery_frames,"
+             "roi_ms,reinit_ms,fit_ms,total_ms,fps\n";
+    }
+    std::string ablation;
+    for (const char* a :
+         {"no-ages", "no-finger-adjust", "no-rerandomize", "no-reinit"}) {
+      if (args.count(a))
+        ablation += std::string(ablation.empty() ? "" : "+") + a;
+    }
+    out << kind << "," << n << "," << hand_path.stem().string() << ","
+        << to.fitter.pso.particles << "," << to.fitter.pso.generations << ","
+        << to.roi.size << "," << (ablation.empty() ? "none" : ablation) << ","
+        << mean_mm << "," << median_mm << "," << 100.0 * n_good / n << ","
+        << lost << "," << not_found << "," << recovered << "," << sum.roi_ms / n
+        << "," << sum.reinit_ms / n << "," << sum.fit_ms / n << ","
+        << sum.total_ms / n << "," << 1000.0 * n / sum.total_ms << "\n";
+    if (!out) HT_THROW("cannot write ", csv.string());
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -428,17 +642,21 @@ int main(int argc, char** argv) {
       Reinit(argc - 1, argv + 1);
     } else if (argc > 1 && std::string(argv[1]) == "segmenter") {
       Segmenter(argc - 1, argv + 1);
+    } else if (argc > 1 && std::string(argv[1]) == "track") {
+      Track(argc - 1, argv + 1);
     } else if (argc > 1 && (std::string(argv[1]) == "--help" ||
                             std::string(argv[1]) == "-h")) {
-      std::cout << "Usage: handtrack-bench reinit|segmenter [OPTION...]\n"
+      std::cout << "Usage: handtrack-bench reinit|segmenter|track [OPTION...]\n"
                    "  reinit     evaluate reinitializer models "
                    "(handtrack-bench reinit --help)\n"
                    "  segmenter  evaluate a model's hand/arm segmenter "
-                   "(handtrack-bench segmenter --help)\n";
+                   "(handtrack-bench segmenter --help)\n"
+                   "  track      track a generated sequence against its ground "
+                   "truth (handtrack-bench track --help)\n";
     } else {
       HT_THROW(
           "unknown or missing benchmark; usage: handtrack-bench "
-          "reinit|segmenter --help");
+          "reinit|segmenter|track --help");
     }
   });
 }

@@ -1,6 +1,5 @@
 #include "handtrack/dataset/fingerpaint_benchmark.h"
 
-
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -83,6 +82,60 @@ Eigen::VectorXd Interpolate(const Key& a, const Key& b, double t,
 
 }  // namespace
 
+std::vector<Eigen::VectorXd> FingerpaintSequencePoses(
+    const GeneratorInputs& in, const HandModel& model,
+    const FingerpaintOptions& o, int sequence, uint64_t stream) {
+  HT_CHECK(sequence >= 0 && sequence < 3, "fingerpaint sequence ", sequence,
+           " is not 0 (global), 1 (poses) or 2 (combined)");
+  const bool move_global = sequence != 1, move_fingers = sequence != 0;
+  const int key_step =
+      std::max(1, int(std::lround(o.keyframe_seconds * o.fps)));
+  Rng rng(o.seed, stream);
+  std::vector<Key> keys;
+  const int num_keys = o.frames / key_step + 2;
+  for (int k = 0; k < num_keys; ++k) {
+    keys.push_back(RandomKey(in, o, model.skeleton, move_global, move_fingers,
+                             k ? &keys[0] : nullptr, rng));
+  }
+  std::vector<Eigen::VectorXd> poses(o.frames);
+  for (int f = 0; f < o.frames; ++f) {
+    const int k = f / key_step;
+    const double t = double(f % key_step) / key_step;
+    poses[f] =
+        Interpolate(keys[k], keys[k + 1], t, move_fingers ? 0.0 : 0.5, rng);
+    in.limits.Clamp(model.layout(), &poses[f]);
+  }
+  return poses;
+}
+
+std::vector<DepthImage> RenderSequenceFrames(
+    const GeneratorInputs& in, const HandModel& model,
+    const std::vector<Eigen::VectorXd>& poses, uint64_t noise_seed,
+    uint64_t stream) {
+  auto renderer = CreateDepthRenderer(in.render);
+  renderer->SetMesh(model.mesh);
+  std::vector<DepthImage> frames;
+  constexpr int kBatch = 32;
+  for (size_t first = 0; first < poses.size(); first += kBatch) {
+    const size_t n = std::min<size_t>(kBatch, poses.size() - first);
+    PoseBatch batch;
+    for (size_t i = 0; i < n; ++i) {
+      batch.Append(SkinningMatrices(
+          model.skeleton,
+          ForwardKinematics(model.skeleton, model.layout(), poses[first + i])));
+    }
+    std::vector<DepthImage> depths;
+    renderer->Render(RenderView::FullImage(in.camera), batch, &depths, nullptr);
+    ParallelFor(0, long(n), in.render.num_threads, [&](long i, int) {
+      ApplySensorNoise(in.noise, in.camera, in.render.background_depth,
+                       noise_seed, (stream << 32) | uint64_t(first + i),
+                       &depths[i]);
+    });
+    for (auto& d : depths) frames.push_back(std::move(d));
+  }
+  return frames;
+}
+
 int FingerpaintLabel(int part) {
   if (part == kLabelBackground || part == kLabelForearm || part == kLabelPalm) {
     return part;
@@ -115,8 +168,6 @@ void BuildFingerpaintBenchmark(const GeneratorInputs& in,
   HT_CHECK(!subjects.empty(), "fingerpaint benchmark: no subjects");
   HT_CHECK(!in.proto_poses.empty(), "fingerpaint benchmark: no proto-poses");
   const float z_bg = in.render.background_depth;
-  const int key_step =
-      std::max(1, int(std::lround(o.keyframe_seconds * o.fps)));
   const long total = long(subjects.size()) * 3 * o.frames;
   long done = 0;
   WriteDirectoryAtomically(out, [&](const fs::path& tmp) {
@@ -126,18 +177,12 @@ void BuildFingerpaintBenchmark(const GeneratorInputs& in,
       const HandModel& model = subjects[s].model;
       renderer->SetMesh(model.mesh);
       for (int q = 0; q < 3; ++q) {
-        const bool move_global = q != 1, move_fingers = q != 0;
         const fs::path dir = tmp / subjects[s].name / kSequences[q];
         fs::create_directories(dir / "depth");
         fs::create_directories(dir / "labels");
         const uint64_t stream = s * 3 + q;
-        Rng rng(o.seed, stream);
-        std::vector<Key> keys;
-        const int num_keys = o.frames / key_step + 2;
-        for (int k = 0; k < num_keys; ++k) {
-          keys.push_back(RandomKey(in, o, model.skeleton, move_global,
-                                   move_fingers, k ? &keys[0] : nullptr, rng));
-        }
+        const std::vector<Eigen::VectorXd> sequence =
+            FingerpaintSequencePoses(in, model, o, q, stream);
         std::ofstream truth(dir / "ground_truth.jsonl");
         constexpr int kBatch = 32;
         for (int first = 0; first < o.frames; first += kBatch) {
@@ -145,12 +190,7 @@ void BuildFingerpaintBenchmark(const GeneratorInputs& in,
           std::vector<Eigen::VectorXd> poses(n);
           PoseBatch batch;
           for (int i = 0; i < n; ++i) {
-            const int f = first + i;
-            const int k = f / key_step;
-            const double t = double(f % key_step) / key_step;
-            poses[i] = Interpolate(keys[k], keys[k + 1], t,
-                                   move_fingers ? 0.0 : 0.5, rng);
-            in.limits.Clamp(model.layout(), &poses[i]);
+            poses[i] = sequence[first + i];
             batch.Append(SkinningMatrices(
                 model.skeleton,
                 ForwardKinematics(model.skeleton, model.layout(), poses[i])));

@@ -40,11 +40,27 @@ struct FingerpaintSubject {
 //   <subject>/<sequence>/depth/NNNNNN.png   16-bit depth, mm, 0 = no data
 //   <subject>/<sequence>/labels/NNNNNN.png  8-bit FingerpaintLabel()s
 //   <subject>/<sequence>/ground_truth.jsonl pose and joints per frame
-// `inputs.model` is ignored; each subject brings its own.
+// `inputs.model` is ignored; each subject brings its own. Sequence q of
+// subject s holds the poses FingerpaintSequencePoses(inputs, model, options,
+// q, 3 * s + q).
 void BuildFingerpaintBenchmark(const GeneratorInputs& inputs,
                                const std::vector<FingerpaintSubject>& subjects,
                                const FingerpaintOptions& options,
                                const std::filesystem::path& out,
                                const ProgressFn& progress = nullptr);
+
+// The ground-truth poses of one sequence (0 global, 1 poses, 2 combined),
+// drawn from (options.seed, stream); the benchmark uses stream 3 * s + q.
+std::vector<Eigen::VectorXd> FingerpaintSequencePoses(
+    const GeneratorInputs& inputs, const HandModel& model,
+    const FingerpaintOptions& options, int sequence, uint64_t stream);
+
+// Renders full camera frames of `poses` with inputs.noise applied as the
+// benchmark does (noise of frame f drawn from (noise_seed, stream << 32 |
+// f)).
+std::vector<DepthImage> RenderSequenceFrames(
+    const GeneratorInputs& inputs, const HandModel& model,
+    const std::vector<Eigen::VectorXd>& poses, uint64_t noise_seed,
+    uint64_t stream);
 
 }  // namespace handtrack

@@ -160,6 +160,25 @@ void WriteDepthFalseColour(const fs::path& path, const DepthImage& depth,
   WritePng(path, FalseColour(depth, z_bg));
 }
 
+std::vector<uint8_t> DepthFalseColourRgb(const DepthImage& depth, float z_bg) {
+  if (depth.empty()) return {};
+  cv::Mat rgb;
+  cv::cvtColor(FalseColour(depth, z_bg), rgb, cv::COLOR_BGR2RGB);
+  return std::vector<uint8_t>(rgb.data, rgb.data + rgb.total() * 3);
+}
+
+void WriteRgbPng(const fs::path& path, int width, int height,
+                 const std::vector<uint8_t>& rgb) {
+  HT_CHECK(width > 0 && height > 0 &&
+               rgb.size() == size_t(width) * size_t(height) * 3,
+           "cannot write ", path.string(), ": ", rgb.size(),
+           " bytes are not a ", width, "x", height, " RGB image");
+  const cv::Mat view(height, width, CV_8UC3, const_cast<uint8_t*>(rgb.data()));
+  cv::Mat bgr;
+  cv::cvtColor(view, bgr, cv::COLOR_RGB2BGR);
+  WritePng(path, bgr);
+}
+
 void WriteContactSheet(const fs::path& path,
                        const std::vector<DepthImage>& depths,
                        const std::vector<LabelImage>* labels, float z_bg,

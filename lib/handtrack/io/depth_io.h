@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <vector>
 
@@ -28,6 +29,14 @@ DepthImage ReadDepthImage(const std::filesystem::path& path, float z_bg);
 // The colour range spans the valid depths of the image.
 void WriteDepthFalseColour(const std::filesystem::path& path,
                            const DepthImage& depth, float z_bg);
+// The same false colours as interleaved 8-bit RGB (width * height * 3
+// bytes, row-major), e.g. to draw on.
+std::vector<uint8_t> DepthFalseColourRgb(const DepthImage& depth, float z_bg);
+
+// An 8-bit colour PNG from interleaved RGB (width * height * 3 bytes,
+// row-major); throws naming the path on a size mismatch or write error.
+void WriteRgbPng(const std::filesystem::path& path, int width, int height,
+                 const std::vector<uint8_t>& rgb);
 
 // A contact sheet for people: each depth image in false colour, cropped to a
 // square around its valid pixels (around its hand pixels, label >= 2, when

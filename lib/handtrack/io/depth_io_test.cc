@@ -102,5 +102,27 @@ TEST_F(DepthIoTest, LabelPngRoundTripsAndPreviewsWrite) {
   EXPECT_EQ(files, 2);
 }
 
+TEST_F(DepthIoTest, FalseColourRgbAndRgbPng) {
+  const std::vector<uint8_t> rgb = DepthFalseColourRgb(depth_, 10.0f);
+  ASSERT_EQ(rgb.size(), size_t(depth_.width()) * depth_.height() * 3);
+  auto at = [&](int x, int y, int c) {
+    return int(rgb[(size_t(y) * depth_.width() + x) * 3 + c]);
+  };
+  EXPECT_EQ(at(0, 0, 0) + at(0, 0, 1) + at(0, 0, 2), 0);  // background
+  // Near = warm (red), far = cool (blue).
+  EXPECT_GT(at(3, 2, 0), at(3, 2, 2));
+  EXPECT_GT(at(11, 6, 2), at(11, 6, 0));
+
+  const fs::path png = dir_ / "rgb.png";
+  WriteRgbPng(png, depth_.width(), depth_.height(), rgb);
+  std::ifstream in(png, std::ios::binary);
+  char signature[8] = {};
+  in.read(signature, 8);
+  EXPECT_EQ(std::string(signature + 1, 3), "PNG");
+  ExpectErrorNaming([&] { WriteRgbPng(dir_ / "bad.png", 4, 4, rgb); },
+                    dir_ / "bad.png", "RGB image");
+  EXPECT_FALSE(fs::exists(dir_ / "bad.png"));
+}
+
 }  // namespace
 }  // namespace handtrack

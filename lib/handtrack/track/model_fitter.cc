@@ -1,0 +1,328 @@
+#include "handtrack/track/model_fitter.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "handtrack/hand/kinematics.h"
+#include "handtrack/util/error.h"
+#include "handtrack/util/parallel.h"
+
+namespace handtrack {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since)
+      .count();
+}
+
+}  // namespace
+
+std::string FitterOptions::Validate() const {
+  std::string pso_problem = pso.Validate();
+  if (!pso_problem.empty()) return pso_problem;
+  if (!(abduction_share >= 0 && abduction_share <= 1)) {
+    return "abduction_share must be in [0, 1]";
+  }
+  if (!(abduction_deg >= 0 && flexion_deg >= 0)) {
+    return "finger adjustments must be >= 0 degrees";
+  }
+  if (!(reinit_share >= 0 && perturb_share >= 0 && splice_share >= 0) ||
+      reinit_share + perturb_share + splice_share <= 0) {
+    return "re-randomization shares must be >= 0 and not all zero";
+  }
+  if (!(translation_range > 0)) return "translation_range must be > 0";
+  return perturbation.Validate();
+}
+
+ModelFitter::ModelFitter(const HandModel& model,
+                         std::shared_ptr<const ReinitModel> reinit,
+                         DepthRenderer* renderer, const FitterOptions& options,
+                         const Eigen::VectorXd& shape)
+    : model_(model), reinit_(std::move(reinit)), renderer_(renderer) {
+  HT_CHECK(renderer_ != nullptr, "model fitter: no renderer");
+  set_options(options);
+  const PoseLayout& layout = model_.layout();
+  shape_ = shape.size() > 0 ? shape : layout.RestPose();
+  const std::string bad_shape = layout.Validate(shape_);
+  HT_CHECK(bad_shape.empty(), "model fitter shape: ", bad_shape);
+  renderer_->SetMesh(model_.mesh);
+  for (int i = 0; i < 3; ++i) global_params_.push_back(layout.kTranslation + i);
+  for (int i = 0; i < 4; ++i) global_params_.push_back(layout.kRotation + i);
+  const auto& joints = model_.skeleton.joints;
+  digits_.resize(DigitNames().size());
+  for (int j = 0; j < int(joints.size()); ++j) {
+    const int offset = layout.JointOffset(j);
+    if (offset < 0) continue;
+    for (int dof = kDofFlexion; dof <= kDofTwist; ++dof) {
+      (joints[j].digit < 0 ? global_params_ : finger_params_)
+          .push_back(offset + dof);
+    }
+    if (joints[j].digit >= 0) {
+      DigitParams& d = digits_[joints[j].digit];
+      if (joints[j].segment == 0) d.abduction = offset + kDofAbduction;
+      d.flexions.push_back(offset + kDofFlexion);
+    }
+  }
+  for (const DigitParams& d : digits_) {
+    HT_CHECK(d.abduction >= 0 && !d.flexions.empty(),
+             "model fitter: a digit without articulated joints");
+  }
+}
+
+void ModelFitter::set_options(const FitterOptions& options) {
+  const std::string problem = options.Validate();
+  HT_CHECK(problem.empty(), "fitter options: ", problem);
+  options_ = options;
+}
+
+void ModelFitter::ApplyShape(Eigen::VectorXd* theta) const {
+  const PoseLayout& layout = model_.layout();
+  theta->segment<3>(layout.kGlobalScale) =
+      shape_.segment<3>(layout.kGlobalScale);
+  for (int j = 0; j < model_.skeleton.NumJoints(); ++j) {
+    const int offset = layout.JointOffset(j);
+    if (offset >= 0) (*theta)[offset + kDofScale] = shape_[offset + kDofScale];
+  }
+  model_.limits.Clamp(layout, theta);
+  Eigen::Quaterniond q = layout.Rotation(*theta);
+  if (q.norm() < 1e-12) q = Eigen::Quaterniond::Identity();
+  layout.SetRotation(q.normalized(), theta);
+}
+
+void ModelFitter::AdjustFinger(Eigen::VectorXd* theta, Rng& rng) const {
+  const DigitParams& d = digits_[rng.UniformInt(int(digits_.size()))];
+  if (rng.Uniform() < options_.abduction_share) {
+    (*theta)[d.abduction] +=
+        rng.Uniform(-options_.abduction_deg, options_.abduction_deg) * kDeg;
+  } else {
+    (*theta)[d.flexions[rng.UniformInt(int(d.flexions.size()))]] +=
+        rng.Uniform(-options_.flexion_deg, options_.flexion_deg) * kDeg;
+  }
+}
+
+void ModelFitter::Splice(const Eigen::VectorXd& donor, Eigen::VectorXd* theta,
+                         Rng& rng) const {
+  const std::vector<int>& part =
+      rng.Uniform() < 0.5 ? global_params_ : finger_params_;
+  for (int i : part) (*theta)[i] = donor[i];
+}
+
+std::vector<double> ModelFitter::Energies(
+    const std::vector<const Eigen::VectorXd*>& poses, const RenderView& view,
+    const DepthImage& observed) const {
+  const int n = int(poses.size());
+  const int num_joints = model_.skeleton.NumJoints();
+  PoseBatch batch;
+  batch.num_poses = n;
+  batch.num_joints = num_joints;
+  batch.matrices.resize(size_t(n) * num_joints);
+  ParallelFor(
+      0, n, renderer_->options().num_threads,
+      [&](long p, int) {
+        const std::vector<SkinMatrix> m = SkinningMatrices(
+            model_.skeleton,
+            ForwardKinematics(model_.skeleton, model_.layout(), *poses[p]));
+        std::copy(m.begin(), m.end(),
+                  batch.matrices.begin() + size_t(p) * num_joints);
+      },
+      8);
+  std::vector<float> energies;
+  renderer_->Energies(view, batch, observed, &energies);
+  return std::vector<double>(energies.begin(), energies.end());
+}
+
+FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
+  const auto start = std::chrono::steady_clock::now();
+  const PoseLayout& layout = model_.layout();
+  const int dim = layout.Size();
+  const bool have_reinit = reinit_ != nullptr &&
+                           inputs.distribution != nullptr &&
+                           !inputs.distribution->bins.empty();
+  HT_CHECK(inputs.previous != nullptr || have_reinit,
+           "model fitter: needs a previous pose or a reinitializer "
+           "distribution");
+  HT_CHECK(inputs.observed.width() == inputs.view.width &&
+               inputs.observed.height() == inputs.view.height,
+           "model fitter: observed tile is ", inputs.observed.width(), "x",
+           inputs.observed.height(), ", the view ", inputs.view.width, "x",
+           inputs.view.height);
+  Eigen::VectorXd previous;
+  if (inputs.previous != nullptr) {
+    const std::string bad = layout.Validate(*inputs.previous);
+    HT_CHECK(bad.empty(), "model fitter: previous pose: ", bad);
+    previous = *inputs.previous;
+    ApplyShape(&previous);
+  }
+
+  PsoProblem problem;
+  problem.dim = dim;
+  problem.lower = Eigen::VectorXd::Constant(dim, -M_PI);
+  problem.upper = Eigen::VectorXd::Constant(dim, M_PI);
+  problem.lower.segment<3>(layout.kGlobalScale) =
+      problem.upper.segment<3>(layout.kGlobalScale) =
+          shape_.segment<3>(layout.kGlobalScale);
+  for (int i = 0; i < 3; ++i) {
+    problem.lower[layout.kTranslation + i] =
+        inputs.roi_centre[i] - options_.translation_range;
+    problem.upper[layout.kTranslation + i] =
+        inputs.roi_centre[i] + options_.translation_range;
+  }
+  problem.lower.segment<4>(layout.kRotation).setConstant(-1.0);
+  problem.upper.segment<4>(layout.kRotation).setConstant(1.0);
+  for (int j = 0; j < model_.skeleton.NumJoints(); ++j) {
+    const int offset = layout.JointOffset(j);
+    if (offset < 0) continue;
+    problem.lower[offset] = problem.upper[offset] = shape_[offset];
+    for (int dof = kDofFlexion; dof <= kDofTwist; ++dof) {
+      if (j < int(model_.limits.ranges.size())) {
+        problem.lower[offset + dof] =
+            std::max(-M_PI, model_.limits.ranges[j][dof].min);
+        problem.upper[offset + dof] =
+            std::min(M_PI, model_.limits.ranges[j][dof].max);
+      }
+    }
+  }
+  const Eigen::VectorXd lower = problem.lower, upper = problem.upper;
+  auto clamp = [&](Eigen::VectorXd* x) {
+    *x = x->cwiseMax(lower).cwiseMin(upper);
+  };
+
+  problem.evaluate = [&](const std::vector<const Eigen::VectorXd*>& x,
+                         std::vector<double>* f) {
+    *f = Energies(x, inputs.view, inputs.observed);
+  };
+  problem.project = [&](Eigen::VectorXd* x) {
+    Eigen::Quaterniond q = layout.Rotation(*x);
+    if (q.norm() < 1e-9) q = Eigen::Quaterniond::Identity();
+    layout.SetRotation(q.normalized(), x);
+  };
+  problem.align = [&](const Eigen::VectorXd& x, Eigen::VectorXd* a) {
+    if (x.segment<4>(layout.kRotation).dot(a->segment<4>(layout.kRotation)) <
+        0) {
+      a->segment<4>(layout.kRotation) *= -1.0;
+    }
+  };
+  if (options_.adjust_fingers) {
+    problem.mutate = [&](Eigen::VectorXd* x, Rng& rng) {
+      AdjustFinger(x, rng);
+    };
+  }
+
+  // New positions for `targets`: reinitializer draws, perturbations of a
+  // source and splices of a donor, by the options' shares. `source(rng)`
+  // and `donor(rng)` pick the poses to start from.
+  auto draw = [&](Rng& rng) {
+    Eigen::VectorXd theta = reinit_->Sample(
+        *inputs.distribution, model_.skeleton, model_.limits, rng);
+    ApplyShape(&theta);
+    clamp(&theta);
+    return theta;
+  };
+  const double reinit = have_reinit ? options_.reinit_share : 0.0;
+  auto renew = [&](const std::vector<Particle*>& targets,
+                   const std::function<Eigen::VectorXd(Rng&)>& source,
+                   const std::function<Eigen::VectorXd(Rng&)>& donor,
+                   Rng& rng) {
+    const double total =
+        reinit + options_.perturb_share + options_.splice_share;
+    for (Particle* p : targets) {
+      const double u = rng.Uniform() * total;
+      Eigen::VectorXd theta;
+      if (u < reinit) {
+        theta = draw(rng);
+      } else if (u < reinit + options_.perturb_share || !donor) {
+        theta =
+            PerturbPose(source(rng), options_.perturbation, model_.limits, rng);
+      } else {
+        theta = source(rng);
+        Splice(donor(rng), &theta, rng);
+      }
+      ApplyShape(&theta);
+      p->x = theta;
+    }
+  };
+
+  problem.initialize = [&](std::vector<Particle>* particles, Rng& rng) {
+    std::vector<Particle*> targets;
+    for (Particle& p : *particles) targets.push_back(&p);
+    if (inputs.previous == nullptr) {
+      // Lost: everything from the reinitializer.
+      for (Particle* p : targets) p->x = draw(rng);
+      return;
+    }
+    // Tracking: the previous pose itself, then the every-third-generation
+    // mix with perturbations of the previous pose, and splices of it with
+    // reinitializer draws (or, without draws, with perturbations of it).
+    targets.front()->x = previous;
+    targets.erase(targets.begin());
+    auto from_previous = [&](Rng&) { return previous; };
+    std::function<Eigen::VectorXd(Rng&)> donor;
+    if (have_reinit) donor = draw;
+    if (!have_reinit) {
+      donor = [&](Rng& r) {
+        return PerturbPose(previous, options_.perturbation, model_.limits, r);
+      };
+    }
+    renew(targets, from_previous, donor, rng);
+  };
+
+  if (options_.rerandomize) {
+    problem.rerandomize = [&](const std::vector<int>& worst,
+                              std::vector<Particle>* particles, Rng& rng) {
+      std::vector<bool> is_worst(particles->size(), false);
+      for (int i : worst) is_worst[i] = true;
+      std::vector<int> good;
+      for (int i = 0; i < int(particles->size()); ++i) {
+        if (!is_worst[i]) good.push_back(i);
+      }
+      if (good.empty()) good.push_back(0);
+      // Perturbations start from, and splices take the other half from,
+      // the personal best of a random particle of the better half.
+      auto pick = [&](Rng& r) {
+        return (*particles)[good[r.UniformInt(int(good.size()))]].best_x;
+      };
+
+      std::vector<Particle*> targets;
+      for (int i : worst) targets.push_back(&(*particles)[i]);
+      // A splice keeps the particle's own other half.
+      std::vector<Eigen::VectorXd> own;
+      for (Particle* p : targets) own.push_back(p->x);
+      const double total =
+          reinit + options_.perturb_share + options_.splice_share;
+      for (size_t k = 0; k < targets.size(); ++k) {
+        const double u = rng.Uniform() * total;
+        Eigen::VectorXd theta;
+        if (u < reinit) {
+          theta = draw(rng);
+        } else if (u < reinit + options_.perturb_share) {
+          theta =
+              PerturbPose(pick(rng), options_.perturbation, model_.limits, rng);
+        } else {
+          theta = own[k];
+          Splice(pick(rng), &theta, rng);
+        }
+        ApplyShape(&theta);
+        targets[k]->x = theta;
+      }
+    };
+  }
+
+  PsoOptions pso = options_.pso;
+  pso.seed = seed * 0x9E3779B97F4A7C15ull + options_.pso.seed;
+  if (!options_.rerandomize) pso.rerandomize_every = 0;
+  if (!options_.adjust_fingers) pso.mutate_fraction = 0.0;
+  const PsoSummary s = MinimizePso(problem, pso);
+  FitSummary out;
+  out.pose = s.best_x;
+  out.energy = s.best_f;
+  out.generation_best = s.generation_best;
+  out.evaluations = s.evaluations;
+  out.render_seconds = s.evaluate_seconds;
+  out.total_seconds = Seconds(start);
+  return out;
+}
+
+}  // namespace handtrack

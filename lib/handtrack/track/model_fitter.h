@@ -1,0 +1,115 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "handtrack/hand/hand_model.h"
+#include "handtrack/hand/pose_perturbation.h"
+#include "handtrack/image/image.h"
+#include "handtrack/optim/pso.h"
+#include "handtrack/render/depth_renderer.h"
+#include "handtrack/track/reinitializer.h"
+
+namespace handtrack {
+
+// The paper's model fitter: PSO over the golden energy of the RoI, with
+// per-generation finger adjustments, every-third-generation
+// re-randomization of the worst particles (reinitializer draws, local
+// perturbations, splicing) and particle ages (docs/fitter.md). Every
+// extension can be switched off for ablations.
+struct FitterOptions {
+  PsoOptions pso;  // 100 particles x 30 generations, ages, A_max, seed
+
+  // Per generation (pso.mutate_fraction of the particles): one digit
+  // chosen uniformly; with probability abduction_share its base abduction
+  // moves uniformly within +-abduction_deg, else one segment's flexion
+  // within +-flexion_deg.
+  bool adjust_fingers = true;
+  double abduction_share = 0.25;
+  double abduction_deg = 2.5;
+  double flexion_deg = 10.0;
+
+  // Every pso.rerandomize_every generations, the worst
+  // pso.rerandomize_fraction are split into reinitializer draws, local
+  // perturbations and splices by these shares (normalized).
+  bool rerandomize = true;
+  double reinit_share = 0.5;
+  double perturb_share = 0.3;
+  double splice_share = 0.2;
+  PerturbationOptions perturbation;
+
+  // Particles' wrists stay within this distance (per axis) of the RoI
+  // centre.
+  double translation_range = 0.35;
+
+  std::string Validate() const;
+};
+
+// One frame's problem.
+struct FitInputs {
+  DepthImage observed;  // the RoI tile, z_bg outside r2 and where invalid
+  RenderView view;      // the RoI's box in the full camera image
+  Eigen::Vector3d roi_centre = Eigen::Vector3d::Zero();
+  // Pose to track from (the previous frame's result), if any.
+  const Eigen::VectorXd* previous = nullptr;
+  // Reinitializer distribution for this RoI, if any.
+  const PoseDistribution* distribution = nullptr;
+};
+
+struct FitSummary {
+  Eigen::VectorXd pose;                 // best pose found
+  double energy = 0.0;                  // its golden energy
+  std::vector<double> generation_best;  // best energy after each generation
+  long evaluations = 0;
+  double render_seconds = 0.0;  // skinning + rendering + energies
+  double total_seconds = 0.0;
+};
+
+class ModelFitter {
+ public:
+  // `reinit` may be null (then no reinitializer draws). `renderer` must
+  // outlive the fitter; its mesh is set to model.mesh. The shape (global
+  // and joint scales) of every particle is taken from `shape`
+  // (PoseLayout::Hand(); default: the rest pose's unit scales).
+  ModelFitter(const HandModel& model, std::shared_ptr<const ReinitModel> reinit,
+              DepthRenderer* renderer, const FitterOptions& options,
+              const Eigen::VectorXd& shape = Eigen::VectorXd());
+
+  const FitterOptions& options() const { return options_; }
+  void set_options(const FitterOptions& options);
+
+  // Fits the pose to inputs.observed. At least one of inputs.previous and
+  // inputs.distribution (with a reinitializer) is required. Deterministic
+  // for (options.pso.seed, seed).
+  FitSummary Fit(const FitInputs& inputs, uint64_t seed) const;
+
+  // The golden energies of poses against a tile (as the fitter scores).
+  std::vector<double> Energies(const std::vector<const Eigen::VectorXd*>& poses,
+                               const RenderView& view,
+                               const DepthImage& observed) const;
+
+  // Building blocks, public for tests.
+  void AdjustFinger(Eigen::VectorXd* theta, Rng& rng) const;
+  void Splice(const Eigen::VectorXd& donor, Eigen::VectorXd* theta,
+              Rng& rng) const;
+  // Copies the shape's scales into theta and clamps joints to the limits.
+  void ApplyShape(Eigen::VectorXd* theta) const;
+
+ private:
+  HandModel model_;
+  std::shared_ptr<const ReinitModel> reinit_;
+  DepthRenderer* renderer_;
+  FitterOptions options_;
+  Eigen::VectorXd shape_;
+  std::vector<int> global_params_;  // translation, rotation, wrist angles
+  std::vector<int> finger_params_;  // digit joint angles
+  struct DigitParams {
+    int abduction = -1;         // base joint's abduction
+    std::vector<int> flexions;  // proximal to distal
+  };
+  std::vector<DigitParams> digits_;
+};
+
+}  // namespace handtrack

@@ -1,0 +1,247 @@
+#include "handtrack/track/model_fitter.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "handtrack/hand/kinematics.h"
+#include "handtrack/hand/test_hand.h"
+#include "handtrack/io/config_io.h"
+#include "handtrack/util/random.h"
+
+namespace handtrack {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+HandModel TestModel() {
+  HandModel m = CoarseTestHand();
+  m.limits = DefaultJointLimits();
+  return m;
+}
+
+std::unique_ptr<DepthRenderer> CpuRenderer(int threads = 0) {
+  RendererOptions o;
+  o.backend = "cpu";
+  o.num_threads = threads;
+  return CreateDepthRenderer(o);
+}
+
+// A pose 60 cm in front of the camera, palm turned partly towards it, with
+// bent fingers.
+Eigen::VectorXd TruePose(const HandModel& m) {
+  const PoseLayout& layout = m.layout();
+  Eigen::VectorXd theta = layout.RestPose();
+  theta.segment<3>(layout.kTranslation) = Eigen::Vector3d(0.03, -0.02, 0.6);
+  const Eigen::Quaterniond q =
+      Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()) *
+      Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY()) *
+      Eigen::AngleAxisd(-0.3, Eigen::Vector3d::UnitZ());
+  layout.SetRotation(q, &theta);
+  const char* bent[] = {"index_pip", "middle_mcp", "middle_pip",
+                        "ring_mcp",  "little_pip", "thumb_mcp"};
+  for (const char* j : bent) {
+    theta[layout.JointOffset(FindJoint(j)) + kDofFlexion] = 20 * kDeg;
+  }
+  m.limits.Clamp(layout, &theta);
+  return theta;
+}
+
+// The RoI view of a 24 cm square around the hand's centre.
+RenderView ViewAround(const CameraIntrinsics& camera,
+                      const Eigen::Vector3d& centre) {
+  const Eigen::Vector2d c = camera.Project(centre);
+  const double half = 0.12 * camera.fx / centre.z();
+  RenderView view;
+  view.camera = camera;
+  view.box = {c.x() - half, c.y() - half, c.x() + half, c.y() + half};
+  view.width = view.height = 64;
+  return view;
+}
+
+Eigen::Matrix3Xd Keypoints(const HandModel& m, const Eigen::VectorXd& theta) {
+  return KeypointPositions(ForwardKinematics(m.skeleton, m.layout(), theta));
+}
+
+double MeanJointError(const HandModel& m, const Eigen::VectorXd& a,
+                      const Eigen::VectorXd& b) {
+  return (Keypoints(m, a) - Keypoints(m, b)).colwise().norm().mean();
+}
+
+struct Scene {
+  HandModel model = TestModel();
+  CameraIntrinsics camera = ResolveCamera("kinect_v2");
+  std::unique_ptr<DepthRenderer> renderer = CpuRenderer();
+  Eigen::VectorXd truth;
+  FitInputs inputs;
+
+  Scene() {
+    truth = TruePose(model);
+    const Eigen::Vector3d centre = Keypoints(model, truth).rowwise().mean();
+    inputs.view = ViewAround(camera, centre);
+    inputs.roi_centre = centre;
+    renderer->SetMesh(model.mesh);
+    PoseBatch batch;
+    batch.num_joints = model.skeleton.NumJoints();
+    batch.Append(SkinningMatrices(
+        model.skeleton,
+        ForwardKinematics(model.skeleton, model.layout(), truth)));
+    std::vector<DepthImage> depths;
+    renderer->Render(inputs.view, batch, &depths, nullptr);
+    inputs.observed = depths[0];
+  }
+};
+
+TEST(ModelFitter, ScoresTheTruePoseZeroOnItsOwnRender) {
+  Scene s;
+  ModelFitter fitter(s.model, nullptr, s.renderer.get(), FitterOptions());
+  Rng rng(3);
+  const Eigen::VectorXd start =
+      PerturbPose(s.truth, PerturbationOptions(), s.model.limits, rng);
+  const std::vector<double> e =
+      fitter.Energies({&s.truth, &start}, s.inputs.view, s.inputs.observed);
+  EXPECT_LT(e[0], 1e-3);
+  EXPECT_GT(e[1], 10.0);
+}
+
+TEST(ModelFitter, RecoversAKnownPoseFromANearbyStart) {
+  Scene s;
+  const FitterOptions fo;
+  ModelFitter fitter(s.model, nullptr, s.renderer.get(), fo);
+  // The paper's settings (100 particles x 30 generations) from starts
+  // 15-30 mm away (PerturbPose's defaults).
+  double sum = 0;
+  for (int trial = 0; trial < 3; ++trial) {
+    Rng rng(10 + trial);
+    const Eigen::VectorXd start =
+        PerturbPose(s.truth, PerturbationOptions(), s.model.limits, rng);
+    FitInputs in = s.inputs;
+    in.previous = &start;
+    const FitSummary r = fitter.Fit(in, trial);
+    const double before = MeanJointError(s.model, start, s.truth);
+    const double after = MeanJointError(s.model, r.pose, s.truth);
+    std::printf("trial %d: start %.1f mm -> fit %.1f mm, energy %.1f\n", trial,
+                before * 1e3, after * 1e3, r.energy);
+    sum += after;
+    EXPECT_LT(after, 0.7 * before);
+    EXPECT_EQ(r.generation_best.size(), 30u);
+    EXPECT_EQ(r.evaluations, 100 * 30);
+    EXPECT_LE(r.generation_best.back(), r.generation_best.front());
+    EXPECT_TRUE(s.model.limits.Contains(s.model.layout(), r.pose, 1e-9));
+    EXPECT_NEAR(s.model.layout().Rotation(r.pose).norm(), 1.0, 1e-9);
+  }
+  EXPECT_LT(sum / 3, 0.010);
+}
+
+TEST(ModelFitter, SameSeedSameFitWhateverTheThreadCount) {
+  Scene s;
+  auto one = CpuRenderer(1), two = CpuRenderer(2);
+  FitterOptions o;
+  o.pso.particles = 32;
+  o.pso.generations = 9;
+  ModelFitter a(s.model, nullptr, one.get(), o),
+      b(s.model, nullptr, two.get(), o);
+  Rng rng(5);
+  const Eigen::VectorXd start =
+      PerturbPose(s.truth, PerturbationOptions(), s.model.limits, rng);
+  FitInputs in = s.inputs;
+  in.previous = &start;
+  const FitSummary ra = a.Fit(in, 7), rb = b.Fit(in, 7);
+  EXPECT_EQ(ra.pose, rb.pose);
+  EXPECT_EQ(ra.generation_best, rb.generation_best);
+  EXPECT_NE(a.Fit(in, 8).pose, ra.pose);
+}
+
+TEST(ModelFitter, FingerAdjustmentMovesOneDigitJointWithinItsStep) {
+  Scene s;
+  ModelFitter fitter(s.model, nullptr, s.renderer.get(), FitterOptions());
+  Rng rng(1);
+  int abductions = 0;
+  for (int k = 0; k < 400; ++k) {
+    Eigen::VectorXd theta = s.truth;
+    fitter.AdjustFinger(&theta, rng);
+    const Eigen::VectorXd d = theta - s.truth;
+    int changed = 0;
+    for (int i = 0; i < d.size(); ++i) {
+      if (d[i] == 0) continue;
+      ++changed;
+      const std::string& name = s.model.layout().Name(i);
+      const bool abduction = name.find("abduction") != std::string::npos;
+      abductions += abduction;
+      EXPECT_TRUE(abduction || name.find("flexion") != std::string::npos)
+          << name;
+      EXPECT_EQ(name.find("wrist"), std::string::npos) << name;
+      EXPECT_LE(std::abs(d[i]), (abduction ? 2.5 : 10.0) * kDeg + 1e-12);
+    }
+    EXPECT_LE(changed, 1);
+  }
+  // A quarter of the adjustments are abductions.
+  EXPECT_NEAR(abductions / 400.0, 0.25, 0.07);
+}
+
+TEST(ModelFitter, SpliceTakesGlobalsOrFingersFromTheDonor) {
+  Scene s;
+  ModelFitter fitter(s.model, nullptr, s.renderer.get(), FitterOptions());
+  const PoseLayout& layout = s.model.layout();
+  Eigen::VectorXd donor = s.truth;
+  donor.segment<3>(layout.kTranslation) += Eigen::Vector3d(0.1, 0, 0);
+  const int wrist = layout.JointOffset(FindJoint("wrist")) + kDofFlexion;
+  const int index = layout.JointOffset(FindJoint("index_mcp")) + kDofFlexion;
+  donor[wrist] += 0.1;
+  donor[index] += 0.2;
+  Rng rng(2);
+  int globals = 0, fingers = 0;
+  for (int k = 0; k < 50; ++k) {
+    Eigen::VectorXd theta = s.truth;
+    fitter.Splice(donor, &theta, rng);
+    const bool g = theta[layout.kTranslation] == donor[layout.kTranslation];
+    const bool f = theta[index] == donor[index];
+    EXPECT_NE(g, f);
+    if (g) {
+      EXPECT_EQ(theta[wrist], donor[wrist]);
+    }
+    globals += g;
+    fingers += f;
+  }
+  EXPECT_GT(globals, 10);
+  EXPECT_GT(fingers, 10);
+}
+
+TEST(ModelFitter, EveryExtensionCanBeSwitchedOff) {
+  Scene s;
+  FitterOptions o;
+  o.pso.particles = 24;
+  o.pso.generations = 12;
+  o.adjust_fingers = false;
+  o.rerandomize = false;
+  o.pso.use_ages = false;
+  ModelFitter fitter(s.model, nullptr, s.renderer.get(), o);
+  Rng rng(4);
+  const Eigen::VectorXd start =
+      PerturbPose(s.truth, PerturbationOptions(), s.model.limits, rng);
+  FitInputs in = s.inputs;
+  in.previous = &start;
+  const FitSummary r = fitter.Fit(in, 1);
+  EXPECT_EQ(r.evaluations, 24 * 12);
+  // The start pose itself is a particle, so the fit is never worse.
+  const std::vector<double> e =
+      fitter.Energies({&start}, s.inputs.view, s.inputs.observed);
+  EXPECT_LE(r.energy, e[0]);
+}
+
+TEST(ModelFitter, RejectsMissingStartsAndBadInputs) {
+  Scene s;
+  ModelFitter fitter(s.model, nullptr, s.renderer.get(), FitterOptions());
+  EXPECT_THROW(fitter.Fit(s.inputs, 1), Error);
+  FitInputs in = s.inputs;
+  in.previous = &s.truth;
+  in.observed = DepthImage(32, 32, 10.0f);
+  EXPECT_THROW(fitter.Fit(in, 1), Error);
+  FitterOptions bad;
+  bad.reinit_share = bad.perturb_share = bad.splice_share = 0;
+  EXPECT_THROW(ModelFitter(s.model, nullptr, s.renderer.get(), bad), Error);
+}
+
+}  // namespace
+}  // namespace handtrack

@@ -1,0 +1,93 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "handtrack/geometry/camera.h"
+#include "handtrack/hand/hand_model.h"
+#include "handtrack/image/image.h"
+#include "handtrack/render/depth_renderer.h"
+#include "handtrack/track/model_fitter.h"
+#include "handtrack/track/reinitializer.h"
+#include "handtrack/track/roi.h"
+
+namespace handtrack {
+
+// The runtime: per frame, RoI extraction, reinitialization and model
+// fitting (docs/tracker.md).
+struct TrackerOptions {
+  RoiOptions roi;
+  FitterOptions fitter;
+  RendererOptions render;  // backend "auto": EGL on a GPU, else CPU
+  // Frames whose fit explains less than this share of the RoI's hand
+  // pixels (1 - normalized error, see TrackResult::confidence) are
+  // reported lost; the next frame then starts from detection and the
+  // reinitializer alone.
+  double min_confidence = 0.5;
+  // Extrapolate the rough location x_hat from the last two frames.
+  bool extrapolate_motion = true;
+  uint64_t seed = 1;  // frame f is fitted with a seed drawn from (seed, f)
+
+  std::string Validate() const;
+};
+
+struct TrackTimings {
+  double roi_ms = 0, reinit_ms = 0, fit_ms = 0, total_ms = 0;
+};
+
+struct TrackResult {
+  long frame = 0;           // index of the frame within this tracker's run
+  bool hand_found = false;  // a RoI was found
+  bool lost = true;         // no reliable pose for this frame
+  std::string reason;       // why lost ("" when tracked)
+  Eigen::VectorXd pose;     // PoseLayout::Hand(); empty when no hand found
+  Eigen::Matrix3Xd joints;  // 21 keypoints, camera frame, metres
+  double energy = 0.0;      // golden energy of the pose on the RoI
+  // 1 - E / (tau * |pixels where the observed or rendered hand is|): the
+  // share of the hand's pixels the pose explains to within tau.
+  double confidence = 0.0;
+  Roi roi;
+  std::vector<double> generation_best;
+  TrackTimings timings;
+};
+
+// Thread-safe to construct several; one Tracker is used from one thread at
+// a time.
+class Tracker {
+ public:
+  Tracker(std::shared_ptr<const ReinitModel> model, const HandModel& hand,
+          const CameraIntrinsics& camera,
+          const TrackerOptions& options = TrackerOptions());
+
+  // Never throws on bad frames: wrong sizes, empty or invalid frames come
+  // back lost with the reason.
+  TrackResult Track(const DepthImage& frame);
+
+  // Starts tracking from a known pose (e.g. --start-pose).
+  void SetPose(const Eigen::VectorXd& theta);
+  // Forgets the previous pose: the next frame initializes automatically.
+  void Reset();
+
+  const CameraIntrinsics& camera() const { return camera_; }
+  const TrackerOptions& options() const { return options_; }
+  const HandModel& hand() const { return hand_; }
+  DepthRenderer& renderer() { return *renderer_; }
+
+ private:
+  double Confidence(const Eigen::VectorXd& pose, const RenderView& view,
+                    const DepthImage& observed, double energy);
+
+  std::shared_ptr<const ReinitModel> model_;
+  HandModel hand_;
+  CameraIntrinsics camera_;
+  TrackerOptions options_;
+  std::unique_ptr<DepthRenderer> renderer_;
+  std::unique_ptr<ModelFitter> fitter_;
+  long frame_ = 0;
+  std::optional<Eigen::VectorXd> previous_;
+  std::optional<Eigen::Vector3d> centre_, previous_centre_;
+};
+
+}  // namespace handtrack

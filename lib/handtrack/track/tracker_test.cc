@@ -1,0 +1,170 @@
+#include "handtrack/track/tracker.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "handtrack/dataset/fingerpaint_benchmark.h"
+#include "handtrack/dataset/test_data.h"
+#include "handtrack/hand/kinematics.h"
+#include "handtrack/io/data_path.h"
+
+namespace handtrack {
+namespace {
+
+std::shared_ptr<const ReinitModel> ShippedModel() {
+  static const auto model = std::make_shared<const ReinitModel>(
+      ReinitModel::Load(DataDir() / "models/reinit/default.h5"));
+  return model;
+}
+
+// Frames of a generated 'combined' sequence (global motion and changing
+// fingers) with the camera's noise, and their ground-truth poses.
+struct Sequence {
+  GeneratorInputs in = TestGeneratorInputs(0, true);
+  std::vector<Eigen::VectorXd> poses;
+  std::vector<DepthImage> frames;
+
+  // From frame `jump_at` on, the hand is 30 cm to the side and turned
+  // palm for back (a forced loss of track).
+  explicit Sequence(int count, uint64_t seed = 3003, int jump_at = -1) {
+    in.model.limits = in.limits;
+    FingerpaintOptions o;
+    o.frames = count;
+    o.seed = seed;
+    poses = FingerpaintSequencePoses(in, in.model, o, 2, 0);
+    for (int f = std::max(jump_at, 0); jump_at >= 0 && f < count; ++f) {
+      const PoseLayout& layout = in.model.layout();
+      poses[f].segment<3>(layout.kTranslation) += Eigen::Vector3d(-0.3, 0, 0);
+      layout.SetRotation(Eigen::Quaterniond(Eigen::AngleAxisd(
+                             M_PI, Eigen::Vector3d::UnitY())) *
+                             layout.Rotation(poses[f]),
+                         &poses[f]);
+    }
+    frames = RenderSequenceFrames(in, in.model, poses, seed, 0);
+  }
+  Eigen::Matrix3Xd Joints(int f) const {
+    return KeypointPositions(
+        ForwardKinematics(in.model.skeleton, in.model.layout(), poses[f]));
+  }
+};
+
+TrackerOptions CpuOptions() {
+  TrackerOptions o;
+  o.render.backend = "cpu";
+  return o;
+}
+
+TEST(Tracker, TracksAGeneratedSequenceFromAutomaticInitialization) {
+  const Sequence seq(20);
+  Tracker tracker(ShippedModel(), seq.in.model, seq.in.camera, CpuOptions());
+  double sum = 0;
+  int good = 0, lost = 0;
+  for (int f = 0; f < int(seq.frames.size()); ++f) {
+    const TrackResult r = tracker.Track(seq.frames[f]);
+    ASSERT_TRUE(r.hand_found) << "frame " << f << ": " << r.reason;
+    const double e = (r.joints - seq.Joints(f)).colwise().norm().mean();
+    std::printf("frame %2d: error %5.1f mm, confidence %.2f%s\n", f, e * 1e3,
+                r.confidence, r.lost ? " (lost)" : "");
+    sum += e;
+    good += e < 0.030;
+    lost += r.lost;
+    EXPECT_EQ(r.frame, f);
+    EXPECT_EQ(r.joints.cols(), 21);
+    EXPECT_GT(r.timings.fit_ms, 0.0);
+  }
+  const double mean = sum / seq.frames.size();
+  std::printf("mean joint error %.1f mm, %d/%zu frames under 30 mm, %d lost\n",
+              mean * 1e3, good, seq.frames.size(), lost);
+  EXPECT_LT(mean, 0.020);
+  EXPECT_GE(good, 18);
+}
+
+TEST(Tracker, RecoversFromAForcedLossWithinFiveFrames) {
+  constexpr int kJump = 6;
+  const Sequence seq(kJump + 6, 3003, kJump);
+  Tracker tracker(ShippedModel(), seq.in.model, seq.in.camera, CpuOptions());
+  int recovered = -1;
+  for (int f = 0; f < int(seq.frames.size()); ++f) {
+    const TrackResult r = tracker.Track(seq.frames[f]);
+    const double e =
+        r.hand_found ? (r.joints - seq.Joints(f)).colwise().norm().mean() : 1.0;
+    std::printf("frame %2d: error %5.1f mm, confidence %.2f%s\n", f, e * 1e3,
+                r.confidence, r.lost ? " (lost)" : "");
+    // Automatic initialization may take a frame or two.
+    if (f >= 2 && f < kJump) {
+      EXPECT_LT(e, 0.030) << "frame " << f;
+    }
+    if (f >= kJump && recovered < 0 && e < 0.030) recovered = f - kJump;
+  }
+  std::printf("back under 30 mm %d frames after the jump\n", recovered);
+  EXPECT_GE(recovered, 0);
+  EXPECT_LT(recovered, 5);
+}
+
+TEST(Tracker, ReportsBadFramesAndKeepsGoing) {
+  const Sequence seq(2);
+  Tracker tracker(ShippedModel(), seq.in.model, seq.in.camera, CpuOptions());
+  const CameraIntrinsics& c = seq.in.camera;
+  const float z_bg = seq.in.render.background_depth;
+
+  TrackResult r = tracker.Track(DepthImage(c.width, c.height, z_bg));
+  EXPECT_TRUE(r.lost);
+  EXPECT_FALSE(r.hand_found);
+  EXPECT_FALSE(r.reason.empty());
+
+  r = tracker.Track(
+      DepthImage(c.width, c.height, std::numeric_limits<float>::quiet_NaN()));
+  EXPECT_TRUE(r.lost);
+  EXPECT_FALSE(r.reason.empty());
+
+  r = tracker.Track(DepthImage(320, 240, 1.0f));
+  EXPECT_TRUE(r.lost);
+  EXPECT_NE(r.reason.find("320x240"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("512x424"), std::string::npos) << r.reason;
+
+  r = tracker.Track(DepthImage());
+  EXPECT_TRUE(r.lost);
+
+  // NaNs sprinkled over a real frame are invalid pixels, not a failure.
+  DepthImage noisy = seq.frames[0];
+  for (int y = 0; y < c.height; y += 7) {
+    for (int x = 0; x < c.width; x += 5) {
+      noisy(x, y) = std::numeric_limits<float>::quiet_NaN();
+    }
+  }
+  r = tracker.Track(noisy);
+  EXPECT_TRUE(r.hand_found) << r.reason;
+  EXPECT_EQ(r.frame, 4);
+  ASSERT_EQ(r.pose.size(), PoseLayout::Hand().Size());
+  EXPECT_TRUE(r.joints.allFinite());
+}
+
+TEST(Tracker, SameSeedSameTrack) {
+  const Sequence seq(3);
+  Tracker a(ShippedModel(), seq.in.model, seq.in.camera, CpuOptions());
+  Tracker b(ShippedModel(), seq.in.model, seq.in.camera, CpuOptions());
+  for (const DepthImage& frame : seq.frames) {
+    const TrackResult ra = a.Track(frame), rb = b.Track(frame);
+    EXPECT_EQ(ra.pose, rb.pose);
+    EXPECT_EQ(ra.energy, rb.energy);
+  }
+}
+
+TEST(Tracker, StartsFromAGivenPose) {
+  const Sequence seq(1);
+  Tracker tracker(ShippedModel(), seq.in.model, seq.in.camera, CpuOptions());
+  tracker.SetPose(seq.poses[0]);
+  const TrackResult r = tracker.Track(seq.frames[0]);
+  ASSERT_TRUE(r.hand_found) << r.reason;
+  EXPECT_FALSE(r.lost) << r.reason;
+  EXPECT_LT((r.joints - seq.Joints(0)).colwise().norm().mean(), 0.015);
+  Eigen::VectorXd bad = seq.poses[0];
+  bad[0] = -1;  // negative scale
+  EXPECT_THROW(tracker.SetPose(bad), Error);
+}
+
+}  // namespace
+}  // namespace handtrack
