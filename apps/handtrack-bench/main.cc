@@ -468,6 +468,8 @@ void Track(int argc, char** argv) {
       ("no-rerandomize", "Ablation: no every-third-generation re-randomization")
       ("no-reinit", "Ablation: no reinitializer draws (perturbations and "
        "splices only; needs a tracked start)")
+      ("no-swarm-per-bin", "Ablation (the paper's fitter): reinitializer "
+       "draws of all bins share one swarm per age")
       ("good", "A frame is good when its mean joint error is below this, metres",
        cxxopts::value<double>()->default_value("0.03"))
       ("backend", "Renderer: cpu, egl or auto",
@@ -537,6 +539,7 @@ void Track(int argc, char** argv) {
   to.fitter.adjust_fingers = !args.count("no-finger-adjust");
   to.fitter.rerandomize = !args.count("no-rerandomize");
   if (args.count("no-reinit")) to.fitter.reinit_share = 0.0;
+  to.fitter.swarm_per_bin = !args.count("no-swarm-per-bin");
   Tracker tracker(model, in.model, in.camera, to);
   if (args.count("no-reinit")) tracker.SetPose(poses[0]);
 
@@ -564,9 +567,30 @@ void Track(int argc, char** argv) {
     sum.fit_ms += r.timings.fit_ms;
     sum.total_ms += r.timings.total_ms;
     if (args.count("per-frame")) {
-      std::printf("frame %4d: error %7.1f mm, confidence %.2f, %6.1f ms%s%s\n",
-                  f, e * 1e3, r.confidence, r.timings.total_ms,
-                  r.lost ? ", lost: " : "", r.lost ? r.reason.c_str() : "");
+      double rot_deg = NAN, wrist_mm = NAN, truth_energy = NAN;
+      if (r.hand_found) {
+        PoseBatch batch;
+        batch.Append(SkinningMatrices(
+            in.model.skeleton,
+            ForwardKinematics(in.model.skeleton, layout, poses[f])));
+        std::vector<float> e_truth;
+        tracker.renderer().Energies(r.roi.View(in.camera), batch, r.roi.tile,
+                                    &e_truth);
+        truth_energy = e_truth[0];
+        rot_deg =
+            layout.Rotation(r.pose).angularDistance(layout.Rotation(poses[f])) *
+            180.0 / M_PI;
+        wrist_mm = (PoseLayout::Translation(r.pose) -
+                    PoseLayout::Translation(poses[f]))
+                       .norm() *
+                   1e3;
+      }
+      std::printf(
+          "frame %4d: error %7.1f mm (rotation %5.1f deg, wrist %5.1f mm), "
+          "energy %.1f (truth %.1f), confidence %.2f, %6.1f ms%s%s\n",
+          f, e * 1e3, rot_deg, wrist_mm, r.energy, truth_energy, r.confidence,
+          r.timings.total_ms, r.lost ? ", lost: " : "",
+          r.lost ? r.reason.c_str() : "");
     } else if (f % 10 == 9 || f + 1 == fo.frames) {
       std::fprintf(stderr, "\rtracked %d/%d frames", f + 1, fo.frames);
     }

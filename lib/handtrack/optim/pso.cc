@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <numeric>
 
 #include "handtrack/util/error.h"
@@ -34,7 +35,7 @@ std::string PsoOptions::Validate() const {
   return "";
 }
 
-void Particle::Reset(const Eigen::VectorXd& position) {
+void Particle::Reset(const Eigen::VectorXd& position) {  // keeps group
   x = position;
   v = Eigen::VectorXd::Zero(position.size());
   best_x = position;
@@ -106,21 +107,22 @@ void ParticleSwarm::Evaluate(PsoSummary* summary) {
 }
 
 void ParticleSwarm::Move(Rng& rng) {
-  // The best personal best of every age-swarm.
-  std::vector<int> swarm_best;
+  // The best personal best of every swarm: particles of one (age, group).
+  auto swarm_of = [&](const Particle& p) {
+    return std::make_pair(options_.use_ages ? p.age : 0, p.group);
+  };
+  std::map<std::pair<int, int>, int> swarm_best;
   for (int i = 0; i < int(particles_.size()); ++i) {
-    const int age = options_.use_ages ? particles_[i].age : 0;
-    if (age >= int(swarm_best.size())) swarm_best.resize(age + 1, -1);
-    const int b = swarm_best[age];
     if (fresh_[i]) continue;
-    if (b < 0 || particles_[i].best_f < particles_[b].best_f) {
-      swarm_best[age] = i;
+    auto [it, inserted] = swarm_best.emplace(swarm_of(particles_[i]), i);
+    if (!inserted && particles_[i].best_f < particles_[it->second].best_f) {
+      it->second = i;
     }
   }
   std::vector<Eigen::VectorXd> social(particles_.size());
   for (int i = 0; i < int(particles_.size()); ++i) {
-    const int b = swarm_best[options_.use_ages ? particles_[i].age : 0];
-    social[i] = particles_[b >= 0 ? b : i].best_x;
+    const auto it = swarm_best.find(swarm_of(particles_[i]));
+    social[i] = particles_[it != swarm_best.end() ? it->second : i].best_x;
   }
   for (int i = 0; i < int(particles_.size()); ++i) {
     if (fresh_[i]) continue;

@@ -15,7 +15,8 @@ namespace handtrack {
 // coefficients of Clerc and Kennedy) with the extensions of the paper's
 // model fitter, none of which knows what is being optimized:
 //   - ages: particles of the same age form an independent swarm (social
-//     attraction only towards the best of the same age);
+//     attraction only towards the best of the same age); callers may
+//     split swarms further by a group number;
 //   - a per-generation `mutate` of a share of the particles;
 //   - every `rerandomize_every` generations, ages grow (up to max_age) and
 //     the worst share of the particles is handed to `rerandomize`, which
@@ -46,6 +47,9 @@ struct Particle {
   double f = std::numeric_limits<double>::infinity();  // energy of x
   double best_f = std::numeric_limits<double>::infinity();
   int age = 0;
+  // Particles of the same (age, group) form a swarm; the caller may set
+  // groups (e.g. by where a start came from). Reset keeps the group.
+  int group = 0;
 
   // Puts the particle at `position` as new: zero velocity, age 0, no
   // personal best until evaluated.

@@ -211,17 +211,22 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
     };
   }
 
-  // New positions for `targets`: reinitializer draws, perturbations of a
-  // source and splices of a donor, by the options' shares. `source(rng)`
-  // and `donor(rng)` pick the poses to start from.
+  // A reinitializer draw; with swarm_per_bin its particle joins the swarm
+  // of its layer-1 bin (group 1 + bin; group 0 is the previous pose's).
+  int drawn_group = 0;
   auto draw = [&](Rng& rng) {
+    int bin = 0;
     Eigen::VectorXd theta = reinit_->Sample(
-        *inputs.distribution, model_.skeleton, model_.limits, rng);
+        *inputs.distribution, model_.skeleton, model_.limits, rng, &bin);
+    drawn_group = options_.swarm_per_bin ? 1 + bin : 0;
     ApplyShape(&theta);
     clamp(&theta);
     return theta;
   };
   const double reinit = have_reinit ? options_.reinit_share : 0.0;
+  // New positions for `targets`: reinitializer draws, perturbations of a
+  // source and splices of a donor, by the options' shares. `source(rng)`
+  // and `donor(rng)` pick the poses to start from.
   auto renew = [&](const std::vector<Particle*>& targets,
                    const std::function<Eigen::VectorXd(Rng&)>& source,
                    const std::function<Eigen::VectorXd(Rng&)>& donor,
@@ -231,8 +236,10 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
     for (Particle* p : targets) {
       const double u = rng.Uniform() * total;
       Eigen::VectorXd theta;
+      p->group = 0;
       if (u < reinit) {
         theta = draw(rng);
+        p->group = drawn_group;
       } else if (u < reinit + options_.perturb_share || !donor) {
         theta =
             PerturbPose(source(rng), options_.perturbation, model_.limits, rng);
@@ -250,7 +257,10 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
     for (Particle& p : *particles) targets.push_back(&p);
     if (inputs.previous == nullptr) {
       // Lost: everything from the reinitializer.
-      for (Particle* p : targets) p->x = draw(rng);
+      for (Particle* p : targets) {
+        p->x = draw(rng);
+        p->group = drawn_group;
+      }
       return;
     }
     // Tracking: the previous pose itself, then the every-third-generation
@@ -281,8 +291,12 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
       if (good.empty()) good.push_back(0);
       // Perturbations start from, and splices take the other half from,
       // the personal best of a random particle of the better half.
+      int picked_group = 0;
       auto pick = [&](Rng& r) {
-        return (*particles)[good[r.UniformInt(int(good.size()))]].best_x;
+        const Particle& source =
+            (*particles)[good[r.UniformInt(int(good.size()))]];
+        picked_group = source.group;
+        return source.best_x;
       };
 
       std::vector<Particle*> targets;
@@ -295,17 +309,22 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
       for (size_t k = 0; k < targets.size(); ++k) {
         const double u = rng.Uniform() * total;
         Eigen::VectorXd theta;
+        int group = targets[k]->group;
         if (u < reinit) {
           theta = draw(rng);
+          group = drawn_group;
         } else if (u < reinit + options_.perturb_share) {
           theta =
               PerturbPose(pick(rng), options_.perturbation, model_.limits, rng);
+          group = picked_group;
         } else {
+          // A splice keeps its own swarm.
           theta = own[k];
           Splice(pick(rng), &theta, rng);
         }
         ApplyShape(&theta);
         targets[k]->x = theta;
+        targets[k]->group = group;
       }
     };
   }

@@ -38,6 +38,11 @@ struct FitterOptions {
   double reinit_share = 0.5;
   double perturb_share = 0.3;
   double splice_share = 0.2;
+  // Not in the paper: reinitializer draws form one swarm per layer-1 bin
+  // (within each age), so that draws of different bins converge to their
+  // own modes instead of all following the first good score. Perturbations
+  // join their source's swarm.
+  bool swarm_per_bin = true;
   PerturbationOptions perturbation;
 
   // Particles' wrists stay within this distance (per axis) of the RoI

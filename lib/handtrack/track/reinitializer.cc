@@ -695,7 +695,8 @@ const auto& PickMode(const Modes& modes, Rng& rng) {
 
 Eigen::VectorXd ReinitModel::Sample(const PoseDistribution& distribution,
                                     const Skeleton& skeleton,
-                                    const JointLimits& limits, Rng& rng) const {
+                                    const JointLimits& limits, Rng& rng,
+                                    int* bin) const {
   HT_CHECK(!distribution.bins.empty(), "reinitializer: empty distribution");
   const PoseLayout& layout = PoseLayout::Hand();
   // A bin by probability.
@@ -708,6 +709,7 @@ Eigen::VectorXd ReinitModel::Sample(const PoseDistribution& distribution,
     }
     x -= b.probability;
   }
+  if (bin != nullptr) *bin = e->bin;
   Eigen::VectorXd theta = layout.RestPose();
   const Eigen::Vector4d r = PickMode(e->rotations, rng).value;
   const double sigma = sampling.rotation_noise_deg * M_PI / 180.0;

@@ -265,9 +265,10 @@ class ReinitModel {
   // Draws full pose vectors (PoseLayout::Hand()): a bin by probability, a
   // rotation and translation mode by weight plus noise, a proto-pose, then
   // wrist angles within their limits and fingers from the proto-pose rules.
+  // `bin`, when given, receives the drawn bin.
   Eigen::VectorXd Sample(const PoseDistribution& distribution,
                          const Skeleton& skeleton, const JointLimits& limits,
-                         Rng& rng) const;
+                         Rng& rng, int* bin = nullptr) const;
 
   void Save(const std::filesystem::path& path) const;
   // Throws naming the file on a wrong format or version, damaged content
