@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Set-up, build, then the main job on shipped defaults: build the default
 # hand mesh, render the demo poses (depth EXR/PNG, false colour, labels),
-# generate a small training set and a contact sheet of prior samples, and
-# evaluate the shipped reinitializer on fresh RoIs, all into out/demo/.
+# generate a small training set and a contact sheet of prior samples,
+# evaluate the shipped reinitializer on fresh RoIs, and track a generated
+# FINGERPAINT-style sequence with overlays and its mean joint error, all
+# into out/demo/.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${BUILD_DIR:-$root/build}"
@@ -28,4 +30,15 @@ mkdir -p "$out"
 "$bin/handtrack-generate" --count 300 --seed 5 --quiet --output "$out/heldout.h5"
 "$bin/handtrack-bench" reinit --model "$root/models/reinit/default.h5" \
   --data "$out/heldout.h5" --csv "$out/reinit_bench.csv"
-echo "demo: outputs in $out (demo_*_colour.png, demo_*_labels_colour.png and prior_sheet.png to look at; train.h5, synthetic/, fingerpaint/, reinit_bench.csv)"
+# Track a 90-frame 'combined' sequence (global motion and changing fingers)
+# of the default hand with the shipped models at the paper's settings
+# (100 particles x 30 generations, 64x64 RoIs), then score it.
+"$bin/handtrack-make-benchmark" fingerpaint --frames 90 --subjects adult_medium \
+  --quiet --output "$out/sequence"
+mkdir -p "$out/track"
+"$bin/handtrack-track" --input "$out/sequence/adult_medium/combined" \
+  --out "$out/track/poses.jsonl" --overlay "$out/track/overlay" \
+  --video "$out/track/track.mp4"
+python3 "$root/scripts/joint_error.py" "$out/track/poses.jsonl" \
+  "$out/sequence/adult_medium/combined/ground_truth.jsonl" | tee "$out/track/joint_error.txt"
+echo "demo: outputs in $out (demo_*_colour.png, demo_*_labels_colour.png, prior_sheet.png and track/overlay/*.png and track/track.mp4 to look at; train.h5, synthetic/, fingerpaint/, reinit_bench.csv, track/poses.jsonl, track/joint_error.txt)"

@@ -139,6 +139,11 @@ int main(int argc, char** argv) {
          cxxopts::value<int>()->default_value(std::to_string(options.fitter.pso.generations)))
         ("roi-size", "RoI tile size S; must match the model (0 = the model's)",
          cxxopts::value<int>()->default_value("0"))
+        ("no-rerandomize", "Fitter: no every-third-generation "
+         "re-randomization (better on our generated sequences, "
+         "docs/performance.md; the paper's default is on)")
+        ("no-swarm-per-bin", "Fitter: reinitializer draws of all bins in "
+         "one swarm per age (the paper's; default: a swarm per bin)")
         ("min-confidence", "Frames whose fit explains less of the hand's "
          "pixels are reported lost",
          cxxopts::value<double>()->default_value(StrCat(options.min_confidence)))
@@ -188,6 +193,8 @@ int main(int argc, char** argv) {
     options.render.num_threads = args["threads"].as<int>();
     options.fitter.pso.particles = args["particles"].as<int>();
     options.fitter.pso.generations = args["generations"].as<int>();
+    options.fitter.rerandomize = !args.count("no-rerandomize");
+    options.fitter.swarm_per_bin = !args.count("no-swarm-per-bin");
     options.min_confidence = args["min-confidence"].as<double>();
     options.seed = args["seed"].as<uint64_t>();
     options.fitter.pso.seed = options.seed;
@@ -285,6 +292,8 @@ int main(int argc, char** argv) {
         {"threads", options.render.num_threads},
         {"particles", options.fitter.pso.particles},
         {"generations", options.fitter.pso.generations},
+        {"rerandomize", options.fitter.rerandomize},
+        {"swarm_per_bin", options.fitter.swarm_per_bin},
         {"roi_size", options.roi.size},
         {"min_confidence", options.min_confidence},
         {"seed", options.seed},

@@ -210,6 +210,34 @@ TEST(Pso, AgeSwarmsAttractOnlyWithinTheirAge) {
   EXPECT_EQ(swarm.particles()[0].x[0], 1.0);
 }
 
+TEST(Pso, GroupsSplitSwarmsLikeAges) {
+  // Same age, different groups: neither particle is pulled by the other.
+  PsoProblem p = Box(1, 5.0, Sphere);
+  p.initialize = [](std::vector<Particle>* particles, Rng&) {
+    (*particles)[0].x = Eigen::VectorXd::Constant(1, 1.0);
+    (*particles)[1].x = Eigen::VectorXd::Constant(1, 3.0);
+    (*particles)[1].group = 7;
+  };
+  PsoOptions o;
+  o.particles = 2;
+  o.inertia = 0;
+  o.cognitive = 0;
+  ParticleSwarm swarm(p, o);
+  Rng rng(1);
+  PsoSummary s;
+  swarm.Initialize(rng);
+  swarm.Evaluate(&s);
+  swarm.Move(rng);
+  EXPECT_EQ(swarm.particles()[1].x[0], 3.0);
+  // Re-randomization keeps a particle's group unless the hook changes it.
+  swarm.particles()[1].Reset(Eigen::VectorXd::Constant(1, 2.0));
+  EXPECT_EQ(swarm.particles()[1].group, 7);
+  swarm.particles()[1].group = 0;
+  swarm.Evaluate(&s);
+  swarm.Move(rng);
+  EXPECT_LT(swarm.particles()[1].x[0], 2.0);
+}
+
 TEST(Pso, RejectsBadOptionsAndProblems) {
   PsoOptions o;
   o.particles = 0;
