@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <thread>
 
 #include "handtrack/dataset/fingerpaint_benchmark.h"
 #include "handtrack/dataset/test_data.h"
@@ -151,6 +152,31 @@ TEST(Tracker, SameSeedSameTrack) {
     EXPECT_EQ(ra.pose, rb.pose);
     EXPECT_EQ(ra.energy, rb.energy);
   }
+}
+
+TEST(Tracker, SeveralTrackersOnSeveralThreadsAgreeWithOne) {
+  const Sequence seq(2);
+  TrackerOptions o = CpuOptions();
+  o.render.num_threads = 1;
+  o.fitter.pso.particles = 24;
+  o.fitter.pso.generations = 6;
+  Tracker reference(ShippedModel(), seq.in.model, seq.in.camera, o);
+  std::vector<Eigen::VectorXd> expected;
+  for (const DepthImage& frame : seq.frames) {
+    expected.push_back(reference.Track(frame).pose);
+  }
+  std::vector<std::vector<Eigen::VectorXd>> got(3);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 3; ++t) {
+    threads.emplace_back([&, t] {
+      Tracker tracker(ShippedModel(), seq.in.model, seq.in.camera, o);
+      for (const DepthImage& frame : seq.frames) {
+        got[t].push_back(tracker.Track(frame).pose);
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  for (const auto& poses : got) EXPECT_EQ(poses, expected);
 }
 
 TEST(Tracker, StartsFromAGivenPose) {
