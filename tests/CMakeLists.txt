@@ -202,3 +202,41 @@ cli_test(track_bad_roi_size fail "--roi-size 128 does not match" ${TRACK}
   --input ${SEQ} --roi-size 128 --out ${WORK}/track_bad_roi_size/p.jsonl)
 cli_test(track_bad_format fail "--format must be jsonl, hdf5 or auto" ${TRACK}
   --input ${SEQ} --format xml --out ${WORK}/track_bad_format/p.jsonl)
+
+# handtrack-bench synthetic on a 6-frame SYNTHETIC set.
+set(SI ${PROJECT_BINARY_DIR}/cli_synthetic_inputs)
+add_test(NAME cli/synthetic_inputs COMMAND sh -c
+  "rm -rf ${SI} && mkdir -p ${SI}/exists && \
+   ${BENCH} synthetic --count 6 --quiet --output ${SI}/syn && \
+   cp -r ${SI}/syn ${SI}/missing && rm ${SI}/missing/frames/000003.png && \
+   mkdir -p ${SI}/fake && echo '{\"format\": \"handtrack.benchmark\", \"kind\": \"fingerpaint\"}' > ${SI}/fake/manifest.json")
+set_tests_properties(cli/synthetic_inputs PROPERTIES FIXTURES_SETUP synthetic TIMEOUT 120
+  ENVIRONMENT "HANDTRACK_DATA_DIR=${DATA}")
+function(synthetic_test name expect regex)
+  cli_test(${name} ${expect} "${regex}" ${ARGN})
+  set_tests_properties(cli/${name} PROPERTIES FIXTURES_REQUIRED synthetic)
+endfunction()
+set(SW ${WORK}/synthetic_quick)
+synthetic_test(synthetic_quick ok "full +6 frames: .*of frames with mean joint error" sh -c
+  "${RBENCH} synthetic --input ${SI}/syn --out ${SW}/res --quick --backend cpu --quiet && \
+   test -f ${SW}/res/full/curves.csv && test -f ${SW}/res/results.json && \
+   test -f ${SW}/res/config.json && test ! -e ${SW}/res.partial")
+set(SR ${WORK}/synthetic_resume)
+synthetic_test(synthetic_resume ok "resuming full: 3 of 6 frames done" sh -c
+  "${RBENCH} synthetic --input ${SI}/syn --out ${SR}/a --quick --backend cpu --quiet && \
+   cp -r ${SR}/a ${SR}/b.partial && rm ${SR}/b.partial/results.json && \
+   head -n 4 ${SR}/a/full/joint_errors.csv > ${SR}/b.partial/full/joint_errors.csv && \
+   printf '5,0.01' >> ${SR}/b.partial/full/joint_errors.csv && \
+   ${RBENCH} synthetic --input ${SI}/syn --out ${SR}/b --quick --backend cpu --resume && \
+   cmp ${SR}/a/full/curves.csv ${SR}/b/full/curves.csv")
+synthetic_test(synthetic_ablate_optimizer ok "no_splice_no_ages_no_rerandomize +6 frames" ${RBENCH}
+  synthetic --input ${SI}/syn --out ${WORK}/synthetic_ablate_optimizer/res --ablate optimizer
+  --quick --backend cpu --quiet)
+synthetic_test(synthetic_missing_frame fail "000003.png is missing" ${RBENCH}
+  synthetic --input ${SI}/missing --out ${WORK}/synthetic_missing_frame/res --quick --quiet)
+synthetic_test(synthetic_out_exists fail "exists.*exists; choose another --out" ${RBENCH}
+  synthetic --input ${SI}/syn --out ${SI}/exists --quick --quiet)
+synthetic_test(synthetic_not_a_benchmark fail "not a SYNTHETIC benchmark" ${RBENCH}
+  synthetic --input ${SI}/fake --out ${WORK}/synthetic_not_a_benchmark/res --quick --quiet)
+synthetic_test(synthetic_bad_ablate fail "--ablate must be none, particles or optimizer" ${RBENCH}
+  synthetic --input ${SI}/syn --out ${WORK}/synthetic_bad_ablate/res --ablate colour --quick --quiet)

@@ -31,6 +31,10 @@
 #include "handtrack/util/parallel.h"
 #include "handtrack/util/random.h"
 
+namespace handtrack {
+void Synthetic(int argc, char** argv);  // synthetic.cc
+}  // namespace handtrack
+
 namespace fs = std::filesystem;
 using namespace handtrack;
 using nlohmann::json;
@@ -668,19 +672,24 @@ int main(int argc, char** argv) {
       Segmenter(argc - 1, argv + 1);
     } else if (argc > 1 && std::string(argv[1]) == "track") {
       Track(argc - 1, argv + 1);
+    } else if (argc > 1 && std::string(argv[1]) == "synthetic") {
+      Synthetic(argc - 1, argv + 1);
     } else if (argc > 1 && (std::string(argv[1]) == "--help" ||
                             std::string(argv[1]) == "-h")) {
-      std::cout << "Usage: handtrack-bench reinit|segmenter|track [OPTION...]\n"
+      std::cout << "Usage: handtrack-bench reinit|segmenter|track|synthetic "
+                   "[OPTION...]\n"
                    "  reinit     evaluate reinitializer models "
                    "(handtrack-bench reinit --help)\n"
                    "  segmenter  evaluate a model's hand/arm segmenter "
                    "(handtrack-bench segmenter --help)\n"
                    "  track      track a generated sequence against its ground "
-                   "truth (handtrack-bench track --help)\n";
+                   "truth (handtrack-bench track --help)\n"
+                   "  synthetic  the SYNTHETIC evaluation and its ablations "
+                   "(handtrack-bench synthetic --help)\n";
     } else {
       HT_THROW(
           "unknown or missing benchmark; usage: handtrack-bench "
-          "reinit|segmenter|track --help");
+          "reinit|segmenter|track|synthetic --help");
     }
   });
 }

@@ -69,6 +69,9 @@ class Tracker {
   void SetPose(const Eigen::VectorXd& theta);
   // Forgets the previous pose: the next frame initializes automatically.
   void Reset();
+  // The index the next frame gets (its seed is drawn from (seed, index)),
+  // e.g. to evaluate independent frames in any order.
+  void set_frame_index(long index) { frame_ = index; }
 
   const CameraIntrinsics& camera() const { return camera_; }
   const TrackerOptions& options() const { return options_; }

@@ -1,0 +1,454 @@
+// handtrack-bench synthetic: the paper's SYNTHETIC evaluation. Every frame
+// is fitted on its own from its starting pose (no temporal information),
+// with the reinitializer; curves of the share of frames / joints under an
+// error threshold, per variant of the fitter (the paper's Fig. 9 (b), (c)).
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "common/app_main.h"
+#include "handtrack/eval/metrics.h"
+#include "handtrack/hand/mesh_io.h"
+#include "handtrack/io/config_io.h"
+#include "handtrack/io/data_path.h"
+#include "handtrack/io/depth_io.h"
+#include "handtrack/track/tracker.h"
+#include "handtrack/util/error.h"
+#include "handtrack/util/file_util.h"
+#include "handtrack/util/logging.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace handtrack {
+namespace {
+
+struct Variant {
+  std::string name;
+  TrackerOptions options;
+};
+
+struct Frame {
+  long index = 0;
+  fs::path depth;
+  std::string start;  // "perturbed" or "random"
+  Eigen::VectorXd start_pose;
+  Eigen::Matrix3Xd joints;
+};
+
+json ReadJson(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) HT_THROW(path.string(), ": cannot open");
+  try {
+    return json::parse(in);
+  } catch (const std::exception& e) {
+    HT_THROW(path.string(), ": invalid JSON: ", e.what());
+  }
+}
+
+Eigen::VectorXd Vector(const json& j, const std::string& what) {
+  if (!j.is_array()) HT_THROW(what, " is not an array");
+  Eigen::VectorXd v(j.size());
+  for (size_t i = 0; i < j.size(); ++i) v[i] = j[i].get<double>();
+  return v;
+}
+
+CameraIntrinsics CameraFromJson(const json& j, const fs::path& source) {
+  CameraIntrinsics c;
+  try {
+    c.name = j.at("name").get<std::string>();
+    c.width = j.at("width").get<int>();
+    c.height = j.at("height").get<int>();
+    c.fx = j.at("fx").get<double>();
+    c.fy = j.at("fy").get<double>();
+    c.cx = j.at("cx").get<double>();
+    c.cy = j.at("cy").get<double>();
+    c.min_depth = j.at("min_depth").get<double>();
+    c.max_depth = j.at("max_depth").get<double>();
+  } catch (const std::exception& e) {
+    HT_THROW(source.string(), ": camera: ", e.what());
+  }
+  const std::string bad = c.Validate();
+  if (!bad.empty()) HT_THROW(source.string(), ": camera: ", bad);
+  return c;
+}
+
+// The benchmark's frames and ground truth; throws naming the file on
+// anything missing or malformed.
+std::vector<Frame> ReadSynthetic(const fs::path& dir, json* manifest) {
+  if (!fs::is_directory(dir)) HT_THROW(dir.string(), ": no such folder");
+  *manifest = ReadJson(dir / "manifest.json");
+  if (manifest->value("format", "") != "handtrack.benchmark" ||
+      manifest->value("kind", "") != "synthetic") {
+    HT_THROW((dir / "manifest.json").string(),
+             ": not a SYNTHETIC benchmark (format handtrack.benchmark, kind "
+             "synthetic)");
+  }
+  const fs::path truth_path = dir / "ground_truth.jsonl";
+  std::ifstream in(truth_path);
+  if (!in) HT_THROW(truth_path.string(), ": cannot open");
+  std::vector<Frame> frames;
+  std::string line;
+  long line_number = 0;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (line.empty()) continue;
+    try {
+      const json j = json::parse(line);
+      Frame f;
+      f.index = j.at("frame").get<long>();
+      f.depth = dir / j.at("depth").get<std::string>();
+      f.start = j.at("start").get<std::string>();
+      f.start_pose = Vector(j.at("start_pose"), "start_pose");
+      const json& joints = j.at("joints");
+      f.joints.resize(3, joints.size());
+      for (size_t k = 0; k < joints.size(); ++k) {
+        for (int a = 0; a < 3; ++a) f.joints(a, k) = joints[k][a].get<double>();
+      }
+      if (!fs::exists(f.depth))
+        HT_THROW("frame file ", f.depth.string(), " is missing");
+      frames.push_back(std::move(f));
+    } catch (const Error& e) {
+      HT_THROW(truth_path.string(), ":", line_number, ": ", e.what());
+    } catch (const std::exception& e) {
+      HT_THROW(truth_path.string(), ":", line_number, ": ", e.what());
+    }
+  }
+  if (frames.empty()) HT_THROW(truth_path.string(), ": no frames");
+  const long count = manifest->value("count", long(frames.size()));
+  if (count != long(frames.size())) {
+    HT_THROW(truth_path.string(), ": ", frames.size(),
+             " frames, the manifest says ", count);
+  }
+  return frames;
+}
+
+const char kFrameHeader[] =
+    "frame,start,hand_found,lost,mean_mm,max_mm,energy,confidence,roi_ms,"
+    "reinit_ms,fit_ms";
+
+// Frames an interrupted run finished (for --resume): the rows of
+// joint_errors.csv and per_frame.csv that are complete in both, by frame.
+// Both files are rewritten with just those rows, so a line cut off by the
+// interruption is dropped and its frame computed again.
+std::map<long, Eigen::VectorXd> RecoverDone(const fs::path& errors_path,
+                                            const fs::path& frames_path,
+                                            int num_joints) {
+  std::map<long, Eigen::VectorXd> errors;
+  std::map<long, std::string> rows;
+  auto frame_of = [](const std::string& line, long* frame) {
+    try {
+      size_t used = 0;
+      *frame = std::stol(line, &used);
+      return used > 0;
+    } catch (const std::exception&) {
+      return false;
+    }
+  };
+  {
+    std::ifstream in(errors_path);
+    std::string line;
+    while (std::getline(in, line)) {
+      long frame = 0;
+      if (!frame_of(line, &frame)) continue;
+      std::stringstream row(line);
+      std::string cell;
+      std::getline(row, cell, ',');
+      std::vector<double> e;
+      try {
+        while (std::getline(row, cell, ',')) e.push_back(std::stod(cell));
+      } catch (const std::exception&) {
+        continue;
+      }
+      if (!e.empty() && int(e.size()) != num_joints) continue;
+      errors[frame] = Eigen::Map<Eigen::VectorXd>(e.data(), long(e.size()));
+    }
+  }
+  {
+    std::ifstream in(frames_path);
+    std::string line;
+    const long columns =
+        std::count(std::begin(kFrameHeader), std::end(kFrameHeader), ',');
+    while (std::getline(in, line)) {
+      long frame = 0;
+      if (!frame_of(line, &frame)) continue;
+      if (std::count(line.begin(), line.end(), ',') != columns) continue;
+      rows[frame] = line;
+    }
+  }
+  std::map<long, Eigen::VectorXd> done;
+  std::ostringstream e_out, f_out;
+  e_out << "frame,joint_errors_m...\n";
+  f_out << kFrameHeader << "\n";
+  for (const auto& [frame, e] : errors) {
+    const auto it = rows.find(frame);
+    if (it == rows.end()) continue;
+    done[frame] = e;
+    e_out << frame;
+    for (int j = 0; j < e.size(); ++j) e_out << "," << e[j];
+    e_out << "\n";
+    f_out << it->second << "\n";
+  }
+  WriteTextFile(errors_path, e_out.str());
+  WriteTextFile(frames_path, f_out.str());
+  return done;
+}
+
+std::vector<Variant> Variants(const std::string& ablate, bool quick,
+                              const TrackerOptions& base) {
+  std::vector<Variant> out;
+  if (ablate == "none") {
+    out.push_back({"full", base});
+  } else if (ablate == "particles") {
+    // Fig. 9 (b): swarm sizes with and without the reinitializer.
+    const std::vector<int> sizes = quick
+                                       ? std::vector<int>{10, 50}
+                                       : std::vector<int>{10, 25, 50, 100, 200};
+    for (bool reinit : {true, false}) {
+      for (int p : sizes) {
+        Variant v{StrCat(p, reinit ? "_reinit" : "_no_reinit"), base};
+        v.options.fitter.pso.particles = p;
+        if (!reinit) v.options.fitter.reinit_share = 0.0;
+        out.push_back(v);
+      }
+    }
+  } else if (ablate == "optimizer") {
+    // Fig. 9 (c), cumulative: full, - splicing, - ageing, - re-randomization.
+    Variant v{"full", base};
+    out.push_back(v);
+    v.name = "no_splice";
+    v.options.fitter.splice_share = 0.0;
+    out.push_back(v);
+    v.name = "no_splice_no_ages";
+    v.options.fitter.pso.use_ages = false;
+    out.push_back(v);
+    v.name = "no_splice_no_ages_no_rerandomize";
+    v.options.fitter.rerandomize = false;
+    out.push_back(v);
+  } else {
+    HT_THROW("--ablate must be none, particles or optimizer, not '", ablate,
+             "'");
+  }
+  return out;
+}
+
+}  // namespace
+
+void Synthetic(int argc, char** argv) {
+  cxxopts::Options cli(
+      "handtrack-bench synthetic",
+      "The paper's SYNTHETIC evaluation: fit every frame of a SYNTHETIC set "
+      "(handtrack-make-benchmark synthetic) on its own from its starting pose "
+      "with the reinitializer, and write per-frame results, curves of the "
+      "share of frames whose mean ('average') or largest ('worst case') "
+      "joint error is below eps and of all joints below eps, for eps from 0 "
+      "to 100 mm, and results.json. --ablate repeats it over variants of "
+      "the fitter (Fig. 9 b, c).");
+  // clang-format off
+  cli.add_options()
+      ("i,input", "SYNTHETIC benchmark folder", cxxopts::value<std::string>())
+      ("o,out", "Results folder (must not exist; built as <out>.partial)",
+       cxxopts::value<std::string>())
+      ("m,model", "Reinitializer bundle (default: models/reinit/default.h5)",
+       cxxopts::value<std::string>())
+      ("hand", "Hand mesh (default: the benchmark's)", cxxopts::value<std::string>())
+      ("ablate", "none, particles (Fig. 9 b) or optimizer (Fig. 9 c)",
+       cxxopts::value<std::string>()->default_value("none"))
+      ("particles", "PSO particles", cxxopts::value<int>()->default_value("100"))
+      ("generations", "PSO generations", cxxopts::value<int>()->default_value("30"))
+      ("count", "Evaluate only the first N frames", cxxopts::value<long>())
+      ("quick", "Smoke test: the first 10 frames, 32 particles x 10 "
+       "generations, fewer variants")
+      ("resume", "Continue an interrupted run from <out>.partial")
+      ("backend", "Renderer: cpu, egl or auto",
+       cxxopts::value<std::string>()->default_value("auto"))
+      ("threads", "Renderer threads (0 = all cores)",
+       cxxopts::value<int>()->default_value("0"))
+      ("seed", "Fitter seed (frame f uses a seed drawn from (seed, f))",
+       cxxopts::value<uint64_t>()->default_value("1"))
+      ("quiet", "No progress output");
+  // clang-format on
+  cxxopts::ParseResult args;
+  if (!ParseOrHelp(cli, argc, argv, &args)) return;
+  if (!args.count("input")) HT_THROW("--input is required");
+  if (!args.count("out")) HT_THROW("--out is required");
+  const fs::path input = args["input"].as<std::string>();
+  const fs::path out = args["out"].as<std::string>();
+  const fs::path partial = out.string() + ".partial";
+  const bool resume = args.count("resume") > 0;
+  if (fs::exists(out)) {
+    HT_THROW(out.string(),
+             ": results folder exists; choose another --out or "
+             "remove it");
+  }
+  if (fs::exists(partial) && !resume) {
+    HT_THROW(partial.string(),
+             ": an interrupted run is there; add --resume "
+             "to continue it or remove it");
+  }
+  const bool quick = args.count("quick") > 0;
+
+  json manifest;
+  std::vector<Frame> frames = ReadSynthetic(input, &manifest);
+  long count = long(frames.size());
+  if (quick) count = std::min(count, 10L);
+  if (args.count("count")) count = std::min(count, args["count"].as<long>());
+  frames.resize(count);
+  const CameraIntrinsics camera =
+      CameraFromJson(manifest.at("camera"), input / "manifest.json");
+  const std::string hand_name =
+      args.count("hand") ? args["hand"].as<std::string>()
+                         : manifest.value("hand", std::string("adult_medium"));
+  const fs::path hand_path = ResolveHandMesh(hand_name);
+  HandModel hand = LoadHandModel(hand_path);
+  hand.limits = DefaultJointLimits();
+  const fs::path model_path = args.count("model")
+                                  ? fs::path(args["model"].as<std::string>())
+                                  : DataDir() / "models/reinit/default.h5";
+  const auto model =
+      std::make_shared<const ReinitModel>(ReinitModel::Load(model_path));
+
+  TrackerOptions base;
+  base.render.backend = args["backend"].as<std::string>();
+  base.render.num_threads = args["threads"].as<int>();
+  base.fitter.pso.particles = quick ? 32 : args["particles"].as<int>();
+  base.fitter.pso.generations = quick ? 10 : args["generations"].as<int>();
+  base.seed = args["seed"].as<uint64_t>();
+  base.fitter.pso.seed = base.seed;
+  const std::string ablate = args["ablate"].as<std::string>();
+  const std::vector<Variant> variants = Variants(ablate, quick, base);
+
+  fs::create_directories(partial);
+  const json config = {{"tool", "handtrack-bench synthetic"},
+                       {"input", input.string()},
+                       {"model", model_path.string()},
+                       {"hand", hand_path.string()},
+                       {"ablate", ablate},
+                       {"frames", count},
+                       {"particles", base.fitter.pso.particles},
+                       {"generations", base.fitter.pso.generations},
+                       {"seed", base.seed},
+                       {"quick", quick}};
+  const fs::path config_path = partial / "config.json";
+  if (resume && fs::exists(config_path)) {
+    const json before = ReadJson(config_path);
+    if (before != config) {
+      HT_THROW(config_path.string(),
+               ": the interrupted run had other settings; remove ",
+               partial.string(), " to start afresh");
+    }
+  }
+  WriteTextFile(config_path, config.dump(2) + "\n");
+
+  const ProgressFn progress =
+      args.count("quiet") ? ProgressFn() : MakeConsoleProgress("synthetic");
+  const long total = long(variants.size()) * count;
+  long done_total = 0;
+  json results = json::array();
+  const auto start = std::chrono::steady_clock::now();
+  for (const Variant& v : variants) {
+    const fs::path dir = partial / v.name;
+    fs::create_directories(dir);
+    const fs::path errors_path = dir / "joint_errors.csv";
+    const fs::path frames_path = dir / "per_frame.csv";
+    std::map<long, Eigen::VectorXd> done;
+    if (resume && fs::exists(errors_path)) {
+      done = RecoverDone(errors_path, frames_path,
+                         int(frames.front().joints.cols()));
+    }
+    if (!done.empty()) {
+      std::fprintf(stderr, "resuming %s: %zu of %ld frames done\n",
+                   v.name.c_str(), done.size(), count);
+    }
+    // Rows of frames already done stay; the files are appended to.
+    const bool fresh = !(resume && fs::exists(errors_path));
+    std::ofstream errors_out(errors_path,
+                             fresh ? std::ios::trunc : std::ios::app);
+    std::ofstream frames_out(frames_path,
+                             fresh ? std::ios::trunc : std::ios::app);
+    if (fresh) {
+      errors_out << "frame,joint_errors_m...\n";
+      frames_out << kFrameHeader << "\n";
+    }
+    Tracker tracker(model, hand, camera, v.options);
+    const auto variant_start = std::chrono::steady_clock::now();
+    std::vector<Eigen::VectorXd> errors(count);
+    long perturbed = 0, perturbed_ok = 0, random = 0, random_ok = 0;
+    for (long k = 0; k < count; ++k) {
+      const Frame& f = frames[k];
+      if (auto it = done.find(f.index); it != done.end()) {
+        errors[k] = it->second;
+      } else {
+        const DepthImage depth =
+            ReadDepthImage(f.depth, model->background_depth());
+        tracker.Reset();
+        tracker.set_frame_index(f.index);
+        tracker.SetPose(f.start_pose);
+        const TrackResult r = tracker.Track(depth);
+        if (r.hand_found) errors[k] = JointErrors(r.joints, f.joints);
+        errors_out << f.index;
+        for (int j = 0; j < errors[k].size(); ++j)
+          errors_out << "," << errors[k][j];
+        errors_out << "\n";
+        const double mean_mm = errors[k].size() ? errors[k].mean() * 1e3 : NAN;
+        const double max_mm =
+            errors[k].size() ? errors[k].maxCoeff() * 1e3 : NAN;
+        frames_out << f.index << "," << f.start << "," << r.hand_found << ","
+                   << r.lost << "," << mean_mm << "," << max_mm << ","
+                   << r.energy << "," << r.confidence << "," << r.timings.roi_ms
+                   << "," << r.timings.reinit_ms << "," << r.timings.fit_ms
+                   << "\n";
+        errors_out.flush();
+        frames_out.flush();
+        if (!errors_out || !frames_out) HT_THROW("cannot write ", dir.string());
+      }
+      const bool ok = errors[k].size() > 0 && errors[k].mean() < 0.03;
+      (f.start == "random" ? random : perturbed) += 1;
+      (f.start == "random" ? random_ok : perturbed_ok) += ok;
+      if (progress) progress(++done_total, total);
+    }
+    const ErrorCurves curves = ComputeErrorCurves(errors, 0.1, 0.001);
+    WriteTextFile(dir / "curves.csv", curves.ToCsv());
+    const double seconds = std::chrono::duration<double>(
+                               std::chrono::steady_clock::now() - variant_start)
+                               .count();
+    auto share = [](long a, long b) { return b > 0 ? double(a) / b : 0.0; };
+    const json r = {{"variant", v.name},
+                    {"frames", count},
+                    {"particles", v.options.fitter.pso.particles},
+                    {"generations", v.options.fitter.pso.generations},
+                    {"average_under_30mm", curves.AverageAt(0.03)},
+                    {"perturbed_under_30mm", share(perturbed_ok, perturbed)},
+                    {"random_under_30mm", share(random_ok, random)},
+                    {"worst_case_under_30mm", curves.worst_case[30]},
+                    {"joints_under_30mm", curves.joints[30]},
+                    {"seconds", seconds}};
+    results.push_back(r);
+    std::printf(
+        "%-34s %ld frames: %.1f%% of frames with mean joint error < 30 mm "
+        "(perturbed starts %.1f%%, random %.1f%%), worst case %.1f%%, "
+        "joints %.1f%%; %.0f s\n",
+        v.name.c_str(), count, 100 * curves.AverageAt(0.03),
+        100 * share(perturbed_ok, perturbed), 100 * share(random_ok, random),
+        100 * curves.worst_case[30], 100 * curves.joints[30], seconds);
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  WriteTextFile(partial / "results.json", json{{"benchmark", "synthetic"},
+                                               {"config", config},
+                                               {"variants", results},
+                                               {"seconds", seconds}}
+                                                  .dump(2) +
+                                              "\n");
+  fs::rename(partial, out);
+  std::printf("results in %s (%.0f s)\n", out.c_str(), seconds);
+}
+
+}  // namespace handtrack
