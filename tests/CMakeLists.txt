@@ -220,7 +220,9 @@ set(SW ${WORK}/synthetic_quick)
 synthetic_test(synthetic_quick ok "full +6 frames: .*of frames with mean joint error" sh -c
   "${RBENCH} synthetic --input ${SI}/syn --out ${SW}/res --quick --backend cpu --quiet && \
    test -f ${SW}/res/full/curves.csv && test -f ${SW}/res/results.json && \
-   test -f ${SW}/res/config.json && test ! -e ${SW}/res.partial")
+   test -f ${SW}/res/config.json && test ! -e ${SW}/res.partial && \
+   /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/plot_bench.py ${SW}/res && \
+   test -s ${SW}/res/synthetic_average.png && test -s ${SW}/res/synthetic_worst_case.png")
 set(SR ${WORK}/synthetic_resume)
 synthetic_test(synthetic_resume ok "resuming full: 3 of 6 frames done" sh -c
   "${RBENCH} synthetic --input ${SI}/syn --out ${SR}/a --quick --backend cpu --quiet && \

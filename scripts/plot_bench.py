@@ -1,0 +1,85 @@
+#!/usr/bin/env python3
+"""Figures from handtrack-bench results folders (matplotlib, Debian's
+python3-matplotlib).
+
+Usage: plot_bench.py RESULTS_DIR [--out DIR]
+
+For a `handtrack-bench synthetic` folder: the share of frames whose mean
+joint error is below eps ("average"), whose largest joint error is below
+eps ("worst case") and of all joints below eps, one curve per variant, as
+in the paper's Fig. 9: synthetic_average.png, synthetic_worst_case.png,
+synthetic_joints.png (into RESULTS_DIR unless --out is given).
+"""
+import csv
+import json
+import os
+import sys
+
+
+def fail(message):
+    sys.exit(f"error: {message}")
+
+
+def read_curves(path):
+    try:
+        with open(path) as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        fail(f"{path}: {e}")
+    if not rows or "eps_mm" not in rows[0]:
+        fail(f"{path}: not a curves.csv (eps_mm,average,worst_case,joints)")
+    return {k: [float(r[k]) for r in rows] for k in rows[0]}
+
+
+def main(argv):
+    args = [a for a in argv[1:]]
+    out = None
+    if "--out" in args:
+        i = args.index("--out")
+        out = args[i + 1]
+        del args[i:i + 2]
+    if len(args) != 1:
+        sys.exit(__doc__)
+    results = args[0]
+    summary_path = os.path.join(results, "results.json")
+    try:
+        with open(summary_path) as f:
+            summary = json.load(f)
+    except (OSError, ValueError) as e:
+        fail(f"{summary_path}: {e}")
+    if summary.get("benchmark") != "synthetic":
+        fail(f"{summary_path}: not a handtrack-bench synthetic result")
+    out = out or results
+    os.makedirs(out, exist_ok=True)
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    variants = [v["variant"] for v in summary["variants"]]
+    curves = {v: read_curves(os.path.join(results, v, "curves.csv"))
+              for v in variants}
+    titles = {"average": "frames: mean joint error < ε",
+              "worst_case": "frames: largest joint error < ε",
+              "joints": "joints: error < ε"}
+    written = []
+    for key, title in titles.items():
+        fig, ax = plt.subplots(figsize=(5, 4), dpi=120)
+        for v in variants:
+            ax.plot(curves[v]["eps_mm"], curves[v][key], label=v)
+        ax.set_xlabel("ε (mm)")
+        ax.set_ylabel("proportion")
+        ax.set_xlim(0, 100)
+        ax.set_ylim(0, 1)
+        ax.grid(alpha=0.3)
+        ax.set_title(f"SYNTHETIC, {title}", fontsize=9)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        path = os.path.join(out, f"synthetic_{key}.png")
+        fig.savefig(path)
+        plt.close(fig)
+        written.append(path)
+    print("wrote " + ", ".join(written))
+
+
+if __name__ == "__main__":
+    main(sys.argv)
