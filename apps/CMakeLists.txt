@@ -16,7 +16,7 @@ handtrack_add_app(NAME handtrack-make-benchmark SOURCES handtrack-make-benchmark
   LIBS handtrack_app_common handtrack_dataset handtrack_io)
 handtrack_add_app(NAME handtrack-train SOURCES handtrack-train/main.cc
   LIBS handtrack_app_common handtrack_track handtrack_dataset handtrack_io nlohmann_json::nlohmann_json)
-handtrack_add_app(NAME handtrack-bench SOURCES handtrack-bench/main.cc handtrack-bench/synthetic.cc
+handtrack_add_app(NAME handtrack-bench SOURCES handtrack-bench/main.cc handtrack-bench/synthetic.cc handtrack-bench/fingerpaint.cc
   LIBS handtrack_app_common handtrack_eval handtrack_track handtrack_dataset handtrack_io handtrack_hand nlohmann_json::nlohmann_json)
 # With OpenCV's videoio (when the OpenCV of cmake/Dependencies.cmake has it)
 # for --video; without it, --video is an error.

@@ -8,7 +8,11 @@ For a `handtrack-bench synthetic` folder: the share of frames whose mean
 joint error is below eps ("average"), whose largest joint error is below
 eps ("worst case") and of all joints below eps, one curve per variant, as
 in the paper's Fig. 9: synthetic_average.png, synthetic_worst_case.png,
-synthetic_joints.png (into RESULTS_DIR unless --out is given).
+synthetic_joints.png. For a `handtrack-bench fingerpaint` folder: per
+sequence type, the share of frames whose average label accuracy exceeds
+each threshold, one curve per subject, as in the paper's Fig. 10:
+fingerpaint_<sequence>.png. Figures go into RESULTS_DIR unless --out is
+given.
 """
 import csv
 import json
@@ -31,6 +35,41 @@ def read_curves(path):
     return {k: [float(r[k]) for r in rows] for k in rows[0]}
 
 
+def plot_fingerpaint(results, out, plt):
+    path = os.path.join(results, "curves.csv")
+    try:
+        with open(path) as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        fail(f"{path}: {e}")
+    if not rows or "frames_above" not in rows[0]:
+        fail(f"{path}: not a fingerpaint curves.csv")
+    curves = {}
+    for r in rows:
+        c = curves.setdefault(r["sequence"], {}).setdefault(r["subject"],
+                                                           ([], []))
+        c[0].append(float(r["threshold"]))
+        c[1].append(float(r["frames_above"]))
+    written = []
+    for sequence, subjects in curves.items():
+        fig, ax = plt.subplots(figsize=(5, 4), dpi=120)
+        for subject, (t, share) in subjects.items():
+            ax.plot(t, share, label=subject)
+        ax.set_xlabel("average label accuracy threshold")
+        ax.set_ylabel("proportion of frames above")
+        ax.set_xlim(0, 1)
+        ax.set_ylim(0, 1)
+        ax.grid(alpha=0.3)
+        ax.set_title(f"FINGERPAINT, {sequence}", fontsize=9)
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        p = os.path.join(out, f"fingerpaint_{sequence}.png")
+        fig.savefig(p)
+        plt.close(fig)
+        written.append(p)
+    print("wrote " + ", ".join(written))
+
+
 def main(argv):
     args = [a for a in argv[1:]]
     out = None
@@ -47,13 +86,18 @@ def main(argv):
             summary = json.load(f)
     except (OSError, ValueError) as e:
         fail(f"{summary_path}: {e}")
-    if summary.get("benchmark") != "synthetic":
-        fail(f"{summary_path}: not a handtrack-bench synthetic result")
+    kind = summary.get("benchmark")
+    if kind not in ("synthetic", "fingerpaint"):
+        fail(f"{summary_path}: not a handtrack-bench synthetic or fingerpaint "
+             "result")
     out = out or results
     os.makedirs(out, exist_ok=True)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    if kind == "fingerpaint":
+        plot_fingerpaint(results, out, plt)
+        return
 
     variants = [v["variant"] for v in summary["variants"]]
     curves = {v: read_curves(os.path.join(results, v, "curves.csv"))

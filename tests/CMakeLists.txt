@@ -242,3 +242,35 @@ synthetic_test(synthetic_not_a_benchmark fail "not a SYNTHETIC benchmark" ${RBEN
   synthetic --input ${SI}/fake --out ${WORK}/synthetic_not_a_benchmark/res --quick --quiet)
 synthetic_test(synthetic_bad_ablate fail "--ablate must be none, particles or optimizer" ${RBENCH}
   synthetic --input ${SI}/syn --out ${WORK}/synthetic_bad_ablate/res --ablate colour --quick --quiet)
+
+# handtrack-bench fingerpaint on a 3-frame FINGERPAINT set of one subject.
+set(FI ${PROJECT_BINARY_DIR}/cli_fingerpaint_inputs)
+add_test(NAME cli/fingerpaint_inputs COMMAND sh -c
+  "rm -rf ${FI} && mkdir -p ${FI} && \
+   ${BENCH} fingerpaint --frames 3 --subjects adult_medium --quiet --output ${FI}/fp && \
+   cp -r ${FI}/fp ${FI}/missing && rm ${FI}/missing/adult_medium/poses/labels/000001.png && \
+   cp -r ${FI}/fp ${FI}/small && \
+   ${RENDER} --pose ${DATA}/configs/poses/demo.json --box 0,0,320,320 --size 240 --labels --backend cpu --output-dir ${FI}/render && \
+   cp ${FI}/render/pose_0000_labels.png ${FI}/small/adult_medium/global/labels/000002.png")
+set_tests_properties(cli/fingerpaint_inputs PROPERTIES FIXTURES_SETUP fingerpaint TIMEOUT 120
+  ENVIRONMENT "HANDTRACK_DATA_DIR=${DATA}")
+function(fingerpaint_test name expect regex)
+  cli_test(${name} ${expect} "${regex}" ${ARGN})
+  set_tests_properties(cli/${name} PROPERTIES FIXTURES_REQUIRED fingerpaint)
+endfunction()
+set(FW ${WORK}/fingerpaint_quick)
+fingerpaint_test(fingerpaint_quick ok "adult_medium +combined +3 frames: mean label accuracy" sh -c
+  "${RBENCH} fingerpaint --input ${FI}/fp --out ${FW}/res --quick --backend cpu --quiet && \
+   test -f ${FW}/res/adult_medium/global/per_frame.csv && test -f ${FW}/res/curves.csv && \
+   /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/plot_bench.py ${FW}/res && \
+   test -s ${FW}/res/fingerpaint_global.png")
+set(FR ${WORK}/fingerpaint_resume)
+fingerpaint_test(fingerpaint_resume ok "adult_medium +poses +3 frames" sh -c
+  "${RBENCH} fingerpaint --input ${FI}/fp --out ${FR}/a --quick --backend cpu --quiet && \
+   cp -r ${FR}/a ${FR}/b.partial && rm ${FR}/b.partial/results.json ${FR}/b.partial/adult_medium/combined/done && \
+   ${RBENCH} fingerpaint --input ${FI}/fp --out ${FR}/b --quick --backend cpu --quiet --resume && \
+   cmp ${FR}/a/curves.csv ${FR}/b/curves.csv")
+fingerpaint_test(fingerpaint_missing_labels fail "labels/000001.png is missing" ${RBENCH}
+  fingerpaint --input ${FI}/missing --out ${WORK}/fingerpaint_missing_labels/res --quick --quiet)
+fingerpaint_test(fingerpaint_wrong_size_labels fail "000002.png: labels are 240x240, the depth frame 512x424" ${RBENCH}
+  fingerpaint --input ${FI}/small --out ${WORK}/fingerpaint_wrong_size_labels/res.d --quick --backend cpu --quiet)

@@ -32,7 +32,8 @@
 #include "handtrack/util/random.h"
 
 namespace handtrack {
-void Synthetic(int argc, char** argv);  // synthetic.cc
+void Synthetic(int argc, char** argv);    // synthetic.cc
+void Fingerpaint(int argc, char** argv);  // fingerpaint.cc
 }  // namespace handtrack
 
 namespace fs = std::filesystem;
@@ -674,10 +675,12 @@ int main(int argc, char** argv) {
       Track(argc - 1, argv + 1);
     } else if (argc > 1 && std::string(argv[1]) == "synthetic") {
       Synthetic(argc - 1, argv + 1);
+    } else if (argc > 1 && std::string(argv[1]) == "fingerpaint") {
+      Fingerpaint(argc - 1, argv + 1);
     } else if (argc > 1 && (std::string(argv[1]) == "--help" ||
                             std::string(argv[1]) == "-h")) {
-      std::cout << "Usage: handtrack-bench reinit|segmenter|track|synthetic "
-                   "[OPTION...]\n"
+      std::cout << "Usage: handtrack-bench "
+                   "reinit|segmenter|track|synthetic|fingerpaint [OPTION...]\n"
                    "  reinit     evaluate reinitializer models "
                    "(handtrack-bench reinit --help)\n"
                    "  segmenter  evaluate a model's hand/arm segmenter "
@@ -685,11 +688,13 @@ int main(int argc, char** argv) {
                    "  track      track a generated sequence against its ground "
                    "truth (handtrack-bench track --help)\n"
                    "  synthetic  the SYNTHETIC evaluation and its ablations "
-                   "(handtrack-bench synthetic --help)\n";
+                   "(handtrack-bench synthetic --help)\n"
+                   "  fingerpaint  the FINGERPAINT evaluation "
+                   "(handtrack-bench fingerpaint --help)\n";
     } else {
       HT_THROW(
           "unknown or missing benchmark; usage: handtrack-bench "
-          "reinit|segmenter|track|synthetic --help");
+          "reinit|segmenter|track|synthetic|fingerpaint --help");
     }
   });
 }

@@ -12,6 +12,7 @@
 #include <set>
 #include <sstream>
 
+#include "bench_common.h"
 #include "common/app_main.h"
 #include "handtrack/eval/metrics.h"
 #include "handtrack/hand/mesh_io.h"
@@ -29,6 +30,10 @@ using nlohmann::json;
 namespace handtrack {
 namespace {
 
+using bench::CameraFromJson;
+using bench::ReadJson;
+using bench::Vector;
+
 struct Variant {
   std::string name;
   TrackerOptions options;
@@ -41,43 +46,6 @@ struct Frame {
   Eigen::VectorXd start_pose;
   Eigen::Matrix3Xd joints;
 };
-
-json ReadJson(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) HT_THROW(path.string(), ": cannot open");
-  try {
-    return json::parse(in);
-  } catch (const std::exception& e) {
-    HT_THROW(path.string(), ": invalid JSON: ", e.what());
-  }
-}
-
-Eigen::VectorXd Vector(const json& j, const std::string& what) {
-  if (!j.is_array()) HT_THROW(what, " is not an array");
-  Eigen::VectorXd v(j.size());
-  for (size_t i = 0; i < j.size(); ++i) v[i] = j[i].get<double>();
-  return v;
-}
-
-CameraIntrinsics CameraFromJson(const json& j, const fs::path& source) {
-  CameraIntrinsics c;
-  try {
-    c.name = j.at("name").get<std::string>();
-    c.width = j.at("width").get<int>();
-    c.height = j.at("height").get<int>();
-    c.fx = j.at("fx").get<double>();
-    c.fy = j.at("fy").get<double>();
-    c.cx = j.at("cx").get<double>();
-    c.cy = j.at("cy").get<double>();
-    c.min_depth = j.at("min_depth").get<double>();
-    c.max_depth = j.at("max_depth").get<double>();
-  } catch (const std::exception& e) {
-    HT_THROW(source.string(), ": camera: ", e.what());
-  }
-  const std::string bad = c.Validate();
-  if (!bad.empty()) HT_THROW(source.string(), ": camera: ", bad);
-  return c;
-}
 
 // The benchmark's frames and ground truth; throws naming the file on
 // anything missing or malformed.
@@ -324,129 +292,144 @@ void Synthetic(int argc, char** argv) {
   const std::string ablate = args["ablate"].as<std::string>();
   const std::vector<Variant> variants = Variants(ablate, quick, base);
 
-  fs::create_directories(partial);
-  const json config = {{"tool", "handtrack-bench synthetic"},
-                       {"input", input.string()},
-                       {"model", model_path.string()},
-                       {"hand", hand_path.string()},
-                       {"ablate", ablate},
-                       {"frames", count},
-                       {"particles", base.fitter.pso.particles},
-                       {"generations", base.fitter.pso.generations},
-                       {"seed", base.seed},
-                       {"quick", quick}};
-  const fs::path config_path = partial / "config.json";
-  if (resume && fs::exists(config_path)) {
-    const json before = ReadJson(config_path);
-    if (before != config) {
-      HT_THROW(config_path.string(),
-               ": the interrupted run had other settings; remove ",
-               partial.string(), " to start afresh");
-    }
-  }
-  WriteTextFile(config_path, config.dump(2) + "\n");
-
-  const ProgressFn progress =
-      args.count("quiet") ? ProgressFn() : MakeConsoleProgress("synthetic");
-  const long total = long(variants.size()) * count;
-  long done_total = 0;
-  json results = json::array();
-  const auto start = std::chrono::steady_clock::now();
-  for (const Variant& v : variants) {
-    const fs::path dir = partial / v.name;
-    fs::create_directories(dir);
-    const fs::path errors_path = dir / "joint_errors.csv";
-    const fs::path frames_path = dir / "per_frame.csv";
-    std::map<long, Eigen::VectorXd> done;
-    if (resume && fs::exists(errors_path)) {
-      done = RecoverDone(errors_path, frames_path,
-                         int(frames.front().joints.cols()));
-    }
-    if (!done.empty()) {
-      std::fprintf(stderr, "resuming %s: %zu of %ld frames done\n",
-                   v.name.c_str(), done.size(), count);
-    }
-    // Rows of frames already done stay; the files are appended to.
-    const bool fresh = !(resume && fs::exists(errors_path));
-    std::ofstream errors_out(errors_path,
-                             fresh ? std::ios::trunc : std::ios::app);
-    std::ofstream frames_out(frames_path,
-                             fresh ? std::ios::trunc : std::ios::app);
-    if (fresh) {
-      errors_out << "frame,joint_errors_m...\n";
-      frames_out << kFrameHeader << "\n";
-    }
-    Tracker tracker(model, hand, camera, v.options);
-    const auto variant_start = std::chrono::steady_clock::now();
-    std::vector<Eigen::VectorXd> errors(count);
-    long perturbed = 0, perturbed_ok = 0, random = 0, random_ok = 0;
-    for (long k = 0; k < count; ++k) {
-      const Frame& f = frames[k];
-      if (auto it = done.find(f.index); it != done.end()) {
-        errors[k] = it->second;
-      } else {
-        const DepthImage depth =
-            ReadDepthImage(f.depth, model->background_depth());
-        tracker.Reset();
-        tracker.set_frame_index(f.index);
-        tracker.SetPose(f.start_pose);
-        const TrackResult r = tracker.Track(depth);
-        if (r.hand_found) errors[k] = JointErrors(r.joints, f.joints);
-        errors_out << f.index;
-        for (int j = 0; j < errors[k].size(); ++j)
-          errors_out << "," << errors[k][j];
-        errors_out << "\n";
-        const double mean_mm = errors[k].size() ? errors[k].mean() * 1e3 : NAN;
-        const double max_mm =
-            errors[k].size() ? errors[k].maxCoeff() * 1e3 : NAN;
-        frames_out << f.index << "," << f.start << "," << r.hand_found << ","
-                   << r.lost << "," << mean_mm << "," << max_mm << ","
-                   << r.energy << "," << r.confidence << "," << r.timings.roi_ms
-                   << "," << r.timings.reinit_ms << "," << r.timings.fit_ms
-                   << "\n";
-        errors_out.flush();
-        frames_out.flush();
-        if (!errors_out || !frames_out) HT_THROW("cannot write ", dir.string());
+  // A fresh run that fails on bad input leaves nothing behind; an
+  // interrupted one (killed) leaves <out>.partial for --resume.
+  const bool existed = fs::exists(partial);
+  double seconds = 0;
+  try {
+    fs::create_directories(partial);
+    const json config = {{"tool", "handtrack-bench synthetic"},
+                         {"input", input.string()},
+                         {"model", model_path.string()},
+                         {"hand", hand_path.string()},
+                         {"ablate", ablate},
+                         {"frames", count},
+                         {"particles", base.fitter.pso.particles},
+                         {"generations", base.fitter.pso.generations},
+                         {"seed", base.seed},
+                         {"quick", quick}};
+    const fs::path config_path = partial / "config.json";
+    if (resume && fs::exists(config_path)) {
+      const json before = ReadJson(config_path);
+      if (before != config) {
+        HT_THROW(config_path.string(),
+                 ": the interrupted run had other settings; remove ",
+                 partial.string(), " to start afresh");
       }
-      const bool ok = errors[k].size() > 0 && errors[k].mean() < 0.03;
-      (f.start == "random" ? random : perturbed) += 1;
-      (f.start == "random" ? random_ok : perturbed_ok) += ok;
-      if (progress) progress(++done_total, total);
     }
-    const ErrorCurves curves = ComputeErrorCurves(errors, 0.1, 0.001);
-    WriteTextFile(dir / "curves.csv", curves.ToCsv());
-    const double seconds = std::chrono::duration<double>(
-                               std::chrono::steady_clock::now() - variant_start)
-                               .count();
-    auto share = [](long a, long b) { return b > 0 ? double(a) / b : 0.0; };
-    const json r = {{"variant", v.name},
-                    {"frames", count},
-                    {"particles", v.options.fitter.pso.particles},
-                    {"generations", v.options.fitter.pso.generations},
-                    {"average_under_30mm", curves.AverageAt(0.03)},
-                    {"perturbed_under_30mm", share(perturbed_ok, perturbed)},
-                    {"random_under_30mm", share(random_ok, random)},
-                    {"worst_case_under_30mm", curves.worst_case[30]},
-                    {"joints_under_30mm", curves.joints[30]},
-                    {"seconds", seconds}};
-    results.push_back(r);
-    std::printf(
-        "%-34s %ld frames: %.1f%% of frames with mean joint error < 30 mm "
-        "(perturbed starts %.1f%%, random %.1f%%), worst case %.1f%%, "
-        "joints %.1f%%; %.0f s\n",
-        v.name.c_str(), count, 100 * curves.AverageAt(0.03),
-        100 * share(perturbed_ok, perturbed), 100 * share(random_ok, random),
-        100 * curves.worst_case[30], 100 * curves.joints[30], seconds);
+    WriteTextFile(config_path, config.dump(2) + "\n");
+
+    const ProgressFn progress =
+        args.count("quiet") ? ProgressFn() : MakeConsoleProgress("synthetic");
+    const long total = long(variants.size()) * count;
+    long done_total = 0;
+    json results = json::array();
+    const auto start = std::chrono::steady_clock::now();
+    for (const Variant& v : variants) {
+      const fs::path dir = partial / v.name;
+      fs::create_directories(dir);
+      const fs::path errors_path = dir / "joint_errors.csv";
+      const fs::path frames_path = dir / "per_frame.csv";
+      std::map<long, Eigen::VectorXd> done;
+      if (resume && fs::exists(errors_path)) {
+        done = RecoverDone(errors_path, frames_path,
+                           int(frames.front().joints.cols()));
+      }
+      if (!done.empty()) {
+        std::fprintf(stderr, "resuming %s: %zu of %ld frames done\n",
+                     v.name.c_str(), done.size(), count);
+      }
+      // Rows of frames already done stay; the files are appended to.
+      const bool fresh = !(resume && fs::exists(errors_path));
+      std::ofstream errors_out(errors_path,
+                               fresh ? std::ios::trunc : std::ios::app);
+      std::ofstream frames_out(frames_path,
+                               fresh ? std::ios::trunc : std::ios::app);
+      if (fresh) {
+        errors_out << "frame,joint_errors_m...\n";
+        frames_out << kFrameHeader << "\n";
+      }
+      Tracker tracker(model, hand, camera, v.options);
+      const auto variant_start = std::chrono::steady_clock::now();
+      std::vector<Eigen::VectorXd> errors(count);
+      long perturbed = 0, perturbed_ok = 0, random = 0, random_ok = 0;
+      for (long k = 0; k < count; ++k) {
+        const Frame& f = frames[k];
+        if (auto it = done.find(f.index); it != done.end()) {
+          errors[k] = it->second;
+        } else {
+          const DepthImage depth =
+              ReadDepthImage(f.depth, model->background_depth());
+          tracker.Reset();
+          tracker.set_frame_index(f.index);
+          tracker.SetPose(f.start_pose);
+          const TrackResult r = tracker.Track(depth);
+          if (r.hand_found) errors[k] = JointErrors(r.joints, f.joints);
+          errors_out << f.index;
+          for (int j = 0; j < errors[k].size(); ++j)
+            errors_out << "," << errors[k][j];
+          errors_out << "\n";
+          const double mean_mm =
+              errors[k].size() ? errors[k].mean() * 1e3 : NAN;
+          const double max_mm =
+              errors[k].size() ? errors[k].maxCoeff() * 1e3 : NAN;
+          frames_out << f.index << "," << f.start << "," << r.hand_found << ","
+                     << r.lost << "," << mean_mm << "," << max_mm << ","
+                     << r.energy << "," << r.confidence << ","
+                     << r.timings.roi_ms << "," << r.timings.reinit_ms << ","
+                     << r.timings.fit_ms << "\n";
+          errors_out.flush();
+          frames_out.flush();
+          if (!errors_out || !frames_out)
+            HT_THROW("cannot write ", dir.string());
+        }
+        const bool ok = errors[k].size() > 0 && errors[k].mean() < 0.03;
+        (f.start == "random" ? random : perturbed) += 1;
+        (f.start == "random" ? random_ok : perturbed_ok) += ok;
+        if (progress) progress(++done_total, total);
+      }
+      const ErrorCurves curves = ComputeErrorCurves(errors, 0.1, 0.001);
+      WriteTextFile(dir / "curves.csv", curves.ToCsv());
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                        variant_start)
+              .count();
+      auto share = [](long a, long b) { return b > 0 ? double(a) / b : 0.0; };
+      const json r = {{"variant", v.name},
+                      {"frames", count},
+                      {"particles", v.options.fitter.pso.particles},
+                      {"generations", v.options.fitter.pso.generations},
+                      {"average_under_30mm", curves.AverageAt(0.03)},
+                      {"perturbed_under_30mm", share(perturbed_ok, perturbed)},
+                      {"random_under_30mm", share(random_ok, random)},
+                      {"worst_case_under_30mm", curves.worst_case[30]},
+                      {"joints_under_30mm", curves.joints[30]},
+                      {"seconds", seconds}};
+      results.push_back(r);
+      std::printf(
+          "%-34s %ld frames: %.1f%% of frames with mean joint error < 30 mm "
+          "(perturbed starts %.1f%%, random %.1f%%), worst case %.1f%%, "
+          "joints %.1f%%; %.0f s\n",
+          v.name.c_str(), count, 100 * curves.AverageAt(0.03),
+          100 * share(perturbed_ok, perturbed), 100 * share(random_ok, random),
+          100 * curves.worst_case[30], 100 * curves.joints[30], seconds);
+    }
+    seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+            .count();
+    WriteTextFile(partial / "results.json", json{{"benchmark", "synthetic"},
+                                                 {"config", config},
+                                                 {"variants", results},
+                                                 {"seconds", seconds}}
+                                                    .dump(2) +
+                                                "\n");
+  } catch (...) {
+    if (!existed) {
+      std::error_code ignored;
+      fs::remove_all(partial, ignored);
+    }
+    throw;
   }
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
-          .count();
-  WriteTextFile(partial / "results.json", json{{"benchmark", "synthetic"},
-                                               {"config", config},
-                                               {"variants", results},
-                                               {"seconds", seconds}}
-                                                  .dump(2) +
-                                              "\n");
   fs::rename(partial, out);
   std::printf("results in %s (%.0f s)\n", out.c_str(), seconds);
 }
