@@ -274,3 +274,8 @@ fingerpaint_test(fingerpaint_missing_labels fail "labels/000001.png is missing" 
   fingerpaint --input ${FI}/missing --out ${WORK}/fingerpaint_missing_labels/res --quick --quiet)
 fingerpaint_test(fingerpaint_wrong_size_labels fail "000002.png: labels are 240x240, the depth frame 512x424" ${RBENCH}
   fingerpaint --input ${FI}/small --out ${WORK}/fingerpaint_wrong_size_labels/res.d --quick --backend cpu --quiet)
+cli_test(bench_speed ok "cpu +16 +4 " sh -c
+  "${RBENCH} speed --frames 3 --settings 16x4,8x3 --backends cpu --csv ${WORK}/bench_speed/speed.csv && \
+   test -s ${WORK}/bench_speed/speed.csv")
+cli_test(bench_speed_bad_settings fail "--settings: '100by30' is not PARTICLESxGENERATIONS" ${RBENCH}
+  speed --settings 100by30)

@@ -663,6 +663,114 @@ void Track(int argc, char** argv) {
   }
 }
 
+// Per-stage times of the tracker at several swarm sizes and on every
+// renderer backend that can be created here.
+void Speed(int argc, char** argv) {
+  cxxopts::Options cli(
+      "handtrack-bench speed",
+      "Per-stage timing table of the tracker (RoI, reinitializer, fitting) "
+      "on a generated 'combined' sequence, for the paper's settings and "
+      "reduced ones, on each renderer backend available.");
+  // clang-format off
+  cli.add_options()
+      ("m,model", "Reinitializer bundle (default: models/reinit/default.h5)",
+       cxxopts::value<std::string>())
+      ("frames", "Frames per setting", cxxopts::value<int>()->default_value("60"))
+      ("settings", "PARTICLESxGENERATIONS list",
+       cxxopts::value<std::string>()->default_value("100x30,64x16,50x20"))
+      ("backends", "Renderer backends to try (comma-separated)",
+       cxxopts::value<std::string>()->default_value("cpu,egl"))
+      ("threads", "CPU renderer threads (0 = all cores)",
+       cxxopts::value<int>()->default_value("0"))
+      ("csv", "Also write the table as CSV here", cxxopts::value<std::string>());
+  // clang-format on
+  cxxopts::ParseResult args;
+  if (!ParseOrHelp(cli, argc, argv, &args)) return;
+  std::vector<std::pair<int, int>> settings;
+  {
+    std::stringstream list(args["settings"].as<std::string>());
+    for (std::string item; std::getline(list, item, ',');) {
+      int p = 0, g = 0;
+      char x = 0;
+      std::stringstream one(item);
+      if (!(one >> p >> x >> g) || x != 'x' || p < 1 || g < 1) {
+        HT_THROW("--settings: '", item, "' is not PARTICLESxGENERATIONS");
+      }
+      settings.emplace_back(p, g);
+    }
+  }
+  const fs::path model_path = args.count("model")
+                                  ? fs::path(args["model"].as<std::string>())
+                                  : DataDir() / "models/reinit/default.h5";
+  auto model =
+      std::make_shared<const ReinitModel>(ReinitModel::Load(model_path));
+  GeneratorInputs in;
+  const fs::path camera_path =
+      ResolveConfig("kinect_v2", "configs/cameras", "camera");
+  in.camera = LoadCamera(camera_path);
+  in.noise = ResolveSensorNoise(camera_path, "camera");
+  in.limits = DefaultJointLimits();
+  in.proto_poses = DefaultProtoPoses();
+  in.model = LoadHandModel(ResolveHandMesh("adult_medium"));
+  in.model.limits = in.limits;
+  in.render.backend = "cpu";
+  in.render.background_depth = model->background_depth();
+  FingerpaintOptions fo;
+  fo.frames = std::max(1, args["frames"].as<int>());
+  const std::vector<Eigen::VectorXd> poses =
+      FingerpaintSequencePoses(in, in.model, fo, 2, 0);
+  const std::vector<DepthImage> frames =
+      RenderSequenceFrames(in, in.model, poses, fo.seed, 0);
+  std::ostringstream csv;
+  csv << "backend,particles,generations,roi_ms,reinit_ms,fit_ms,total_ms,fps,"
+         "mean_joint_error_mm\n";
+  std::printf("%-8s %9s %11s %8s %9s %8s %9s %6s %10s\n", "backend",
+              "particles", "generations", "roi ms", "reinit ms", "fit ms",
+              "total ms", "fps", "error mm");
+  std::stringstream backends(args["backends"].as<std::string>());
+  for (std::string backend; std::getline(backends, backend, ',');) {
+    for (const auto& [p, g] : settings) {
+      TrackerOptions to;
+      to.render = in.render;
+      to.render.backend = backend;
+      to.render.num_threads = args["threads"].as<int>();
+      to.fitter.pso.particles = p;
+      to.fitter.pso.generations = g;
+      std::unique_ptr<Tracker> tracker;
+      try {
+        tracker = std::make_unique<Tracker>(model, in.model, in.camera, to);
+      } catch (const Error& e) {
+        std::printf("%-8s not available here: %s\n", backend.c_str(), e.what());
+        break;
+      }
+      TrackTimings sum;
+      double error = 0;
+      for (size_t f = 0; f < frames.size(); ++f) {
+        const TrackResult r = tracker->Track(frames[f]);
+        sum.roi_ms += r.timings.roi_ms;
+        sum.reinit_ms += r.timings.reinit_ms;
+        sum.fit_ms += r.timings.fit_ms;
+        sum.total_ms += r.timings.total_ms;
+        const Eigen::Matrix3Xd truth = KeypointPositions(
+            ForwardKinematics(in.model.skeleton, in.model.layout(), poses[f]));
+        error +=
+            r.hand_found ? (r.joints - truth).colwise().norm().mean() : 0.1;
+      }
+      const double n = double(frames.size());
+      std::printf("%-8s %9d %11d %8.2f %9.2f %8.2f %9.2f %6.1f %10.1f\n",
+                  tracker->renderer().Name().c_str(), p, g, sum.roi_ms / n,
+                  sum.reinit_ms / n, sum.fit_ms / n, sum.total_ms / n,
+                  1000.0 * n / sum.total_ms, 1e3 * error / n);
+      csv << tracker->renderer().Name() << "," << p << "," << g << ","
+          << sum.roi_ms / n << "," << sum.reinit_ms / n << "," << sum.fit_ms / n
+          << "," << sum.total_ms / n << "," << 1000.0 * n / sum.total_ms << ","
+          << 1e3 * error / n << "\n";
+    }
+  }
+  if (args.count("csv"))
+    WriteTextFile(args["csv"].as<std::string>(), csv.str());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -677,10 +785,13 @@ int main(int argc, char** argv) {
       Synthetic(argc - 1, argv + 1);
     } else if (argc > 1 && std::string(argv[1]) == "fingerpaint") {
       Fingerpaint(argc - 1, argv + 1);
+    } else if (argc > 1 && std::string(argv[1]) == "speed") {
+      Speed(argc - 1, argv + 1);
     } else if (argc > 1 && (std::string(argv[1]) == "--help" ||
                             std::string(argv[1]) == "-h")) {
       std::cout << "Usage: handtrack-bench "
-                   "reinit|segmenter|track|synthetic|fingerpaint [OPTION...]\n"
+                   "reinit|segmenter|track|synthetic|fingerpaint|speed "
+                   "[OPTION...]\n"
                    "  reinit     evaluate reinitializer models "
                    "(handtrack-bench reinit --help)\n"
                    "  segmenter  evaluate a model's hand/arm segmenter "
@@ -690,11 +801,13 @@ int main(int argc, char** argv) {
                    "  synthetic  the SYNTHETIC evaluation and its ablations "
                    "(handtrack-bench synthetic --help)\n"
                    "  fingerpaint  the FINGERPAINT evaluation "
-                   "(handtrack-bench fingerpaint --help)\n";
+                   "(handtrack-bench fingerpaint --help)\n"
+                   "  speed      per-stage times per setting and backend "
+                   "(handtrack-bench speed --help)\n";
     } else {
       HT_THROW(
           "unknown or missing benchmark; usage: handtrack-bench "
-          "reinit|segmenter|track|synthetic|fingerpaint --help");
+          "reinit|segmenter|track|synthetic|fingerpaint|speed --help");
     }
   });
 }
