@@ -543,7 +543,7 @@ void Track(int argc, char** argv) {
   to.fitter.pso.use_ages = !args.count("no-ages");
   to.fitter.adjust_fingers = !args.count("no-finger-adjust");
   to.fitter.rerandomize = !args.count("no-rerandomize");
-  if (args.count("no-reinit")) to.fitter.reinit_share = 0.0;
+  to.use_reinitializer = !args.count("no-reinit");
   to.fitter.swarm_per_bin = !args.count("no-swarm-per-bin");
   Tracker tracker(model, in.model, in.camera, to);
   if (args.count("no-reinit")) tracker.SetPose(poses[0]);

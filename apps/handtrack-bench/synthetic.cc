@@ -182,7 +182,7 @@ std::vector<Variant> Variants(const std::string& ablate, bool quick,
       for (int p : sizes) {
         Variant v{StrCat(p, reinit ? "_reinit" : "_no_reinit"), base};
         v.options.fitter.pso.particles = p;
-        if (!reinit) v.options.fitter.reinit_share = 0.0;
+        v.options.use_reinitializer = reinit;
         out.push_back(v);
       }
     }

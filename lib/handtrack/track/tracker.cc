@@ -126,7 +126,7 @@ TrackResult Tracker::Track(const DepthImage& input) {
     // Lost near the old location: look over the whole frame.
     roi = ExtractRoi(input, camera_, *model_->segmenter, z_bg, std::nullopt,
                      options_.roi);
-    previous_.reset();
+    if (options_.use_reinitializer) previous_.reset();
   }
   result.timings.roi_ms = Ms(roi_start);
   if (!roi.found) {
@@ -140,7 +140,7 @@ TrackResult Tracker::Track(const DepthImage& input) {
   const uint64_t frame_seed = Rng(options_.seed, uint64_t(result.frame))();
   const auto reinit_start = std::chrono::steady_clock::now();
   std::optional<PoseDistribution> distribution;
-  if (model_->Complete()) {
+  if (model_->Complete() && options_.use_reinitializer) {
     distribution = model_->Infer(roi.tile, view.OutputCamera(), frame_seed);
   }
   result.timings.reinit_ms = Ms(reinit_start);

@@ -26,6 +26,10 @@ struct TrackerOptions {
   // reported lost; the next frame then starts from detection and the
   // reinitializer alone.
   double min_confidence = 0.5;
+  // false: no reinitializer at all (the paper's 'no reinitializer'
+  // ablation): no inference, the fitter starts from the previous (or
+  // start) pose only, which is kept even when the RoI had to be detected.
+  bool use_reinitializer = true;
   // Extrapolate the rough location x_hat from the last two frames.
   bool extrapolate_motion = true;
   uint64_t seed = 1;  // frame f is fitted with a seed drawn from (seed, f)
