@@ -4,6 +4,8 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <numeric>
 
 #include "handtrack/util/error.h"
 #include "handtrack/util/parallel.h"
@@ -14,6 +16,16 @@ namespace {
 // Four floats in one SSE register (GCC / Clang vector extension).
 typedef float Vec4 __attribute__((vector_size(16)));
 typedef int32_t Vec4i __attribute__((vector_size(16)));
+typedef uint32_t Vec4u __attribute__((vector_size(16)));
+typedef int16_t Vec8s __attribute__((vector_size(16)));
+typedef int64_t Vec2l __attribute__((vector_size(16)));
+
+// Eight bytes from p in the low half of a register, zeros above.
+inline Vec2l LoadLow(const void* p) {
+  int64_t bits;
+  std::memcpy(&bits, p, sizeof(bits));
+  return Vec2l{bits, 0};
+}
 
 inline Vec4 Abs(Vec4 v) { return (Vec4)((Vec4i)v & 0x7fffffff); }
 
@@ -21,6 +33,12 @@ inline Vec4 Abs(Vec4 v) { return (Vec4)((Vec4i)v & 0x7fffffff); }
 inline int FloorToInt(float x) {
   const int i = static_cast<int>(x);
   return i - (float(i) > x);
+}
+
+// FloorToInt of four lanes.
+inline Vec4i FloorToInt(Vec4 x) {
+  const Vec4i i = __builtin_convertvector(x, Vec4i);
+  return i + (__builtin_convertvector(i, Vec4) > x);  // true lanes are -1
 }
 
 // Barycentric coordinates closer to 0 than this may have the wrong sign in
@@ -70,17 +88,18 @@ inline bool ClipSpan(float a, float c, float r, float x0, float* lo,
   return *lo <= *hi + 1.0f;
 }
 
-inline int min(int a, int b, int c) { return std::min(a, std::min(b, c)); }
-inline int max(int a, int b, int c) { return std::max(a, std::max(b, c)); }
-
 // Golden energy of a rendered 1/z buffer (0 = empty) against observed depth.
 // Four float lanes, each summing at most a quarter of the pixels, then
 // added in double: the order is fixed, so results do not depend on threads.
+// Pixels outside [first, last) must be background in both images: they
+// contribute exactly 0, so skipping them leaves every sum unchanged.
 float TileEnergy(const float* observed, const float* inv_depth, size_t n,
-                 float z_bg, float tau) {
+                 size_t first, size_t last, float z_bg, float tau) {
   Vec4 sum = {0.0f, 0.0f, 0.0f, 0.0f};
-  size_t i = 0;
-  for (; i + 4 <= n; i += 4) {
+  const size_t n4 = n / 4 * 4;
+  // Whole groups of four, so that each pixel keeps its lane.
+  const size_t end = std::min(n4, (last + 3) / 4 * 4);
+  for (size_t i = first / 4 * 4; i < end; i += 4) {
     Vec4 w, z;
     std::memcpy(&w, inv_depth + i, sizeof(w));
     std::memcpy(&z, observed + i, sizeof(z));
@@ -90,7 +109,7 @@ float TileEnergy(const float* observed, const float* inv_depth, size_t n,
     sum += d < tau ? d : Vec4{} + tau;
   }
   double e = double(sum[0]) + double(sum[1]) + double(sum[2]) + double(sum[3]);
-  for (; i < n; ++i) {
+  for (size_t i = n4; i < n; ++i) {
     const float r = inv_depth[i] > 0.0f ? 1.0f / inv_depth[i] : z_bg;
     e += std::min(std::abs(observed[i] - r), tau);
   }
@@ -101,23 +120,33 @@ float TileEnergy(const float* observed, const float* inv_depth, size_t n,
 struct Candidate {
   int triangle;
   float area;  // signed, pixels^2
-  int16_t x_min, x_max, y_min, y_max;
+  // x_min, y_min, -x_max, -y_max, as in ProjectedVertex.
+  int16_t x_min, y_min, neg_x_max, neg_y_max;
 };
+
+// A projected vertex: its snapped pixel coordinates, and the first pixel
+// centre at or right of / below it (ceil) and the last at or left of /
+// above it (floor). The floors are stored negated, so that a triangle's
+// sample range is one element-wise minimum over its vertices.
+struct ProjectedVertex {
+  float sx, sy;
+  int16_t x_ceil, y_ceil, neg_x_floor, neg_y_floor;
+};
+static_assert(sizeof(ProjectedVertex) == 16);
 
 // Per-thread working memory, reused across poses and calls.
 struct Scratch {
-  std::vector<float> sx, sy, inv_z;  // projected vertices (inv_z < 0: culled)
-  // Per vertex, the first pixel centre at or right of / below it (ceil) and
-  // the last at or left of / above it (floor), so a triangle's sample range
-  // is a few integer min/max operations.
-  struct SampleRange {
-    int16_t x_ceil, x_floor, y_ceil, y_floor;
-  };
-  std::vector<SampleRange> range;
+  // Per vertex, numbered as in CpuRenderer::groups_ (four per group).
+  std::vector<ProjectedVertex> vertices;
+  std::vector<float> inv_z;  // 1/z, 0 at or behind the camera
   std::vector<Candidate> candidates;
   std::vector<float> depth;  // 1/z per pixel, 0 = empty
+  // Elements of depth that may be non-zero; the rest are 0.
+  size_t dirty_first = 0, dirty_last = 0;
+  // Rows [rows_first, rows_last) hold the last pose's fragments.
+  int rows_first = 0, rows_last = 0;
   std::vector<uint8_t> label;
-  // K * M_j per joint, as four columns (x, y, z, translation) of 4 floats.
+  // K * M_j per joint, row by row, each coefficient in four lanes.
   std::vector<Vec4> projection;
 };
 
@@ -130,13 +159,12 @@ class CpuRenderer final : public DepthRenderer {
 
   void SetMesh(const HandMesh& mesh) override {
     const int m = mesh.NumVertices();
-    rest_.resize(3 * size_t(m));
-    joints_.assign(size_t(m) * kMaxInfluences, 0);
-    weights_.assign(size_t(m) * kMaxInfluences, 0.0f);
+    // Non-zero influences, largest first; unused slots have joint 0 and
+    // weight 0.
+    std::vector<std::array<int, kMaxInfluences>> joints(m);
+    std::vector<std::array<float, kMaxInfluences>> weights(m);
     max_joint_ = 0;
     for (int v = 0; v < m; ++v) {
-      for (int k = 0; k < 3; ++k) rest_[3 * v + k] = mesh.rest_vertices(k, v);
-      // Keep non-zero influences, largest first.
       std::array<std::pair<float, int>, kMaxInfluences> infl;
       for (int k = 0; k < kMaxInfluences; ++k) {
         infl[k] = {mesh.weights(k, v), mesh.joints(k, v)};
@@ -144,23 +172,52 @@ class CpuRenderer final : public DepthRenderer {
       std::stable_sort(
           infl.begin(), infl.end(),
           [](const auto& a, const auto& b) { return a.first > b.first; });
+      joints[v].fill(0);
+      weights[v].fill(0.0f);
       int n = 0;
       for (const auto& [w, j] : infl) {
         if (w <= 0.0f) break;
-        joints_[size_t(v) * kMaxInfluences + n] = j;
-        weights_[size_t(v) * kMaxInfluences + n] = w;
+        joints[v][n] = j;
+        weights[v][n] = w;
         max_joint_ = std::max(max_joint_, j);
         ++n;
       }
       HT_CHECK(n > 0, "cpu renderer: vertex ", v, " has no skin weight");
     }
+    // Vertices are renumbered into groups of four with the same joint in
+    // every slot; unused lanes (at the origin, weight 0) project behind the
+    // camera and belong to no triangle.
+    std::vector<int> order(m);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int b) { return joints[a] < joints[b]; });
+    std::vector<int> index(m);
+    groups_.clear();
+    int lane = 4;
+    for (int i = 0; i < m; ++i) {
+      const int v = order[i];
+      if (lane == 4 || joints[v] != joints[order[i - 1]]) {
+        groups_.emplace_back();
+        std::copy(joints[v].begin(), joints[v].end(), groups_.back().joints);
+        lane = 0;
+      }
+      SkinGroup& group = groups_.back();
+      group.x[lane] = mesh.rest_vertices(0, v);
+      group.y[lane] = mesh.rest_vertices(1, v);
+      group.z[lane] = mesh.rest_vertices(2, v);
+      for (int k = 0; k < kMaxInfluences; ++k) {
+        group.weights[k][lane] = weights[v][k];
+      }
+      index[v] = 4 * int(groups_.size() - 1) + lane;
+      ++lane;
+    }
     triangles_.resize(3 * mesh.triangles.size());
     for (size_t t = 0; t < mesh.triangles.size(); ++t) {
       for (int k = 0; k < 3; ++k) {
-        const int index = mesh.triangles[t][k];
-        HT_CHECK(index >= 0 && index < m, "cpu renderer: triangle ", t,
-                 " uses vertex ", index, " of ", m);
-        triangles_[3 * t + k] = index;
+        const int v = mesh.triangles[t][k];
+        HT_CHECK(v >= 0 && v < m, "cpu renderer: triangle ", t, " uses vertex ",
+                 v, " of ", m);
+        triangles_[3 * t + k] = index[v];
       }
     }
     HT_CHECK(mesh.triangle_labels.empty() ||
@@ -183,7 +240,11 @@ class CpuRenderer final : public DepthRenderer {
     const float z_bg = options_.background_depth;
     ParallelFor(0, batch.num_poses, options_.num_threads, [&](long p, int t) {
       Scratch& s = scratch_[t];
-      RenderOne(camera, batch.Pose(int(p)), labels != nullptr, s);
+      if (labels) {
+        RenderOne<true>(camera, batch.Pose(int(p)), s);
+      } else {
+        RenderOne<false>(camera, batch.Pose(int(p)), s);
+      }
       DepthImage& out = (*depths)[p];
       out = DepthImage(view.width, view.height);
       float* z = out.data();
@@ -211,11 +272,24 @@ class CpuRenderer final : public DepthRenderer {
     PrepareScratch(view);
     const float z_bg = options_.background_depth;
     const float tau = options_.truncation;
+    // Where the observation is not background (NaN included). Elsewhere,
+    // pixels the pose leaves empty cost |z_bg - z_bg| = 0 (z_bg is finite).
+    const float* z = observed.data();
+    const size_t n = observed.size();
+    size_t observed_first = 0, observed_last = n;
+    while (observed_first < n && z[observed_first] == z_bg) ++observed_first;
+    while (observed_last > observed_first && z[observed_last - 1] == z_bg) {
+      --observed_last;
+    }
     ParallelFor(0, batch.num_poses, options_.num_threads, [&](long p, int t) {
       Scratch& s = scratch_[t];
-      RenderOne(camera, batch.Pose(int(p)), false, s);
-      (*energies)[p] = TileEnergy(observed.data(), s.depth.data(),
-                                  observed.size(), z_bg, tau);
+      RenderOne<false>(camera, batch.Pose(int(p)), s);
+      size_t first = observed_first, last = observed_last;
+      if (s.rows_first < s.rows_last) {
+        first = std::min(first, size_t(s.rows_first) * view.width);
+        last = std::max(last, size_t(s.rows_last) * view.width);
+      }
+      (*energies)[p] = TileEnergy(z, s.depth.data(), n, first, last, z_bg, tau);
     });
   }
 
@@ -238,20 +312,24 @@ class CpuRenderer final : public DepthRenderer {
     scratch_.resize(NumThreads(options_.num_threads));
     const size_t pixels = size_t(view.width) * view.height;
     for (Scratch& s : scratch_) {
-      s.sx.resize(num_vertices_);
-      s.sy.resize(num_vertices_);
-      s.inv_z.resize(num_vertices_);
-      s.range.resize(num_vertices_);
+      s.vertices.resize(4 * groups_.size());
+      s.inv_z.resize(4 * groups_.size());
       s.candidates.resize(triangles_.size() / 3);
-      s.depth.resize(pixels + 4);  // padding for 4-wide row access
-      s.label.resize(pixels + 4);
+      // Padding for 4-wide row and 4-tall column access.
+      s.depth.resize(pixels + 3 * size_t(view.width) + 4);
+      s.dirty_first = 0;
+      s.dirty_last = s.depth.size();
+      s.label.resize(pixels);
     }
     width_ = view.width;
     height_ = view.height;
   }
 
+  // Renders one pose into s.depth (and s.label if kLabels) and sets
+  // s.rows_first, s.rows_last.
+  template <bool kLabels>
   void RenderOne(const CameraIntrinsics& camera, const SkinMatrix* matrices,
-                 bool want_labels, Scratch& s) const {
+                 Scratch& s) const {
     // Fold the intrinsics into the skinning matrices: K M_j maps a rest
     // vertex to homogeneous pixel coordinates (u z, v z, z).
     Eigen::Matrix3f k = Eigen::Matrix3f::Identity();
@@ -259,11 +337,13 @@ class CpuRenderer final : public DepthRenderer {
     k(1, 1) = float(camera.fy);
     k(0, 2) = float(camera.cx);
     k(1, 2) = float(camera.cy);
-    s.projection.resize(4 * size_t(max_joint_ + 1));
+    s.projection.resize(12 * size_t(max_joint_ + 1));
     for (int j = 0; j <= max_joint_; ++j) {
       const Eigen::Matrix<float, 3, 4> p = k * matrices[j];
-      for (int c = 0; c < 4; ++c) {
-        s.projection[4 * j + c] = Vec4{p(0, c), p(1, c), p(2, c), 0.0f};
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 4; ++c) {
+          s.projection[12 * j + 4 * r + c] = Vec4{} + p(r, c);
+        }
       }
     }
 
@@ -271,87 +351,131 @@ class CpuRenderer final : public DepthRenderer {
     // Projected coordinates are clamped outside any image (at most 32767
     // pixels a side) so that they fit the 16-bit sample ranges.
     constexpr float kClamp = 32000.0f;
-    constexpr int16_t kFar = 32700;
-    for (int v = 0; v < num_vertices_; ++v) {
-      // Transform by each influence and blend: sum_k w_k (K M_k) v. All
-      // slots are processed (unused ones have weight 0): a fixed trip count
-      // costs less than the mispredicted branches of a variable one.
-      const size_t base = size_t(v) * kMaxInfluences;
-      const float vx = rest_[3 * v], vy = rest_[3 * v + 1],
-                  vz = rest_[3 * v + 2];
-      Vec4 acc = {0.0f, 0.0f, 0.0f, 0.0f};
+    const Vec4* projection = s.projection.data();
+    for (size_t g = 0; g < groups_.size(); ++g) {
+      // Transform by each influence and blend: sum_k w_k (K M_k) v, for the
+      // four vertices of the group at once. All slots are processed (unused
+      // ones have weight 0): a fixed trip count costs less than the
+      // mispredicted branches of a variable one.
+      const SkinGroup& group = groups_[g];
+      Vec4 px = {}, py = {}, pz = {};
       for (int i = 0; i < kMaxInfluences; ++i) {
-        const Vec4* c = &s.projection[4 * size_t(joints_[base + i])];
-        acc += weights_[base + i] * (vx * c[0] + vy * c[1] + vz * c[2] + c[3]);
+        const Vec4* c = &projection[12 * size_t(group.joints[i])];
+        const Vec4 w = group.weights[i];
+        const Vec4 x = group.x, y = group.y, z = group.z;
+        px += w * (x * c[0] + y * c[1] + z * c[2] + c[3]);
+        py += w * (x * c[4] + y * c[5] + z * c[6] + c[7]);
+        pz += w * (x * c[8] + y * c[9] + z * c[10] + c[11]);
       }
-      const Eigen::Vector3f p(acc[0], acc[1], acc[2]);
-      if (p.z() <= kMinZ) {
-        // Behind the camera: an empty range drops its triangles.
-        s.inv_z[v] = -1.0f;
-        s.range[v] = {kFar, -kFar, kFar, -kFar};  // empty
-        continue;
-      }
-      const float w = 1.0f / p.z();
-      s.inv_z[v] = w;
+      const size_t v0 = 4 * g;
+      // At or behind the camera (padding included): NaN coordinates, so
+      // that the vertex's triangles have a NaN area and are never
+      // candidates.
+      const Vec4i behind = pz <= kMinZ;
+      const Vec4 w = behind ? Vec4{} : 1.0f / pz;
+      std::memcpy(&s.inv_z[v0], &w, sizeof(w));
       // Snap to the 1/256-pixel grid of hardware rasterizers (8 bits of
       // subpixel precision), so both backends cover the same pixels. In
       // 1/256 units, floor and ceil of the pixel coordinate are shifts.
-      const int qx =
-          FloorToInt(std::clamp(p.x() * w, -kClamp, kClamp) * 256.0f + 0.5f);
-      const int qy =
-          FloorToInt(std::clamp(p.y() * w, -kClamp, kClamp) * 256.0f + 0.5f);
-      s.sx[v] = float(qx) * (1.0f / 256.0f);
-      s.sy[v] = float(qy) * (1.0f / 256.0f);
-      s.range[v] = {int16_t((qx + 255) >> 8), int16_t(qx >> 8),
-                    int16_t((qy + 255) >> 8), int16_t(qy >> 8)};
+      auto clamp = [&](Vec4 x) {  // std::clamp, NaN included
+        const Vec4 hi = kClamp < x ? Vec4{} + kClamp : x;
+        return x < -kClamp ? Vec4{} - kClamp : hi;
+      };
+      const Vec4i qx = FloorToInt(clamp(px * w) * 256.0f + 0.5f);
+      const Vec4i qy = FloorToInt(clamp(py * w) * 256.0f + 0.5f);
+      const Vec4 nan = Vec4{} + std::numeric_limits<float>::quiet_NaN();
+      const Vec4 sx =
+          behind ? nan : __builtin_convertvector(qx, Vec4) * (1.0f / 256.0f);
+      const Vec4 sy =
+          behind ? nan : __builtin_convertvector(qy, Vec4) * (1.0f / 256.0f);
+      auto pair = [](Vec4i lo, Vec4i hi) {
+        return ((Vec4u)lo & 0xffffu) | (Vec4u)hi << 16;
+      };
+      const Vec4u ceil = pair((qx + 255) >> 8, (qy + 255) >> 8);
+      const Vec4u neg_floor = pair(-(qx >> 8), -(qy >> 8));
+      const Vec4 c = (Vec4)ceil, f = (Vec4)neg_floor;
+      const Vec4 u0 = __builtin_shufflevector(sx, sy, 0, 4, 1, 5);
+      const Vec4 u1 = __builtin_shufflevector(c, f, 0, 4, 1, 5);
+      const Vec4 u2 = __builtin_shufflevector(sx, sy, 2, 6, 3, 7);
+      const Vec4 u3 = __builtin_shufflevector(c, f, 2, 6, 3, 7);
+      const Vec4 r[4] = {__builtin_shufflevector(u0, u1, 0, 1, 4, 5),
+                         __builtin_shufflevector(u0, u1, 2, 3, 6, 7),
+                         __builtin_shufflevector(u2, u3, 0, 1, 4, 5),
+                         __builtin_shufflevector(u2, u3, 2, 3, 6, 7)};
+      std::memcpy(&s.vertices[v0], r, sizeof(r));
     }
 
-    std::fill(s.depth.begin(), s.depth.end(), 0.0f);
-    if (want_labels) std::fill(s.label.begin(), s.label.end(), uint8_t(0));
+    // Fragments change depth only inside their triangles' boxes (the
+    // padding and the lanes beyond a box are written back unchanged), so
+    // the last pose's rows are all there is to clear.
+    std::fill(s.depth.begin() + s.dirty_first, s.depth.begin() + s.dirty_last,
+              0.0f);
+    if (kLabels) std::fill(s.label.begin(), s.label.end(), uint8_t(0));
     const float near_w = float(1.0 / camera.min_depth);
     const float far_w = float(1.0 / camera.max_depth);
     const bool cull = options_.cull_back_faces;
     const int num_triangles = static_cast<int>(triangles_.size() / 3);
     const int max_x = width_ - 1, max_y = height_ - 1;
 
-    // Pass 1, branch-free: keep the triangles whose bounding box contains a
-    // pixel centre of the image. At RoI resolution most triangles of a
-    // detailed mesh contain none, and a data-dependent branch per triangle
-    // would cost more than the test.
+    // Pass 1, branch-free: keep the facing triangles whose bounding box
+    // contains a pixel centre of the image. At RoI resolution most triangles
+    // of a detailed mesh contain none, and a data-dependent branch per
+    // triangle would cost more than the test.
+    const Vec8s image_bounds = {0, 0, int16_t(-max_x), int16_t(-max_y)};
+    const ProjectedVertex* vertices = s.vertices.data();
+    const int* triangles = triangles_.data();
+    Candidate* candidates = s.candidates.data();
     int num_candidates = 0;
     for (int t = 0; t < num_triangles; ++t) {
-      const int i0 = triangles_[3 * t], i1 = triangles_[3 * t + 1],
-                i2 = triangles_[3 * t + 2];
-      const auto& r0 = s.range[i0];
-      const auto& r1 = s.range[i1];
-      const auto& r2 = s.range[i2];
-      const int xa = std::max(0, min(r0.x_ceil, r1.x_ceil, r2.x_ceil));
-      const int xb = std::min(max_x, max(r0.x_floor, r1.x_floor, r2.x_floor));
-      const int ya = std::max(0, min(r0.y_ceil, r1.y_ceil, r2.y_ceil));
-      const int yb = std::min(max_y, max(r0.y_floor, r1.y_floor, r2.y_floor));
-      const float area = (s.sx[i1] - s.sx[i0]) * (s.sy[i2] - s.sy[i0]) -
-                         (s.sx[i2] - s.sx[i0]) * (s.sy[i1] - s.sy[i0]);
+      const ProjectedVertex* p0 = &vertices[triangles[3 * t]];
+      const ProjectedVertex* p1 = &vertices[triangles[3 * t + 1]];
+      const ProjectedVertex* p2 = &vertices[triangles[3 * t + 2]];
+      // Lanes x_min, y_min, -x_max, -y_max (zero beyond).
+      const Vec8s r0 = (Vec8s)LoadLow(&p0->x_ceil);
+      const Vec8s r1 = (Vec8s)LoadLow(&p1->x_ceil);
+      const Vec8s r2 = (Vec8s)LoadLow(&p2->x_ceil);
+      Vec8s bounds = r0 < r1 ? r0 : r1;
+      bounds = bounds < r2 ? bounds : r2;
+      bounds = bounds > image_bounds ? bounds : image_bounds;
+      // Empty where x_min > x_max or y_min > y_max.
+      const Vec8s lo =
+          __builtin_shufflevector(bounds, bounds, 0, 1, 4, 5, 4, 5, 4, 5);
+      const Vec8s hi =
+          -__builtin_shufflevector(bounds, bounds, 2, 3, 4, 5, 4, 5, 4, 5);
+      const bool empty = ((Vec4i)(lo > hi))[0] != 0;
+      const Vec4 q0 = (Vec4)LoadLow(p0), q1 = (Vec4)LoadLow(p1),
+                 q2 = (Vec4)LoadLow(p2);
+      const Vec4 d1 = q1 - q0, d2 = q2 - q0;
+      // (x1 - x0) (y2 - y0), (y1 - y0) (x2 - x0).
+      const Vec4 products = d1 * __builtin_shufflevector(d2, d2, 1, 0, 2, 3);
+      const float area = products[0] - products[1];
       // Front faces have negative area in y-down pixel coordinates.
-      const bool facing = cull ? area < 0.0f : area != 0.0f;
-      s.candidates[num_candidates] = {t,           area,        int16_t(xa),
-                                      int16_t(xb), int16_t(ya), int16_t(yb)};
-      num_candidates += (xa <= xb) & (ya <= yb) & facing;
+      const bool facing = (area < 0.0f) | (!cull & (area > 0.0f));
+      Candidate& cand = candidates[num_candidates];
+      cand.triangle = t;
+      cand.area = area;
+      std::memcpy(&cand.x_min, &bounds, 8);
+      num_candidates += !empty & facing;
     }
 
     // Pass 2: rasterize the candidates.
+    float* const depth = s.depth.data();
+    const size_t stride = width_;
+    int rows_first = height_, rows_last = 0;
     for (int c = 0; c < num_candidates; ++c) {
-      const Candidate& cand = s.candidates[c];
+      const Candidate& cand = candidates[c];
       const int t = cand.triangle;
-      const int i0 = triangles_[3 * t], i1 = triangles_[3 * t + 1],
-                i2 = triangles_[3 * t + 2];
+      const int i0 = triangles[3 * t], i1 = triangles[3 * t + 1],
+                i2 = triangles[3 * t + 2];
       const float w0 = s.inv_z[i0], w1 = s.inv_z[i1], w2 = s.inv_z[i2];
-      if (w0 < 0.0f || w1 < 0.0f || w2 < 0.0f) continue;
-      const float x0 = s.sx[i0], y0 = s.sy[i0];
-      const float x1 = s.sx[i1], y1 = s.sy[i1];
-      const float x2 = s.sx[i2], y2 = s.sy[i2];
+      rows_first = std::min(rows_first, int(cand.y_min));
+      rows_last = std::max(rows_last, 1 - cand.neg_y_max);
+      const float x0 = vertices[i0].sx, y0 = vertices[i0].sy;
+      const float x1 = vertices[i1].sx, y1 = vertices[i1].sy;
+      const float x2 = vertices[i2].sx, y2 = vertices[i2].sy;
       const float area = cand.area;
-      const int xa = cand.x_min, xb = cand.x_max;
-      const int ya = cand.y_min, yb = cand.y_max;
+      const int xa = cand.x_min, xb = -cand.neg_x_max;
+      const int ya = cand.y_min, yb = -cand.neg_y_max;
       const uint8_t label = triangle_labels_[t];
       const float inv_area = 1.0f / area;
       // Edge functions E_ab(p) = (xb - xa)(py - ya) - (yb - ya)(px - xa),
@@ -360,64 +484,127 @@ class CpuRenderer final : public DepthRenderer {
       const float a12 = -(y2 - y1) * inv_area, b12 = (x2 - x1) * inv_area;
       const float a20 = -(y0 - y2) * inv_area, b20 = (x0 - x2) * inv_area;
       const float a01 = -(y1 - y0) * inv_area, b01 = (x1 - x0) * inv_area;
-      // Shades pixels [x_begin, x_end] of row y four at a time, without
-      // data-dependent branches (the depth buffer has 4 floats of padding).
-      const Vec4 lane = {0.0f, 1.0f, 2.0f, 3.0f};
-      auto shade = [&](int x_begin, int x_end, int y, float c0, float c1,
-                       float c2) {
-        float* row = s.depth.data() + size_t(y) * width_;
-        for (int x = x_begin; x <= x_end; x += 4) {
-          const Vec4 px = float(x) + lane;
-          const Vec4 l0 = a12 * (px - x1) + c0;
-          const Vec4 l1 = a20 * (px - x2) + c1;
-          const Vec4 l2 = a01 * (px - x0) + c2;
-          const Vec4 w = l0 * w0 + l1 * w1 + l2 * w2;
-          Vec4i inside = (l0 >= 0.0f) & (l1 >= 0.0f) & (l2 >= 0.0f);
-          // Within float round-off of an edge, decide exactly: snapped
-          // coordinates make the unnormalized edge functions exact in double.
-          const Vec4i near_edge = (Abs(l0) < kEdgeEpsilon) |
-                                  (Abs(l1) < kEdgeEpsilon) |
-                                  (Abs(l2) < kEdgeEpsilon);
-          if (Any(near_edge)) {
-            for (int k = 0; k < 4; ++k) {
-              if (near_edge[k]) {
-                inside[k] =
-                    ExactlyInside(x0, y0, x1, y1, x2, y2, area, px[k], float(y))
-                        ? -1
-                        : 0;
-              }
-            }
-          }
-          Vec4 dst;
-          std::memcpy(&dst, row + x, sizeof(dst));
-          const Vec4i mask = inside & (px <= float(x_end)) & (w <= near_w) &
-                             (w >= far_w) & (w > dst);
-          const Vec4 out = mask ? w : dst;
-          std::memcpy(row + x, &out, sizeof(out));
-          if (want_labels) {
-            for (int k = 0; k < 4; ++k) {
-              if (mask[k]) s.label[size_t(y) * width_ + x + k] = label;
+      // Shades pixel centres (px, py) where `valid`, given their barycentric
+      // coordinates and their depth-buffer values dst, without
+      // data-dependent branches; returns the new depth-buffer values.
+      auto shade = [&](Vec4 px, Vec4 py, Vec4 l0, Vec4 l1, Vec4 l2, Vec4i valid,
+                       Vec4 dst) {
+        const Vec4 w = l0 * w0 + l1 * w1 + l2 * w2;
+        // Within float round-off of an edge, decide exactly: snapped
+        // coordinates make the unnormalized edge functions exact in double.
+        // Elsewhere no lambda is zero (nor NaN: coordinates are clamped and
+        // the area is not 0), so lambda < 0 is a set sign bit.
+        const Vec4 d01 = Abs(l0) < Abs(l1) ? Abs(l0) : Abs(l1);
+        const Vec4i near_edge = (d01 < Abs(l2) ? d01 : Abs(l2)) < kEdgeEpsilon;
+        Vec4i outside = ((Vec4i)l0 | (Vec4i)l1 | (Vec4i)l2) >> 31;
+        if (Any(near_edge)) {
+          for (int k = 0; k < 4; ++k) {
+            if (near_edge[k]) {
+              outside[k] =
+                  ExactlyInside(x0, y0, x1, y1, x2, y2, area, px[k], py[k])
+                      ? 0
+                      : -1;
             }
           }
         }
+        const Vec4i pass = ~outside & valid & (w <= near_w) & (w >= far_w);
+        if (kLabels) {
+          const Vec4i mask = pass & (w > dst);
+          for (int k = 0; k < 4; ++k) {
+            if (mask[k]) {
+              s.label[size_t(py[k]) * stride + size_t(px[k])] = label;
+            }
+          }
+        }
+        // The depth test: dst holds 0 or earlier w > 0, so this is
+        // pass & (w > dst) ? w : dst.
+        const Vec4 fragment = (Vec4)(pass & (Vec4i)w);
+        return dst > fragment ? dst : fragment;
       };
-      const bool small = (xb - xa) < 8;
+      // Four pixels of row y from x (the depth buffer has 4 floats of
+      // padding); lanes beyond are written back unchanged.
+      auto shade_row = [&](int x, int y, Vec4 px, Vec4 l0, Vec4 l1, Vec4 l2,
+                           Vec4i valid) {
+        float* row = depth + y * stride + x;
+        Vec4 dst;
+        std::memcpy(&dst, row, sizeof(dst));
+        const Vec4 out = shade(px, Vec4{} + float(y), l0, l1, l2, valid, dst);
+        std::memcpy(row, &out, sizeof(out));
+      };
+      const Vec4 lane = {0.0f, 1.0f, 2.0f, 3.0f};
+      // Narrow boxes are cheaper to test pixel by pixel, in chunks of four
+      // pixel centres whose terms a_k (px - x_k) are the same for every
+      // chunk; lambda_k = a_k (px - x_k) + b_k (py - y_k).
+      if (xa == xb) {
+        // One column: four rows at a time (the depth buffer has 3 rows of
+        // padding).
+        const float e0 = a12 * (float(xa) - x1), e1 = a20 * (float(xa) - x2),
+                    e2 = a01 * (float(xa) - x0);
+        const Vec4 px = Vec4{} + float(xa);
+        for (int y = ya; y <= yb; y += 4) {
+          const Vec4 py = float(y) + lane;
+          float* p = depth + y * stride + xa;
+          const Vec4 dst = {p[0], p[stride], p[2 * stride], p[3 * stride]};
+          const Vec4 out =
+              shade(px, py, e0 + b12 * (py - y1), e1 + b20 * (py - y2),
+                    e2 + b01 * (py - y0), py <= float(yb), dst);
+          p[0] = out[0];
+          p[stride] = out[1];
+          p[2 * stride] = out[2];
+          p[3 * stride] = out[3];
+        }
+        continue;
+      }
+      if (xb - xa == 1) {
+        // Two columns: two rows at a time.
+        const Vec4 px = float(xa) + Vec4{0.0f, 1.0f, 0.0f, 1.0f};
+        const Vec4 e0 = a12 * (px - x1), e1 = a20 * (px - x2),
+                   e2 = a01 * (px - x0);
+        for (int y = ya; y <= yb; y += 2) {
+          const Vec4 py = float(y) + Vec4{0.0f, 0.0f, 1.0f, 1.0f};
+          float* p = depth + y * stride + xa;
+          const Vec4 dst = (Vec4)__builtin_shufflevector(
+              LoadLow(p), LoadLow(p + stride), 0, 2);
+          const Vec4 out =
+              shade(px, py, e0 + b12 * (py - y1), e1 + b20 * (py - y2),
+                    e2 + b01 * (py - y0), py <= float(yb), dst);
+          std::memcpy(p, &out, 8);
+          std::memcpy(p + stride, reinterpret_cast<const char*>(&out) + 8, 8);
+        }
+        continue;
+      }
+      if (xb - xa < 8) {
+        // One or two chunks per row.
+        const Vec4 px_a = float(xa) + lane, px_b = px_a + 4.0f;
+        const Vec4 e0_a = a12 * (px_a - x1), e1_a = a20 * (px_a - x2),
+                   e2_a = a01 * (px_a - x0);
+        const Vec4 e0_b = a12 * (px_b - x1), e1_b = a20 * (px_b - x2),
+                   e2_b = a01 * (px_b - x0);
+        const Vec4i valid_a = px_a <= float(xb), valid_b = px_b <= float(xb);
+        const bool two = xb - xa >= 4;
+        for (int y = ya; y <= yb; ++y) {
+          const float py = float(y);
+          const float c0 = b12 * (py - y1);
+          const float c1 = b20 * (py - y2);
+          const float c2 = b01 * (py - y0);
+          shade_row(xa, y, px_a, e0_a + c0, e1_a + c1, e2_a + c2, valid_a);
+          if (two) {
+            shade_row(xa + 4, y, px_b, e0_b + c0, e1_b + c1, e2_b + c2,
+                      valid_b);
+          }
+        }
+        continue;
+      }
       // Reciprocals of the x slopes bound each row's span analytically, so
-      // long thin triangles do not scan their whole bounding box; narrow
-      // boxes are cheaper to test pixel by pixel.
-      const float r12 = small || a12 == 0.0f ? 0.0f : 1.0f / a12;
-      const float r20 = small || a20 == 0.0f ? 0.0f : 1.0f / a20;
-      const float r01 = small || a01 == 0.0f ? 0.0f : 1.0f / a01;
+      // long thin triangles do not scan their whole bounding box.
+      const float r12 = a12 == 0.0f ? 0.0f : 1.0f / a12;
+      const float r20 = a20 == 0.0f ? 0.0f : 1.0f / a20;
+      const float r01 = a01 == 0.0f ? 0.0f : 1.0f / a01;
       for (int y = ya; y <= yb; ++y) {
         const float py = float(y);
-        // lambda_k(px) = a_k * (px - x_k) + c_k on this row.
         const float c0 = b12 * (py - y1);
         const float c1 = b20 * (py - y2);
         const float c2 = b01 * (py - y0);
-        if (small) {
-          shade(xa, xb, y, c0, c1, c2);
-          continue;
-        }
         float lo = float(xa), hi = float(xb);
         if (!ClipSpan(a12, c0, r12, x1, &lo, &hi) ||
             !ClipSpan(a20, c1, r20, x2, &lo, &hi) ||
@@ -428,16 +615,28 @@ class CpuRenderer final : public DepthRenderer {
         // per-pixel test decides coverage.
         const int x_begin = std::max(xa, FloorToInt(lo));
         const int x_end = std::min(xb, FloorToInt(hi) + 1);
-        shade(x_begin, x_end, y, c0, c1, c2);
+        for (int x = x_begin; x <= x_end; x += 4) {
+          const Vec4 px = float(x) + lane;
+          shade_row(x, y, px, a12 * (px - x1) + c0, a20 * (px - x2) + c1,
+                    a01 * (px - x0) + c2, px <= float(x_end));
+        }
       }
     }
+    s.rows_first = rows_first;
+    s.rows_last = std::max(rows_first, rows_last);
+    s.dirty_first = s.rows_first * stride;
+    s.dirty_last = s.rows_last * stride;
   }
 
-  // Mesh in structure-of-arrays form.
-  std::vector<float> rest_;
-  std::vector<int> joints_;
-  std::vector<float> weights_;
-  std::vector<int> triangles_;
+  // Four vertices that share their joints, in structure-of-arrays form.
+  struct SkinGroup {
+    int joints[kMaxInfluences];
+    Vec4 x, y, z;                  // rest positions
+    Vec4 weights[kMaxInfluences];  // per slot, one lane per vertex
+  };
+
+  std::vector<SkinGroup> groups_;
+  std::vector<int> triangles_;  // vertex indices as numbered in groups_
   std::vector<uint8_t> triangle_labels_;
   int num_vertices_ = 0;
   int max_joint_ = 0;
