@@ -9,6 +9,7 @@
 
 #include "handtrack/geometry/camera.h"
 #include "handtrack/util/error.h"
+#include "handtrack/util/file_util.h"
 
 namespace handtrack {
 namespace bench {
@@ -51,6 +52,35 @@ inline CameraIntrinsics CameraFromJson(const json& j, const fs::path& source) {
   const std::string bad = c.Validate();
   if (!bad.empty()) HT_THROW(source.string(), ": camera: ", bad);
   return c;
+}
+
+// The work folder <out>.partial of a results folder `out`, after checking
+// that `out` does not exist and that a work folder left by an interrupted
+// run is only reused with --resume.
+inline fs::path StartResults(const fs::path& out, bool resume) {
+  const fs::path partial = out.string() + ".partial";
+  if (fs::exists(out)) {
+    HT_THROW(out.string(),
+             ": results folder exists; choose another --out or remove it");
+  }
+  if (fs::exists(partial) && !resume) {
+    HT_THROW(partial.string(),
+             ": an interrupted run is there; add --resume to continue it or "
+             "remove it");
+  }
+  return partial;
+}
+
+// Writes `config` to <partial>/config.json; a resumed run must have the
+// interrupted run's settings.
+inline void WriteRunConfig(const fs::path& partial, const json& config,
+                           bool resume) {
+  const fs::path path = partial / "config.json";
+  if (resume && fs::exists(path) && ReadJson(path) != config) {
+    HT_THROW(path.string(), ": the interrupted run had other settings; remove ",
+             partial.string(), " to start afresh");
+  }
+  WriteTextFile(path, config.dump(2) + "\n");
 }
 
 }  // namespace bench

@@ -248,18 +248,8 @@ void Synthetic(int argc, char** argv) {
   if (!args.count("out")) HT_THROW("--out is required");
   const fs::path input = args["input"].as<std::string>();
   const fs::path out = args["out"].as<std::string>();
-  const fs::path partial = out.string() + ".partial";
   const bool resume = args.count("resume") > 0;
-  if (fs::exists(out)) {
-    HT_THROW(out.string(),
-             ": results folder exists; choose another --out or "
-             "remove it");
-  }
-  if (fs::exists(partial) && !resume) {
-    HT_THROW(partial.string(),
-             ": an interrupted run is there; add --resume "
-             "to continue it or remove it");
-  }
+  const fs::path partial = bench::StartResults(out, resume);
   const bool quick = args.count("quick") > 0;
 
   json manifest;
@@ -308,16 +298,7 @@ void Synthetic(int argc, char** argv) {
                          {"generations", base.fitter.pso.generations},
                          {"seed", base.seed},
                          {"quick", quick}};
-    const fs::path config_path = partial / "config.json";
-    if (resume && fs::exists(config_path)) {
-      const json before = ReadJson(config_path);
-      if (before != config) {
-        HT_THROW(config_path.string(),
-                 ": the interrupted run had other settings; remove ",
-                 partial.string(), " to start afresh");
-      }
-    }
-    WriteTextFile(config_path, config.dump(2) + "\n");
+    bench::WriteRunConfig(partial, config, resume);
 
     const ProgressFn progress =
         args.count("quiet") ? ProgressFn() : MakeConsoleProgress("synthetic");
