@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -81,6 +82,24 @@ inline void WriteRunConfig(const fs::path& partial, const json& config,
              partial.string(), " to start afresh");
   }
   WriteTextFile(path, config.dump(2) + "\n");
+}
+
+// Runs `body`, which fills `partial`, then renames `partial` to `out`. If
+// `body` throws and `partial` did not exist before (a fresh run), nothing
+// is left behind; a killed run leaves `partial` for --resume.
+inline void WriteResultsFolder(const fs::path& partial, const fs::path& out,
+                               const std::function<void()>& body) {
+  const bool existed = fs::exists(partial);
+  try {
+    body();
+  } catch (...) {
+    if (!existed) {
+      std::error_code ignored;
+      fs::remove_all(partial, ignored);
+    }
+    throw;
+  }
+  fs::rename(partial, out);
 }
 
 }  // namespace bench

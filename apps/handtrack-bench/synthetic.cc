@@ -284,9 +284,8 @@ void Synthetic(int argc, char** argv) {
 
   // A fresh run that fails on bad input leaves nothing behind; an
   // interrupted one (killed) leaves <out>.partial for --resume.
-  const bool existed = fs::exists(partial);
   double seconds = 0;
-  try {
+  bench::WriteResultsFolder(partial, out, [&] {
     fs::create_directories(partial);
     const json config = {{"tool", "handtrack-bench synthetic"},
                          {"input", input.string()},
@@ -404,14 +403,7 @@ void Synthetic(int argc, char** argv) {
                                                  {"seconds", seconds}}
                                                     .dump(2) +
                                                 "\n");
-  } catch (...) {
-    if (!existed) {
-      std::error_code ignored;
-      fs::remove_all(partial, ignored);
-    }
-    throw;
-  }
-  fs::rename(partial, out);
+  });
   std::printf("results in %s (%.0f s)\n", out.c_str(), seconds);
 }
 
