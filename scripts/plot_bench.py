@@ -8,7 +8,9 @@ For a `handtrack-bench synthetic` folder: the share of frames whose mean
 joint error is below eps ("average"), whose largest joint error is below
 eps ("worst case") and of all joints below eps, one curve per variant, as
 in the paper's Fig. 9: synthetic_average.png, synthetic_worst_case.png,
-synthetic_joints.png. For a `handtrack-bench fingerpaint` folder: per
+synthetic_joints.png; for an `--ablate convergence` run also the share of
+frames under each threshold per generation (Fig. 9 d):
+synthetic_convergence.png. For a `handtrack-bench fingerpaint` folder: per
 sequence type, the share of frames whose average label accuracy exceeds
 each threshold, one curve per subject, as in the paper's Fig. 10:
 fingerpaint_<sequence>.png. Figures go into RESULTS_DIR unless --out is
@@ -33,6 +35,36 @@ def read_curves(path):
     if not rows or "eps_mm" not in rows[0]:
         fail(f"{path}: not a curves.csv (eps_mm,average,worst_case,joints)")
     return {k: [float(r[k]) for r in rows] for k in rows[0]}
+
+
+def plot_convergence(results, variant, out, plt):
+    path = os.path.join(results, variant, "convergence.csv")
+    try:
+        with open(path) as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        fail(f"{path}: {e}")
+    if not rows or "generation" not in rows[0]:
+        fail(f"{path}: not a convergence.csv (generation,under_<t>mm...)")
+    generations = [int(r["generation"]) for r in rows]
+    fig, ax = plt.subplots(figsize=(5, 4), dpi=120)
+    for key in rows[0]:
+        if key == "generation":
+            continue
+        label = "ε = " + key.replace("under_", "").replace("mm", " mm")
+        ax.plot(generations, [float(r[key]) for r in rows], label=label)
+    ax.set_xlabel("generation")
+    ax.set_ylabel("proportion of frames: mean joint error < ε")
+    ax.set_xlim(1, max(generations))
+    ax.set_ylim(0, 1)
+    ax.grid(alpha=0.3)
+    ax.set_title("SYNTHETIC, convergence", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    p = os.path.join(out, "synthetic_convergence.png")
+    fig.savefig(p)
+    plt.close(fig)
+    return p
 
 
 def plot_fingerpaint(results, out, plt):
@@ -122,6 +154,9 @@ def main(argv):
         fig.savefig(path)
         plt.close(fig)
         written.append(path)
+    for v in summary["variants"]:
+        if "convergence" in v:
+            written.append(plot_convergence(results, v["variant"], out, plt))
     print("wrote " + ", ".join(written))
 
 

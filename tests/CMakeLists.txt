@@ -234,13 +234,35 @@ synthetic_test(synthetic_resume ok "resuming full: 3 of 6 frames done" sh -c
 synthetic_test(synthetic_ablate_optimizer ok "no_splice_no_ages_no_rerandomize +6 frames" ${RBENCH}
   synthetic --input ${SI}/syn --out ${WORK}/synthetic_ablate_optimizer/res --ablate optimizer
   --quick --backend cpu --quiet)
+synthetic_test(synthetic_ablate_reinit ok "no_reinit +6 frames" sh -c
+  "${RBENCH} synthetic --input ${SI}/syn --out ${WORK}/synthetic_ablate_reinit/res --ablate reinit \
+     --quick --backend cpu --quiet && \
+   test -s ${WORK}/synthetic_ablate_reinit/res/random_L1/curves.csv && \
+   test -s ${WORK}/synthetic_ablate_reinit/res/random_R/curves.csv && \
+   test -s ${WORK}/synthetic_ablate_reinit/res/random_T/curves.csv && \
+   test -s ${WORK}/synthetic_ablate_reinit/res/random_P/curves.csv && \
+   test -s ${WORK}/synthetic_ablate_reinit/res/no_reinit/curves.csv && \
+   /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/plot_bench.py ${WORK}/synthetic_ablate_reinit/res && \
+   test -s ${WORK}/synthetic_ablate_reinit/res/synthetic_average.png")
+# Convergence: one row per generation, a figure, and a resume that lost a
+# frame's per-generation row computes that frame again.
+set(SC ${WORK}/synthetic_convergence)
+synthetic_test(synthetic_convergence ok "resuming full: 3 of 6 frames done" sh -c
+  "${RBENCH} synthetic --input ${SI}/syn --out ${SC}/a --ablate convergence --quick --backend cpu --quiet && \
+   test $(wc -l < ${SC}/a/full/convergence.csv) -eq 11 && \
+   /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/plot_bench.py ${SC}/a && \
+   test -s ${SC}/a/synthetic_convergence.png && \
+   cp -r ${SC}/a ${SC}/b.partial && rm ${SC}/b.partial/results.json && \
+   head -n 4 ${SC}/a/full/generation_errors.csv > ${SC}/b.partial/full/generation_errors.csv && \
+   ${RBENCH} synthetic --input ${SI}/syn --out ${SC}/b --ablate convergence --quick --backend cpu --resume && \
+   cmp ${SC}/a/full/convergence.csv ${SC}/b/full/convergence.csv")
 synthetic_test(synthetic_missing_frame fail "000003.png is missing" ${RBENCH}
   synthetic --input ${SI}/missing --out ${WORK}/synthetic_missing_frame/res --quick --quiet)
 synthetic_test(synthetic_out_exists fail "exists.*exists; choose another --out" ${RBENCH}
   synthetic --input ${SI}/syn --out ${SI}/exists --quick --quiet)
 synthetic_test(synthetic_not_a_benchmark fail "not a SYNTHETIC benchmark" ${RBENCH}
   synthetic --input ${SI}/fake --out ${WORK}/synthetic_not_a_benchmark/res --quick --quiet)
-synthetic_test(synthetic_bad_ablate fail "--ablate must be none, particles or optimizer" ${RBENCH}
+synthetic_test(synthetic_bad_ablate fail "--ablate must be none, reinit, particles, optimizer or convergence" ${RBENCH}
   synthetic --input ${SI}/syn --out ${WORK}/synthetic_bad_ablate/res --ablate colour --quick --quiet)
 
 # handtrack-bench fingerpaint on a 3-frame FINGERPAINT set of one subject.

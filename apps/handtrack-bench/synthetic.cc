@@ -101,14 +101,49 @@ const char kFrameHeader[] =
     "frame,start,hand_found,lost,mean_mm,max_mm,energy,confidence,roi_ms,"
     "reinit_ms,fit_ms";
 
+// Rows "frame,v1,v2,..." of a CSV with `width` values each (any width when
+// width < 0), by frame; a header, short or unreadable lines are skipped.
+std::map<long, std::vector<double>> ReadFrameRows(const fs::path& path,
+                                                  int width) {
+  std::map<long, std::vector<double>> out;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::stringstream row(line);
+    std::string cell;
+    std::getline(row, cell, ',');
+    long frame = 0;
+    std::vector<double> v;
+    try {
+      size_t used = 0;
+      frame = std::stol(cell, &used);
+      if (used != cell.size()) continue;
+      while (std::getline(row, cell, ',')) v.push_back(std::stod(cell));
+    } catch (const std::exception&) {
+      continue;
+    }
+    if (width >= 0 && !v.empty() && int(v.size()) != width) continue;
+    out[frame] = std::move(v);
+  }
+  return out;
+}
+
 // Frames an interrupted run finished (for --resume): the rows of
-// joint_errors.csv and per_frame.csv that are complete in both, by frame.
-// Both files are rewritten with just those rows, so a line cut off by the
-// interruption is dropped and its frame computed again.
-std::map<long, Eigen::VectorXd> RecoverDone(const fs::path& errors_path,
-                                            const fs::path& frames_path,
-                                            int num_joints) {
-  std::map<long, Eigen::VectorXd> errors;
+// joint_errors.csv and per_frame.csv (and, for convergence runs, of
+// generation_errors.csv with `generations` values) that are complete in
+// all of them, by frame. The files are rewritten with just those rows, so
+// a line cut off by the interruption is dropped and its frame computed
+// again.
+std::map<long, Eigen::VectorXd> RecoverDone(
+    const fs::path& errors_path, const fs::path& frames_path, int num_joints,
+    const fs::path& generations_path, int generations,
+    std::map<long, std::vector<double>>* generation_errors) {
+  std::map<long, std::vector<double>> errors =
+      ReadFrameRows(errors_path, num_joints);
+  std::map<long, std::vector<double>> by_generation;
+  if (!generations_path.empty()) {
+    by_generation = ReadFrameRows(generations_path, generations);
+  }
   std::map<long, std::string> rows;
   auto frame_of = [](const std::string& line, long* frame) {
     try {
@@ -119,25 +154,6 @@ std::map<long, Eigen::VectorXd> RecoverDone(const fs::path& errors_path,
       return false;
     }
   };
-  {
-    std::ifstream in(errors_path);
-    std::string line;
-    while (std::getline(in, line)) {
-      long frame = 0;
-      if (!frame_of(line, &frame)) continue;
-      std::stringstream row(line);
-      std::string cell;
-      std::getline(row, cell, ',');
-      std::vector<double> e;
-      try {
-        while (std::getline(row, cell, ',')) e.push_back(std::stod(cell));
-      } catch (const std::exception&) {
-        continue;
-      }
-      if (!e.empty() && int(e.size()) != num_joints) continue;
-      errors[frame] = Eigen::Map<Eigen::VectorXd>(e.data(), long(e.size()));
-    }
-  }
   {
     std::ifstream in(frames_path);
     std::string line;
@@ -151,20 +167,30 @@ std::map<long, Eigen::VectorXd> RecoverDone(const fs::path& errors_path,
     }
   }
   std::map<long, Eigen::VectorXd> done;
-  std::ostringstream e_out, f_out;
+  std::ostringstream e_out, f_out, g_out;
   e_out << "frame,joint_errors_m...\n";
   f_out << kFrameHeader << "\n";
-  for (const auto& [frame, e] : errors) {
+  g_out << "frame,mean_error_m_per_generation...\n";
+  for (auto& [frame, e] : errors) {
     const auto it = rows.find(frame);
     if (it == rows.end()) continue;
-    done[frame] = e;
+    const auto g = by_generation.find(frame);
+    if (!generations_path.empty()) {
+      if (g == by_generation.end()) continue;
+      (*generation_errors)[frame] = g->second;
+      g_out << frame;
+      for (double v : g->second) g_out << "," << v;
+      g_out << "\n";
+    }
+    done[frame] = Eigen::Map<Eigen::VectorXd>(e.data(), long(e.size()));
     e_out << frame;
-    for (int j = 0; j < e.size(); ++j) e_out << "," << e[j];
+    for (double v : e) e_out << "," << v;
     e_out << "\n";
     f_out << it->second << "\n";
   }
   WriteTextFile(errors_path, e_out.str());
   WriteTextFile(frames_path, f_out.str());
+  if (!generations_path.empty()) WriteTextFile(generations_path, g_out.str());
   return done;
 }
 
@@ -199,9 +225,34 @@ std::vector<Variant> Variants(const std::string& ablate, bool quick,
     v.name = "no_splice_no_ages_no_rerandomize";
     v.options.fitter.rerandomize = false;
     out.push_back(v);
+  } else if (ablate == "reinit") {
+    // Fig. 9 (a): the full reinitializer, each of its parts replaced by
+    // random sampling, and no reinitializer.
+    out.push_back({"full", base});
+    for (int part = 0; part < 4; ++part) {
+      Variant v{"", base};
+      ReinitAblation& a = v.options.reinit_ablation;
+      (part == 0   ? a.random_bins
+       : part == 1 ? a.random_rotation
+       : part == 2 ? a.random_translation
+                   : a.random_proto_pose) = true;
+      v.name = "random_" + a.Name();
+      out.push_back(v);
+    }
+    Variant none{"no_reinit", base};
+    none.options.use_reinitializer = false;
+    out.push_back(none);
+  } else if (ablate == "convergence") {
+    // Fig. 9 (d): the full fitter, keeping the best pose of every
+    // generation.
+    Variant v{"full", base};
+    v.options.fitter.pso.record_positions = true;
+    out.push_back(v);
   } else {
-    HT_THROW("--ablate must be none, particles or optimizer, not '", ablate,
-             "'");
+    HT_THROW(
+        "--ablate must be none, reinit, particles, optimizer or convergence, "
+        "not '",
+        ablate, "'");
   }
   return out;
 }
@@ -217,7 +268,8 @@ void Synthetic(int argc, char** argv) {
       "share of frames whose mean ('average') or largest ('worst case') "
       "joint error is below eps and of all joints below eps, for eps from 0 "
       "to 100 mm, and results.json. --ablate repeats it over variants of "
-      "the fitter (Fig. 9 b, c).");
+      "the reinitializer or the fitter (Fig. 9 a-c), or records the share "
+      "of frames correct after every generation (Fig. 9 d).");
   // clang-format off
   cli.add_options()
       ("i,input", "SYNTHETIC benchmark folder", cxxopts::value<std::string>())
@@ -226,7 +278,8 @@ void Synthetic(int argc, char** argv) {
       ("m,model", "Reinitializer bundle (default: models/reinit/default.h5)",
        cxxopts::value<std::string>())
       ("hand", "Hand mesh (default: the benchmark's)", cxxopts::value<std::string>())
-      ("ablate", "none, particles (Fig. 9 b) or optimizer (Fig. 9 c)",
+      ("ablate", "none, reinit (Fig. 9 a), particles (Fig. 9 b), optimizer "
+       "(Fig. 9 c) or convergence (Fig. 9 d)",
        cxxopts::value<std::string>()->default_value("none"))
       ("particles", "PSO particles", cxxopts::value<int>()->default_value("100"))
       ("generations", "PSO generations", cxxopts::value<int>()->default_value("30"))
@@ -310,10 +363,16 @@ void Synthetic(int argc, char** argv) {
       fs::create_directories(dir);
       const fs::path errors_path = dir / "joint_errors.csv";
       const fs::path frames_path = dir / "per_frame.csv";
+      const bool convergence = v.options.fitter.pso.record_positions;
+      const int generations = v.options.fitter.pso.generations;
+      const fs::path generations_path =
+          convergence ? dir / "generation_errors.csv" : fs::path();
       std::map<long, Eigen::VectorXd> done;
+      std::map<long, std::vector<double>> done_generations;
       if (resume && fs::exists(errors_path)) {
         done = RecoverDone(errors_path, frames_path,
-                           int(frames.front().joints.cols()));
+                           int(frames.front().joints.cols()), generations_path,
+                           generations, &done_generations);
       }
       if (!done.empty()) {
         std::fprintf(stderr, "resuming %s: %zu of %ld frames done\n",
@@ -325,18 +384,29 @@ void Synthetic(int argc, char** argv) {
                                fresh ? std::ios::trunc : std::ios::app);
       std::ofstream frames_out(frames_path,
                                fresh ? std::ios::trunc : std::ios::app);
+      std::ofstream generations_out;
+      if (convergence) {
+        generations_out.open(generations_path,
+                             fresh ? std::ios::trunc : std::ios::app);
+      }
       if (fresh) {
         errors_out << "frame,joint_errors_m...\n";
         frames_out << kFrameHeader << "\n";
+        if (convergence)
+          generations_out << "frame,mean_error_m_per_generation...\n";
       }
       Tracker tracker(model, hand, camera, v.options);
       const auto variant_start = std::chrono::steady_clock::now();
       std::vector<Eigen::VectorXd> errors(count);
+      // Mean joint error after each generation (convergence runs; empty
+      // where no hand was found).
+      std::vector<std::vector<double>> generation_errors(count);
       long perturbed = 0, perturbed_ok = 0, random = 0, random_ok = 0;
       for (long k = 0; k < count; ++k) {
         const Frame& f = frames[k];
         if (auto it = done.find(f.index); it != done.end()) {
           errors[k] = it->second;
+          if (convergence) generation_errors[k] = done_generations[f.index];
         } else {
           const DepthImage depth =
               ReadDepthImage(f.depth, model->background_depth());
@@ -345,6 +415,16 @@ void Synthetic(int argc, char** argv) {
           tracker.SetPose(f.start_pose);
           const TrackResult r = tracker.Track(depth);
           if (r.hand_found) errors[k] = JointErrors(r.joints, f.joints);
+          if (convergence) {
+            for (const Eigen::Matrix3Xd& j : r.generation_joints) {
+              generation_errors[k].push_back(JointErrors(j, f.joints).mean());
+            }
+            generations_out << f.index;
+            for (double e : generation_errors[k]) generations_out << "," << e;
+            generations_out << "\n";
+            generations_out.flush();
+            if (!generations_out) HT_THROW("cannot write ", dir.string());
+          }
           errors_out << f.index;
           for (int j = 0; j < errors[k].size(); ++j)
             errors_out << "," << errors[k][j];
@@ -370,6 +450,33 @@ void Synthetic(int argc, char** argv) {
       }
       const ErrorCurves curves = ComputeErrorCurves(errors, 0.1, 0.001);
       WriteTextFile(dir / "curves.csv", curves.ToCsv());
+      json convergence_json;
+      if (convergence) {
+        // Share of frames whose mean joint error is under each threshold
+        // after each generation (frames without a hand count as wrong).
+        const std::vector<int> thresholds_mm = {10, 20, 30, 40, 50};
+        std::ostringstream csv;
+        csv << "generation";
+        for (int t : thresholds_mm) csv << ",under_" << t << "mm";
+        csv << "\n";
+        json shares = json::object();
+        for (int t : thresholds_mm) shares[StrCat(t, "mm")] = json::array();
+        for (int g = 0; g < generations; ++g) {
+          csv << g + 1;
+          for (int t : thresholds_mm) {
+            long ok = 0;
+            for (const auto& e : generation_errors) {
+              ok += g < int(e.size()) && e[g] < t * 1e-3;
+            }
+            const double share = double(ok) / double(count);
+            csv << "," << share;
+            shares[StrCat(t, "mm")].push_back(share);
+          }
+          csv << "\n";
+        }
+        WriteTextFile(dir / "convergence.csv", csv.str());
+        convergence_json = shares;
+      }
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() -
                                         variant_start)
@@ -386,6 +493,7 @@ void Synthetic(int argc, char** argv) {
                       {"joints_under_30mm", curves.joints[30]},
                       {"seconds", seconds}};
       results.push_back(r);
+      if (convergence) results.back()["convergence"] = convergence_json;
       std::printf(
           "%-34s %ld frames: %.1f%% of frames with mean joint error < 30 mm "
           "(perturbed starts %.1f%%, random %.1f%%), worst case %.1f%%, "

@@ -104,6 +104,9 @@ void ParticleSwarm::Evaluate(PsoSummary* summary) {
     }
   }
   summary->generation_best.push_back(summary->best_f);
+  if (options_.record_positions) {
+    summary->generation_best_x.push_back(summary->best_x);
+  }
 }
 
 void ParticleSwarm::Move(Rng& rng) {

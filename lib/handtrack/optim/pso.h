@@ -36,6 +36,8 @@ struct PsoOptions {
   bool use_ages = true;               // false: one swarm, no ages
   int max_age = 3;                    // A_max
   uint64_t seed = 1;
+  // Keep the best position after every generation (for convergence plots).
+  bool record_positions = false;
 
   std::string Validate() const;
 };
@@ -89,6 +91,8 @@ struct PsoSummary {
   Eigen::VectorXd best_x;
   double best_f = std::numeric_limits<double>::infinity();
   std::vector<double> generation_best;  // best energy so far, per generation
+  // The position of generation_best[g], when options.record_positions.
+  std::vector<Eigen::VectorXd> generation_best_x;
   long evaluations = 0;
   double evaluate_seconds = 0.0;  // time inside problem.evaluate
   double total_seconds = 0.0;

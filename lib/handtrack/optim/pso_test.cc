@@ -60,6 +60,19 @@ TEST(Pso, MinimizesSphere) {
   }
 }
 
+TEST(Pso, RecordsTheBestPositionOfEveryGeneration) {
+  const PsoProblem p = Box(3, 5.0, Sphere);
+  PsoOptions o = Plain(20, 15);
+  EXPECT_TRUE(MinimizePso(p, o).generation_best_x.empty());
+  o.record_positions = true;
+  const PsoSummary s = MinimizePso(p, o);
+  ASSERT_EQ(s.generation_best_x.size(), s.generation_best.size());
+  for (size_t g = 0; g < s.generation_best.size(); ++g) {
+    EXPECT_DOUBLE_EQ(Sphere(s.generation_best_x[g]), s.generation_best[g]);
+  }
+  EXPECT_EQ(s.generation_best_x.back(), s.best_x);
+}
+
 TEST(Pso, MinimizesRosenbrock) {
   const PsoProblem p = Box(2, 5.0, Rosenbrock);
   const PsoSummary s = MinimizePso(p, Plain(40, 400));

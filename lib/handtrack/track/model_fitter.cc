@@ -338,6 +338,7 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
   out.pose = s.best_x;
   out.energy = s.best_f;
   out.generation_best = s.generation_best;
+  out.generation_best_pose = s.generation_best_x;
   out.evaluations = s.evaluations;
   out.render_seconds = s.evaluate_seconds;
   out.total_seconds = Seconds(start);

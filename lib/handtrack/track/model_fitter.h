@@ -67,6 +67,8 @@ struct FitSummary {
   Eigen::VectorXd pose;                 // best pose found
   double energy = 0.0;                  // its golden energy
   std::vector<double> generation_best;  // best energy after each generation
+  // The pose of generation_best[g], when options.pso.record_positions.
+  std::vector<Eigen::VectorXd> generation_best_pose;
   long evaluations = 0;
   double render_seconds = 0.0;  // skinning + rendering + energies
   double total_seconds = 0.0;

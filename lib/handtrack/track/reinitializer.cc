@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "handtrack/dataset/training_set.h"
+#include "handtrack/geometry/rotation.h"
 #include "handtrack/hand/pose_layout.h"
 #include "handtrack/learn/forest_io.h"
 #include "handtrack/util/error.h"
@@ -640,9 +641,24 @@ BinEstimate ReinitModel::EstimateBin(
   return e;
 }
 
+std::string ReinitAblation::Name() const {
+  std::string name;
+  auto add = [&](bool on, const char* part) {
+    if (!on) return;
+    if (!name.empty()) name += "+";
+    name += part;
+  };
+  add(random_bins, "L1");
+  add(random_rotation, "R");
+  add(random_translation, "T");
+  add(random_proto_pose, "P");
+  return name;
+}
+
 PoseDistribution ReinitModel::Infer(const DepthImage& roi,
                                     const CameraIntrinsics& camera,
-                                    uint64_t seed) const {
+                                    uint64_t seed,
+                                    const ReinitAblation& ablation) const {
   HT_CHECK(layer1.has_value(), "reinitializer: the model has no layer 1");
   HT_CHECK(roi.width() == roi_size_ && roi.height() == roi_size_,
            "reinitializer: RoI is ", roi.width(), "x", roi.height(),
@@ -655,15 +671,35 @@ PoseDistribution ReinitModel::Infer(const DepthImage& roi,
   std::stable_sort(order.begin(), order.end(),
                    [&](int a, int b) { return d.layer1[a] > d.layer1[b]; });
   const int top = std::min<int>(sampling.top_bins, int(order.size()));
+  d.ablation = ablation;
+  if (ablation.random_bins) {
+    // L1 ablated: distinct bins uniformly at random (partial shuffle).
+    std::iota(order.begin(), order.end(), 0);
+    for (int k = 0; k < top; ++k) {
+      std::swap(order[k], order[k + rng.UniformInt(int(order.size()) - k)]);
+    }
+  }
   double mass = 0.0;
   for (int k = 0; k < top; ++k) mass += d.layer1[order[k]];
   const std::vector<PixelData::Pixel> pixels =
       SampleForegroundPixels(roi, 0, layer2_pixels.test_pixels, z_bg_, rng);
   for (int k = 0; k < top; ++k) {
     BinEstimate e = EstimateBin(order[k], roi, camera, pixels);
-    e.probability = mass > 0 ? d.layer1[order[k]] / mass : 1.0 / top;
+    e.probability = mass > 0 && !ablation.random_bins
+                        ? d.layer1[order[k]] / mass
+                        : 1.0 / top;
     d.bins.push_back(std::move(e));
   }
+  d.view = FrameRotation(rotation_frame, camera);
+  long n = 0;
+  for (int y = 0; y < roi.height(); ++y) {
+    for (int x = 0; x < roi.width(); ++x) {
+      if (!(roi(x, y) < z_bg_)) continue;
+      d.centroid += camera.BackProject(x, y, roi(x, y));
+      ++n;
+    }
+  }
+  if (n > 0) d.centroid /= double(n);
   return d;
 }
 
@@ -696,7 +732,7 @@ const auto& PickMode(const Modes& modes, Rng& rng) {
 Eigen::VectorXd ReinitModel::Sample(const PoseDistribution& distribution,
                                     const Skeleton& skeleton,
                                     const JointLimits& limits, Rng& rng,
-                                    int* bin) const {
+                                    int* bin, int* proto_pose) const {
   HT_CHECK(!distribution.bins.empty(), "reinitializer: empty distribution");
   const PoseLayout& layout = PoseLayout::Hand();
   // A bin by probability.
@@ -710,35 +746,60 @@ Eigen::VectorXd ReinitModel::Sample(const PoseDistribution& distribution,
     x -= b.probability;
   }
   if (bin != nullptr) *bin = e->bin;
+  const ReinitAblation& ablation = distribution.ablation;
   Eigen::VectorXd theta = layout.RestPose();
-  const Eigen::Vector4d r = PickMode(e->rotations, rng).value;
-  const double sigma = sampling.rotation_noise_deg * M_PI / 180.0;
-  const Eigen::Vector3d w(rng.Normal(0, sigma), rng.Normal(0, sigma),
-                          rng.Normal(0, sigma));
-  Eigen::Quaterniond q(r[0], r[1], r[2], r[3]);
-  if (w.norm() > 0) {
-    q = Eigen::Quaterniond(Eigen::AngleAxisd(w.norm(), w.normalized())) * q;
+  Eigen::Quaterniond q;
+  if (ablation.random_rotation) {
+    // Uniform within the bin's cell: uniform rotations, kept when nearest
+    // to the bin (every cell is about 1 / bins of the sphere).
+    do {
+      q = UniformRandomRotation(rng);
+    } while (bins_.Nearest(q) != e->bin);
+    q = distribution.view * q;
+  } else {
+    const Eigen::Vector4d r = PickMode(e->rotations, rng).value;
+    const double sigma = sampling.rotation_noise_deg * M_PI / 180.0;
+    const Eigen::Vector3d w(rng.Normal(0, sigma), rng.Normal(0, sigma),
+                            rng.Normal(0, sigma));
+    q = Eigen::Quaterniond(r[0], r[1], r[2], r[3]);
+    if (w.norm() > 0) {
+      q = Eigen::Quaterniond(Eigen::AngleAxisd(w.norm(), w.normalized())) * q;
+    }
   }
   PoseLayout::SetRotation(q.normalized(), &theta);
-  const double st = sampling.translation_noise;
-  theta.segment<3>(PoseLayout::kTranslation) =
-      PickMode(e->translations, rng).value +
-      Eigen::Vector3d(rng.Normal(0, st), rng.Normal(0, st), rng.Normal(0, st));
+  if (ablation.random_translation) {
+    const double a = ablation.translation_range;
+    theta.segment<3>(PoseLayout::kTranslation) =
+        distribution.centroid + Eigen::Vector3d(rng.Uniform(-a, a),
+                                                rng.Uniform(-a, a),
+                                                rng.Uniform(-a, a));
+  } else {
+    const double st = sampling.translation_noise;
+    theta.segment<3>(PoseLayout::kTranslation) =
+        PickMode(e->translations, rng).value +
+        Eigen::Vector3d(rng.Normal(0, st), rng.Normal(0, st),
+                        rng.Normal(0, st));
+  }
   const int wrist = FindJoint("wrist");
   const int offset = layout.JointOffset(wrist);
   for (int dof : {kDofFlexion, kDofAbduction, kDofTwist}) {
     const DofRange& range = limits.ranges[wrist][dof];
     theta[offset + dof] = rng.Uniform(range.min, range.max);
   }
-  double y = rng.Uniform();
   int proto = int(e->proto_pose.size()) - 1;
-  for (int k = 0; k < int(e->proto_pose.size()); ++k) {
-    if (y < e->proto_pose[k]) {
-      proto = k;
-      break;
+  if (ablation.random_proto_pose) {
+    proto = rng.UniformInt(int(proto_poses_.size()));
+  } else {
+    double y = rng.Uniform();
+    for (int k = 0; k < int(e->proto_pose.size()); ++k) {
+      if (y < e->proto_pose[k]) {
+        proto = k;
+        break;
+      }
+      y -= e->proto_pose[k];
     }
-    y -= e->proto_pose[k];
   }
+  if (proto_pose != nullptr) *proto_pose = proto;
   SampleProtoPose(proto_poses_[proto], skeleton, limits, rng, &theta);
   return theta;
 }

@@ -204,10 +204,38 @@ struct BinEstimate {
   int BestProtoPose() const;
 };
 
+// The paper's Fig. 9 (a) ablations: parts of the reinitializer replaced by
+// random sampling (docs/reinitializer.md). Not stored in model files.
+struct ReinitAblation {
+  // L1: the top bins are drawn uniformly from all bins, with equal
+  // probabilities, instead of by layer 1 (layer 2 still runs on them).
+  bool random_bins = false;
+  // R: a draw's rotation is uniform within its bin's cell instead of a
+  // layer-2 rotation mode plus noise.
+  bool random_rotation = false;
+  // T: a draw's wrist is uniform within a cube of side 2 * translation_range
+  // around the RoI's foreground centroid instead of a layer-2 mode plus
+  // noise.
+  bool random_translation = false;
+  double translation_range = 0.10;  // metres: the paper's 20 cm window
+  // P: the proto-pose is uniform instead of layer 2's distribution.
+  bool random_proto_pose = false;
+
+  bool Any() const {
+    return random_bins || random_rotation || random_translation ||
+           random_proto_pose;
+  }
+  // "" for the full reinitializer, else e.g. "L1" or "R+T".
+  std::string Name() const;
+};
+
 // The hierarchical pose distribution of one RoI.
 struct PoseDistribution {
   std::vector<double> layer1;     // over all bins
   std::vector<BinEstimate> bins;  // the top bins, most likely first
+  ReinitAblation ablation;        // how Sample draws from it
+  Eigen::Quaterniond view = Eigen::Quaterniond::Identity();  // frame -> camera
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // RoI foreground, metres
 };
 
 struct SamplingOptions {
@@ -255,20 +283,24 @@ class ReinitModel {
   size_t MemoryBytes() const;
 
   // Inference on one RoI (its camera gives the per-pixel focal length and
-  // back-projection). Deterministic for a seed.
+  // back-projection). Deterministic for a seed. `ablation` replaces parts
+  // by random sampling (Fig. 9 a).
   PoseDistribution Infer(const DepthImage& roi, const CameraIntrinsics& camera,
-                         uint64_t seed) const;
+                         uint64_t seed,
+                         const ReinitAblation& ablation = {}) const;
   // Layer 2's estimate for a given bin (e.g. the true one, to evaluate layer
   // 2 alone).
   BinEstimate EstimateBin(int bin, const DepthImage& roi,
                           const CameraIntrinsics& camera, uint64_t seed) const;
   // Draws full pose vectors (PoseLayout::Hand()): a bin by probability, a
   // rotation and translation mode by weight plus noise, a proto-pose, then
-  // wrist angles within their limits and fingers from the proto-pose rules.
-  // `bin`, when given, receives the drawn bin.
+  // wrist angles within their limits and fingers from the proto-pose rules
+  // (or, for the distribution's ablations, random parts instead). `bin` and
+  // `proto_pose`, when given, receive the drawn bin and proto-pose.
   Eigen::VectorXd Sample(const PoseDistribution& distribution,
                          const Skeleton& skeleton, const JointLimits& limits,
-                         Rng& rng, int* bin = nullptr) const;
+                         Rng& rng, int* bin = nullptr,
+                         int* proto_pose = nullptr) const;
 
   void Save(const std::filesystem::path& path) const;
   // Throws naming the file on a wrong format or version, damaged content

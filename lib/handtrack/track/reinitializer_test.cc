@@ -7,6 +7,7 @@
 #include <fstream>
 #include <map>
 #include <numeric>
+#include <set>
 
 #include "handtrack/dataset/test_data.h"
 #include "handtrack/dataset/training_set.h"
@@ -250,6 +251,92 @@ TEST(Reinitializer, SomeOfAHundredDrawsLandNearTheTruth) {
   const double share = double(good) / double(d.test.size());
   std::printf("best of 100 within 30 deg / 5 cm: %.3f\n", share);
   EXPECT_GT(share, 0.6);
+}
+
+// Fig. 9 (a): each ablated part is drawn at random from its own range, and
+// ablating a part loses what the learned part finds.
+TEST(Reinitializer, AblatedPartsAreRandomAndWorseThanTheLearnedOnes) {
+  const SmallSet& d = Data();
+  const ReinitModel& m = Model();
+  const Skeleton skeleton = BuildSkeleton(DefaultHandShape());
+  const JointLimits limits = DefaultJointLimits();
+  const RotationBins& bins = m.bins();
+  ReinitAblation rotation, translation, layer1, proto;
+  rotation.random_rotation = true;
+  translation.random_translation = true;
+  layer1.random_bins = true;
+  proto.random_proto_pose = true;
+  EXPECT_EQ(ReinitAblation().Name(), "");
+  EXPECT_EQ(rotation.Name(), "R");
+  ReinitAblation all = layer1;
+  all.random_rotation = all.random_translation = all.random_proto_pose = true;
+  EXPECT_EQ(all.Name(), "L1+R+T+P");
+
+  double full_angle = 0, random_angle = 0, full_wrist = 0, random_wrist = 0;
+  long true_bin_full = 0, true_bin_random = 0;
+  std::vector<int> protos(m.proto_poses().size(), 0);
+  const long n = std::min<long>(d.test.size(), 40);
+  for (long i = 0; i < n; ++i) {
+    const DepthImage& roi = d.test.rois[i];
+    const CameraIntrinsics& camera = d.test.cameras[i];
+    const PoseDistribution full = m.Infer(roi, camera, i);
+    const PoseDistribution r = m.Infer(roi, camera, i, rotation);
+    const PoseDistribution t = m.Infer(roi, camera, i, translation);
+    const PoseDistribution l = m.Infer(roi, camera, i, layer1);
+    const PoseDistribution p = m.Infer(roi, camera, i, proto);
+    // L1: distinct bins with equal shares; the rest as the full one.
+    std::set<int> distinct;
+    for (const auto& b : l.bins) {
+      distinct.insert(b.bin);
+      EXPECT_DOUBLE_EQ(b.probability, 1.0 / double(l.bins.size()));
+    }
+    EXPECT_EQ(distinct.size(), l.bins.size());
+    for (const auto& b : full.bins) true_bin_full += b.bin == d.test.bins[i];
+    for (const auto& b : l.bins) true_bin_random += b.bin == d.test.bins[i];
+    ASSERT_EQ(r.bins.size(), full.bins.size());
+    for (size_t k = 0; k < full.bins.size(); ++k) {
+      EXPECT_EQ(r.bins[k].bin, full.bins[k].bin);
+    }
+    Rng rng(5, uint64_t(i));
+    for (int k = 0; k < 20; ++k) {
+      int bin = -1;
+      const Eigen::VectorXd a = m.Sample(full, skeleton, limits, rng);
+      const Eigen::VectorXd b = m.Sample(r, skeleton, limits, rng, &bin);
+      ASSERT_TRUE(PoseLayout::Hand().Validate(b).empty());
+      // R: the rotation lies in the drawn bin's cell (in the view frame).
+      const Eigen::Quaterniond in_frame =
+          r.view.conjugate() * PoseLayout::Rotation(b);
+      EXPECT_EQ(bins.Nearest(in_frame), bin);
+      full_angle +=
+          RotationAngle(PoseLayout::Rotation(a), d.test.camera_rotations[i]);
+      random_angle +=
+          RotationAngle(PoseLayout::Rotation(b), d.test.camera_rotations[i]);
+      // T: the wrist is within the cube around the RoI's centroid.
+      const Eigen::VectorXd c = m.Sample(t, skeleton, limits, rng);
+      const Eigen::Vector3d offset = PoseLayout::Translation(c) - t.centroid;
+      EXPECT_LE(offset.cwiseAbs().maxCoeff(), translation.translation_range);
+      full_wrist += (PoseLayout::Translation(a) - d.test.wrists[i]).norm();
+      random_wrist += (PoseLayout::Translation(c) - d.test.wrists[i]).norm();
+      // P: proto-poses come out uniformly (counted below).
+      int drawn = -1;
+      m.Sample(p, skeleton, limits, rng, nullptr, &drawn);
+      ASSERT_GE(drawn, 0);
+      ASSERT_LT(drawn, int(protos.size()));
+      ++protos[drawn];
+    }
+  }
+  for (int count : protos) {
+    EXPECT_GT(count, 0.6 * 20.0 * n / double(protos.size()));
+  }
+  std::printf(
+      "rotation error %.1f / %.1f deg, wrist %.1f / %.1f cm, true bin among "
+      "the top %ld / %ld (full / ablated)\n",
+      full_angle / (20.0 * n) * 180 / M_PI,
+      random_angle / (20.0 * n) * 180 / M_PI, 100 * full_wrist / (20.0 * n),
+      100 * random_wrist / (20.0 * n), true_bin_full, true_bin_random);
+  EXPECT_LT(full_angle, random_angle);
+  EXPECT_LT(full_wrist, random_wrist);
+  EXPECT_GT(true_bin_full, true_bin_random);
 }
 
 TEST(Reinitializer, SaveLoadGivesIdenticalInference) {

@@ -141,7 +141,8 @@ TrackResult Tracker::Track(const DepthImage& input) {
   const auto reinit_start = std::chrono::steady_clock::now();
   std::optional<PoseDistribution> distribution;
   if (model_->Complete() && options_.use_reinitializer) {
-    distribution = model_->Infer(roi.tile, view.OutputCamera(), frame_seed);
+    distribution = model_->Infer(roi.tile, view.OutputCamera(), frame_seed,
+                                 options_.reinit_ablation);
   }
   result.timings.reinit_ms = Ms(reinit_start);
 
@@ -162,6 +163,10 @@ TrackResult Tracker::Track(const DepthImage& input) {
   result.pose = fit.pose;
   result.energy = fit.energy;
   result.generation_best = fit.generation_best;
+  for (const Eigen::VectorXd& pose : fit.generation_best_pose) {
+    result.generation_joints.push_back(KeypointPositions(
+        ForwardKinematics(hand_.skeleton, hand_.layout(), pose)));
+  }
   result.joints = KeypointPositions(
       ForwardKinematics(hand_.skeleton, hand_.layout(), fit.pose));
   result.confidence = Confidence(fit.pose, view, roi.tile, fit.energy);

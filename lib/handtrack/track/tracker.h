@@ -30,6 +30,8 @@ struct TrackerOptions {
   // ablation): no inference, the fitter starts from the previous (or
   // start) pose only, which is kept even when the RoI had to be detected.
   bool use_reinitializer = true;
+  // Parts of the reinitializer replaced by random sampling (Fig. 9 a).
+  ReinitAblation reinit_ablation;
   // Extrapolate the rough location x_hat from the last two frames.
   bool extrapolate_motion = true;
   uint64_t seed = 1;  // frame f is fitted with a seed drawn from (seed, f)
@@ -53,7 +55,10 @@ struct TrackResult {
   // share of the hand's pixels the pose explains to within tau.
   double confidence = 0.0;
   Roi roi;
-  std::vector<double> generation_best;
+  std::vector<double> generation_best;  // best energy after each generation
+  // The 21 keypoints of the best pose after each generation, when
+  // options.fitter.pso.record_positions (convergence plots).
+  std::vector<Eigen::Matrix3Xd> generation_joints;
   TrackTimings timings;
 };
 
