@@ -97,6 +97,7 @@ void Fingerpaint(int argc, char** argv) {
       ("resume", "Continue an interrupted run from <out>.partial (finished "
        "sequences are kept; an unfinished one is tracked again)")
       ("no-rerandomize", "Fitter without every-third-generation re-randomization")
+      ("no-fill-holes", "RoI without filling of sensor dropouts (the paper's)")
       ("backend", "Renderer: cpu, egl or auto",
        cxxopts::value<std::string>()->default_value("auto"))
       ("threads", "Renderer threads (0 = all cores)",
@@ -175,6 +176,7 @@ void Fingerpaint(int argc, char** argv) {
   options.fitter.pso.particles = quick ? 32 : args["particles"].as<int>();
   options.fitter.pso.generations = quick ? 10 : args["generations"].as<int>();
   options.fitter.rerandomize = !args.count("no-rerandomize");
+  if (args.count("no-fill-holes")) options.roi.fill_passes = 0;
   options.seed = args["seed"].as<uint64_t>();
   options.fitter.pso.seed = options.seed;
 
@@ -192,6 +194,7 @@ void Fingerpaint(int argc, char** argv) {
                          {"generations", options.fitter.pso.generations},
                          {"rerandomize", options.fitter.rerandomize},
                          {"seed", options.seed},
+                         {"fill_holes", options.roi.fill_passes > 0},
                          {"quick", quick}};
     bench::WriteRunConfig(partial, config, resume);
 

@@ -475,6 +475,8 @@ void Track(int argc, char** argv) {
        "splices only; needs a tracked start)")
       ("no-swarm-per-bin", "Ablation (the paper's fitter): reinitializer "
        "draws of all bins share one swarm per age")
+      ("no-fill-holes", "Ablation (the paper's RoI): no filling of sensor "
+       "dropouts")
       ("good", "A frame is good when its mean joint error is below this, metres",
        cxxopts::value<double>()->default_value("0.03"))
       ("backend", "Renderer: cpu, egl or auto",
@@ -545,6 +547,7 @@ void Track(int argc, char** argv) {
   to.fitter.rerandomize = !args.count("no-rerandomize");
   to.use_reinitializer = !args.count("no-reinit");
   to.fitter.swarm_per_bin = !args.count("no-swarm-per-bin");
+  if (args.count("no-fill-holes")) to.roi.fill_passes = 0;
   Tracker tracker(model, in.model, in.camera, to);
   if (args.count("no-reinit")) tracker.SetPose(poses[0]);
 

@@ -283,6 +283,8 @@ void Synthetic(int argc, char** argv) {
        cxxopts::value<std::string>()->default_value("none"))
       ("particles", "PSO particles", cxxopts::value<int>()->default_value("100"))
       ("generations", "PSO generations", cxxopts::value<int>()->default_value("30"))
+      ("no-fill-holes", "RoI without filling of sensor dropouts (the "
+       "paper's; docs/roi.md)")
       ("count", "Evaluate only the first N frames", cxxopts::value<long>())
       ("quick", "Smoke test: the first 10 frames, 32 particles x 10 "
        "generations, fewer variants")
@@ -331,6 +333,7 @@ void Synthetic(int argc, char** argv) {
   base.fitter.pso.particles = quick ? 32 : args["particles"].as<int>();
   base.fitter.pso.generations = quick ? 10 : args["generations"].as<int>();
   base.seed = args["seed"].as<uint64_t>();
+  if (args.count("no-fill-holes")) base.roi.fill_passes = 0;
   base.fitter.pso.seed = base.seed;
   const std::string ablate = args["ablate"].as<std::string>();
   const std::vector<Variant> variants = Variants(ablate, quick, base);
@@ -349,6 +352,7 @@ void Synthetic(int argc, char** argv) {
                          {"particles", base.fitter.pso.particles},
                          {"generations", base.fitter.pso.generations},
                          {"seed", base.seed},
+                         {"fill_holes", base.roi.fill_passes > 0},
                          {"quick", quick}};
     bench::WriteRunConfig(partial, config, resume);
 

@@ -144,6 +144,8 @@ int main(int argc, char** argv) {
          "docs/performance.md; the paper's default is on)")
         ("no-swarm-per-bin", "Fitter: reinitializer draws of all bins in "
          "one swarm per age (the paper's; default: a swarm per bin)")
+        ("no-fill-holes", "RoI: no filling of sensor dropouts before the "
+         "tile is sampled (the paper's; for noise-free input, docs/roi.md)")
         ("min-confidence", "Frames whose fit explains less of the hand's "
          "pixels are reported lost",
          cxxopts::value<double>()->default_value(StrCat(options.min_confidence)))
@@ -195,6 +197,7 @@ int main(int argc, char** argv) {
     options.fitter.pso.generations = args["generations"].as<int>();
     options.fitter.rerandomize = !args.count("no-rerandomize");
     options.fitter.swarm_per_bin = !args.count("no-swarm-per-bin");
+    if (args.count("no-fill-holes")) options.roi.fill_passes = 0;
     options.min_confidence = args["min-confidence"].as<double>();
     options.seed = args["seed"].as<uint64_t>();
     options.fitter.pso.seed = options.seed;

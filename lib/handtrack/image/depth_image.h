@@ -16,6 +16,15 @@ inline constexpr float kDefaultBackgroundDepth = 10.0f;
 // by z_bg, the paper's pre-processing. Returns the number replaced.
 long SanitizeDepth(DepthImage& depth, float z_bg, double max_depth);
 
+// Fills sensor dropouts: `passes` times, every pixel at z_bg with at least
+// `min_neighbours` (1..8) valid pixels among its 8 neighbours takes the
+// median of their depths (lower median for an even count). Each pass reads
+// the previous one's result, so the outcome does not depend on the scan
+// order. A straight silhouette edge has 3 valid neighbours per outside
+// pixel and stays put for min_neighbours >= 4. Returns the pixels filled.
+long FillDepthHoles(DepthImage& depth, float z_bg, int passes,
+                    int min_neighbours);
+
 // Nearest-neighbour resampling of the region `box` (pixel-edge coordinates)
 // of `image` into an out_width x out_height image: output pixel (a, b)
 // takes the source pixel containing the box point at the output pixel's

@@ -393,18 +393,31 @@ Roi Localize(const CleanDepth& depth, const CameraIntrinsics& camera,
       options.box_half_size * 0.5 * (camera.fx + camera.fy) / roi.center.z();
   roi.box = {uv.x() + 0.5 - half, uv.y() + 0.5 - half, uv.x() + 0.5 + half,
              uv.y() + 0.5 + half};
-  // The tile: CropNearest's sampling, then r2.
+  // The tile: CropNearest's sampling of the (hole-filled) box, then r2.
   const int s = options.size;
   roi.tile = DepthImage(s, s, z_bg);
   const double step = roi.box.Width() / s;
   const double r2_sq = options.keep_radius * options.keep_radius;
+  const int bx0 = std::max(0, int(std::floor(roi.box.x_min)));
+  const int by0 = std::max(0, int(std::floor(roi.box.y_min)));
+  const int bx1 = std::min(w - 1, int(std::floor(roi.box.x_max)));
+  const int by1 = std::min(h - 1, int(std::floor(roi.box.y_max)));
+  DepthImage patch;  // pixels [bx0, bx1] x [by0, by1] of the frame
+  if (bx0 <= bx1 && by0 <= by1) {
+    patch = DepthImage(bx1 - bx0 + 1, by1 - by0 + 1, z_bg);
+    for (int y = by0; y <= by1; ++y) {
+      for (int x = bx0; x <= bx1; ++x) patch(x - bx0, y - by0) = depth(x, y);
+    }
+    FillDepthHoles(patch, z_bg, options.fill_passes,
+                   options.fill_min_neighbours);
+  }
   for (int b = 0; b < s; ++b) {
     const int y = int(std::floor(roi.box.y_min + (b + 0.5) * step));
-    if (y < 0 || y >= h) continue;
+    if (y < by0 || y > by1) continue;
     for (int a = 0; a < s; ++a) {
       const int x = int(std::floor(roi.box.x_min + (a + 0.5) * step));
-      if (x < 0 || x >= w) continue;
-      const float z = depth(x, y);
+      if (x < bx0 || x > bx1) continue;
+      const float z = patch(x - bx0, y - by0);
       if (z >= z_bg) continue;
       if ((camera.BackProject(x, y, z) - roi.center).squaredNorm() <= r2_sq) {
         roi.tile(a, b) = z;
@@ -488,6 +501,13 @@ std::string RoiOptions::Validate() const {
   if (!(protrusion_fraction > 0 && protrusion_fraction <= 1)) {
     return StrCat("protrusion_fraction must be in (0, 1], got ",
                   protrusion_fraction);
+  }
+  if (fill_passes < 0) {
+    return StrCat("fill_passes must be >= 0, got ", fill_passes);
+  }
+  if (fill_min_neighbours < 1 || fill_min_neighbours > 8) {
+    return StrCat("fill_min_neighbours must be in 1..8, got ",
+                  fill_min_neighbours);
   }
   return "";
 }

@@ -64,6 +64,16 @@ struct RoiOptions {
   // a wall or table within r1 of x_hat outweighs the hand: the segmenter,
   // trained on hands and arms only, calls flat surfaces hand).
   bool localize_protrusion = true;
+  // Not in the paper: before the tile is sampled, invalid pixels of the
+  // box (at full resolution) with at least fill_min_neighbours valid ones
+  // among their 8 neighbours take the median of those, fill_passes times
+  // (FillDepthHoles). Depth sensors lose pixels inside the hand and, most,
+  // on its silhouette; each costs the golden energy tau at every pose near
+  // the truth and pulls fits towards smaller silhouettes. One pass with 3
+  // neighbours fills dropouts and restores a one-pixel rim of edge
+  // (docs/roi.md has the measurements). 0 passes: off.
+  int fill_passes = 1;
+  int fill_min_neighbours = 3;
 
   // Empty when valid, else what is wrong.
   std::string Validate() const;

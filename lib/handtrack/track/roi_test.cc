@@ -269,6 +269,7 @@ TEST(Roi, TileIsTheBoxCroppedToTheKeepRadius) {
   for (int size : {64, 128}) {
     RoiOptions options;
     options.size = size;
+    options.fill_passes = 0;  // hole filling: see the next test
     const Frame& f = HeldOut()[1];
     // A wall close behind the hand (so that r2 cuts it), and invalid values
     // in the caller's frame: read as z_bg, left in place.
@@ -338,6 +339,45 @@ TEST(Roi, TileIsTheBoxCroppedToTheKeepRadius) {
   }
 }
 
+// Sensor dropouts are filled before the tile is sampled: a frame with 10 %
+// of its pixels dropped gives nearly the tile of the intact frame. Filling
+// also rounds off concave and jagged silhouette edges, so an intact hand
+// grows a little (docs/roi.md).
+TEST(Roi, FillsDropoutsBeforeSamplingTheTile) {
+  const CameraIntrinsics& c = Camera();
+  const Frame& f = HeldOut()[1];
+  RoiOptions off;
+  off.fill_passes = 0;
+  const RoiOptions on;  // the defaults fill
+  auto foreground = [](const Roi& roi) {
+    long n = 0;
+    for (float z : roi.tile.pixels()) n += z < kBg;
+    return double(n);
+  };
+  auto extract = [&](const DepthImage& depth, const RoiOptions& options) {
+    Roi roi = ExtractRoi(depth, c, Segmenter(), kBg, f.hand_center, options);
+    EXPECT_TRUE(roi.found) << roi.reason;
+    return roi;
+  };
+  DepthImage dropped = f.depth;
+  Rng rng(17);
+  for (float& z : dropped.pixels()) {
+    if (z < kBg && rng.Uniform() < 0.1) z = 0.0f;
+  }
+  const double intact = foreground(extract(f.depth, off));
+  const double intact_filled = foreground(extract(f.depth, on));
+  const double holes = foreground(extract(dropped, off));
+  const double filled = foreground(extract(dropped, on));
+  std::printf(
+      "tile foreground: intact %.0f (filled %.0f), 10%% dropped %.0f (filled "
+      "%.0f)\n",
+      intact, intact_filled, holes, filled);
+  EXPECT_LT(holes, 0.95 * intact);
+  EXPECT_NEAR(filled, intact_filled, 0.02 * intact);
+  EXPECT_GE(intact_filled, intact);
+  EXPECT_LT(intact_filled, 1.1 * intact);
+}
+
 TEST(RoiOptions, ValidateRejectsBadOptions) {
   EXPECT_EQ(RoiOptions().Validate(), "");
   auto bad = [](auto&& change) {
@@ -359,6 +399,8 @@ TEST(RoiOptions, ValidateRejectsBadOptions) {
   EXPECT_NE(bad([](RoiOptions& o) { o.min_pixels = 0; }), "");
   EXPECT_NE(bad([](RoiOptions& o) { o.protrusion_radius = 0; }), "");
   EXPECT_NE(bad([](RoiOptions& o) { o.protrusion_fraction = 0; }), "");
+  EXPECT_NE(bad([](RoiOptions& o) { o.fill_passes = -1; }), "");
+  EXPECT_NE(bad([](RoiOptions& o) { o.fill_min_neighbours = 0; }), "");
   EXPECT_NE(bad([](RoiOptions& o) { o.keep_radius = 0.3; }).find("keep_radius"),
             std::string::npos);
   RoiOptions o;
