@@ -192,5 +192,29 @@ TEST(Tracker, StartsFromAGivenPose) {
   EXPECT_THROW(tracker.SetPose(bad), Error);
 }
 
+// Convergence recording: the keypoints of the best pose after every
+// generation, ending at the result; off by default.
+TEST(Tracker, RecordsTheBestPoseOfEveryGenerationWhenAsked) {
+  const Sequence seq(1);
+  TrackerOptions options = CpuOptions();
+  {
+    Tracker plain(ShippedModel(), seq.in.model, seq.in.camera, options);
+    plain.SetPose(seq.poses[0]);
+    EXPECT_TRUE(plain.Track(seq.frames[0]).generation_joints.empty());
+  }
+  options.fitter.pso.record_positions = true;
+  Tracker tracker(ShippedModel(), seq.in.model, seq.in.camera, options);
+  tracker.SetPose(seq.poses[0]);
+  const TrackResult r = tracker.Track(seq.frames[0]);
+  ASSERT_TRUE(r.hand_found) << r.reason;
+  ASSERT_EQ(int(r.generation_joints.size()), options.fitter.pso.generations);
+  ASSERT_EQ(r.generation_joints.size(), r.generation_best.size());
+  EXPECT_TRUE(r.generation_joints.back().isApprox(r.joints, 1e-12));
+  // The best energy only improves.
+  for (size_t g = 1; g < r.generation_best.size(); ++g) {
+    EXPECT_LE(r.generation_best[g], r.generation_best[g - 1]);
+  }
+}
+
 }  // namespace
 }  // namespace handtrack
