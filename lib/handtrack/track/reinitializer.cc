@@ -751,10 +751,16 @@ Eigen::VectorXd ReinitModel::Sample(const PoseDistribution& distribution,
   Eigen::Quaterniond q;
   if (ablation.random_rotation) {
     // Uniform within the bin's cell: uniform rotations, kept when nearest
-    // to the bin (every cell is about 1 / bins of the sphere).
-    do {
-      q = UniformRandomRotation(rng);
-    } while (bins_.Nearest(q) != e->bin);
+    // to the bin (every cell is about 1 / bins of the sphere; a degenerate
+    // cell falls back to its centre).
+    q = bins_[e->bin];
+    for (int tries = 0; tries < 1000 * bins_.size(); ++tries) {
+      const Eigen::Quaterniond u = UniformRandomRotation(rng);
+      if (bins_.Nearest(u) == e->bin) {
+        q = u;
+        break;
+      }
+    }
     q = distribution.view * q;
   } else {
     const Eigen::Vector4d r = PickMode(e->rotations, rng).value;
