@@ -393,9 +393,11 @@ Roi Localize(const CleanDepth& depth, const CameraIntrinsics& camera,
       options.box_half_size * 0.5 * (camera.fx + camera.fy) / roi.center.z();
   roi.box = {uv.x() + 0.5 - half, uv.y() + 0.5 - half, uv.x() + 0.5 + half,
              uv.y() + 0.5 + half};
-  // The tile: CropNearest's sampling of the (hole-filled) box, then r2.
+  // The tiles: CropNearest's sampling of the box (hole-filled for `tile`),
+  // then r2.
   const int s = options.size;
   roi.tile = DepthImage(s, s, z_bg);
+  roi.unfilled_tile = DepthImage(s, s, z_bg);
   const double step = roi.box.Width() / s;
   const double r2_sq = options.keep_radius * options.keep_radius;
   const int bx0 = std::max(0, int(std::floor(roi.box.x_min)));
@@ -408,21 +410,29 @@ Roi Localize(const CleanDepth& depth, const CameraIntrinsics& camera,
     for (int y = by0; y <= by1; ++y) {
       for (int x = bx0; x <= bx1; ++x) patch(x - bx0, y - by0) = depth(x, y);
     }
-    FillDepthHoles(patch, z_bg, options.fill_passes,
-                   options.fill_min_neighbours);
   }
-  for (int b = 0; b < s; ++b) {
-    const int y = int(std::floor(roi.box.y_min + (b + 0.5) * step));
-    if (y < by0 || y > by1) continue;
-    for (int a = 0; a < s; ++a) {
-      const int x = int(std::floor(roi.box.x_min + (a + 0.5) * step));
-      if (x < bx0 || x > bx1) continue;
-      const float z = patch(x - bx0, y - by0);
-      if (z >= z_bg) continue;
-      if ((camera.BackProject(x, y, z) - roi.center).squaredNorm() <= r2_sq) {
-        roi.tile(a, b) = z;
+  auto sample = [&](const DepthImage& source, DepthImage* tile) {
+    for (int b = 0; b < s; ++b) {
+      const int y = int(std::floor(roi.box.y_min + (b + 0.5) * step));
+      if (y < by0 || y > by1) continue;
+      for (int a = 0; a < s; ++a) {
+        const int x = int(std::floor(roi.box.x_min + (a + 0.5) * step));
+        if (x < bx0 || x > bx1) continue;
+        const float z = source(x - bx0, y - by0);
+        if (z >= z_bg) continue;
+        if ((camera.BackProject(x, y, z) - roi.center).squaredNorm() <= r2_sq) {
+          (*tile)(a, b) = z;
+        }
       }
     }
+  };
+  sample(patch, &roi.unfilled_tile);
+  if (options.fill_passes > 0 && patch.size() > 0) {
+    FillDepthHoles(patch, z_bg, options.fill_passes,
+                   options.fill_min_neighbours);
+    sample(patch, &roi.tile);
+  } else {
+    roi.tile = roi.unfilled_tile;
   }
   roi.found = true;
   return roi;

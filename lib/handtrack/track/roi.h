@@ -94,6 +94,9 @@ struct Roi {
   // S x S, metres: nearest-neighbour resampling of B (as CropNearest);
   // z_bg outside the frame, where invalid, and farther than r2 from x.
   DepthImage tile;
+  // The same without the dropout filling (RoiOptions::fill_passes): what
+  // the reinitializer was trained on (equal to `tile` when filling is off).
+  DepthImage unfilled_tile;
   double hand_mass = 0.0;  // accumulated hand probability of the window, m^2
   long search_pixels = 0;  // valid pixels within r1 of x_hat (full resolution)
 

@@ -376,6 +376,13 @@ TEST(Roi, FillsDropoutsBeforeSamplingTheTile) {
   EXPECT_NEAR(filled, intact_filled, 0.02 * intact);
   EXPECT_GE(intact_filled, intact);
   EXPECT_LT(intact_filled, 1.1 * intact);
+  // The unfilled tile (the reinitializer's input) is the tile without
+  // filling, on the same box.
+  const Roi with = extract(dropped, on), without = extract(dropped, off);
+  EXPECT_EQ(with.box, without.box);
+  EXPECT_EQ(with.unfilled_tile, without.tile);
+  EXPECT_EQ(without.unfilled_tile, without.tile);
+  EXPECT_NE(with.tile, with.unfilled_tile);
 }
 
 TEST(RoiOptions, ValidateRejectsBadOptions) {

@@ -141,8 +141,8 @@ TrackResult Tracker::Track(const DepthImage& input) {
   const auto reinit_start = std::chrono::steady_clock::now();
   std::optional<PoseDistribution> distribution;
   if (model_->Complete() && options_.use_reinitializer) {
-    distribution = model_->Infer(roi.tile, view.OutputCamera(), frame_seed,
-                                 options_.reinit_ablation);
+    distribution = model_->Infer(roi.unfilled_tile, view.OutputCamera(),
+                                 frame_seed, options_.reinit_ablation);
   }
   result.timings.reinit_ms = Ms(reinit_start);
 
