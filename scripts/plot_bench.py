@@ -26,56 +26,59 @@ def fail(message):
     sys.exit(f"error: {message}")
 
 
-def read_curves(path):
+def read_rows(path, key, what):
+    """Rows of a CSV that must have column `key`, or exits naming the file."""
     try:
         with open(path) as f:
             rows = list(csv.DictReader(f))
     except OSError as e:
         fail(f"{path}: {e}")
-    if not rows or "eps_mm" not in rows[0]:
-        fail(f"{path}: not a curves.csv (eps_mm,average,worst_case,joints)")
+    if not rows or key not in rows[0]:
+        fail(f"{path}: not a {what}")
+    return rows
+
+
+def line_plot(plt, series, xlabel, ylabel, xlim, title, path):
+    """One figure of (x, y, label) series on a [0, 1] proportion axis."""
+    fig, ax = plt.subplots(figsize=(5, 4), dpi=120)
+    for x, y, label in series:
+        ax.plot(x, y, label=label)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_xlim(*xlim)
+    ax.set_ylim(0, 1)
+    ax.grid(alpha=0.3)
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def read_curves(path):
+    rows = read_rows(path, "eps_mm",
+                     "curves.csv (eps_mm,average,worst_case,joints)")
     return {k: [float(r[k]) for r in rows] for k in rows[0]}
 
 
 def plot_convergence(results, variant, out, plt):
     path = os.path.join(results, variant, "convergence.csv")
-    try:
-        with open(path) as f:
-            rows = list(csv.DictReader(f))
-    except OSError as e:
-        fail(f"{path}: {e}")
-    if not rows or "generation" not in rows[0]:
-        fail(f"{path}: not a convergence.csv (generation,under_<t>mm...)")
+    rows = read_rows(path, "generation",
+                     "convergence.csv (generation,under_<t>mm...)")
     generations = [int(r["generation"]) for r in rows]
-    fig, ax = plt.subplots(figsize=(5, 4), dpi=120)
-    for key in rows[0]:
-        if key == "generation":
-            continue
-        label = "ε = " + key.replace("under_", "").replace("mm", " mm")
-        ax.plot(generations, [float(r[key]) for r in rows], label=label)
-    ax.set_xlabel("generation")
-    ax.set_ylabel("proportion of frames: mean joint error < ε")
-    ax.set_xlim(1, max(generations))
-    ax.set_ylim(0, 1)
-    ax.grid(alpha=0.3)
-    ax.set_title("SYNTHETIC, convergence", fontsize=9)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    p = os.path.join(out, "synthetic_convergence.png")
-    fig.savefig(p)
-    plt.close(fig)
-    return p
+    series = [(generations, [float(r[key]) for r in rows],
+               "ε = " + key.replace("under_", "").replace("mm", " mm"))
+              for key in rows[0] if key != "generation"]
+    return line_plot(plt, series, "generation",
+                     "proportion of frames: mean joint error < ε",
+                     (1, max(generations)), "SYNTHETIC, convergence",
+                     os.path.join(out, "synthetic_convergence.png"))
 
 
 def plot_fingerpaint(results, out, plt):
-    path = os.path.join(results, "curves.csv")
-    try:
-        with open(path) as f:
-            rows = list(csv.DictReader(f))
-    except OSError as e:
-        fail(f"{path}: {e}")
-    if not rows or "frames_above" not in rows[0]:
-        fail(f"{path}: not a fingerpaint curves.csv")
+    rows = read_rows(os.path.join(results, "curves.csv"), "frames_above",
+                     "fingerpaint curves.csv")
     curves = {}
     for r in rows:
         c = curves.setdefault(r["sequence"], {}).setdefault(r["subject"],
@@ -84,21 +87,12 @@ def plot_fingerpaint(results, out, plt):
         c[1].append(float(r["frames_above"]))
     written = []
     for sequence, subjects in curves.items():
-        fig, ax = plt.subplots(figsize=(5, 4), dpi=120)
-        for subject, (t, share) in subjects.items():
-            ax.plot(t, share, label=subject)
-        ax.set_xlabel("average label accuracy threshold")
-        ax.set_ylabel("proportion of frames above")
-        ax.set_xlim(0, 1)
-        ax.set_ylim(0, 1)
-        ax.grid(alpha=0.3)
-        ax.set_title(f"FINGERPAINT, {sequence}", fontsize=9)
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        p = os.path.join(out, f"fingerpaint_{sequence}.png")
-        fig.savefig(p)
-        plt.close(fig)
-        written.append(p)
+        series = [(t, share, subject)
+                  for subject, (t, share) in subjects.items()]
+        written.append(line_plot(
+            plt, series, "average label accuracy threshold",
+            "proportion of frames above", (0, 1), f"FINGERPAINT, {sequence}",
+            os.path.join(out, f"fingerpaint_{sequence}.png")))
     print("wrote " + ", ".join(written))
 
 
@@ -139,21 +133,10 @@ def main(argv):
               "joints": "joints: error < ε"}
     written = []
     for key, title in titles.items():
-        fig, ax = plt.subplots(figsize=(5, 4), dpi=120)
-        for v in variants:
-            ax.plot(curves[v]["eps_mm"], curves[v][key], label=v)
-        ax.set_xlabel("ε (mm)")
-        ax.set_ylabel("proportion")
-        ax.set_xlim(0, 100)
-        ax.set_ylim(0, 1)
-        ax.grid(alpha=0.3)
-        ax.set_title(f"SYNTHETIC, {title}", fontsize=9)
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        path = os.path.join(out, f"synthetic_{key}.png")
-        fig.savefig(path)
-        plt.close(fig)
-        written.append(path)
+        series = [(curves[v]["eps_mm"], curves[v][key], v) for v in variants]
+        written.append(line_plot(plt, series, "ε (mm)", "proportion", (0, 100),
+                                 f"SYNTHETIC, {title}",
+                                 os.path.join(out, f"synthetic_{key}.png")))
     for v in summary["variants"]:
         if "convergence" in v:
             written.append(plot_convergence(results, v["variant"], out, plt))
