@@ -438,13 +438,13 @@ Roi Localize(const CleanDepth& depth, const CameraIntrinsics& camera,
   return roi;
 }
 
-// Whole-frame detection on a detect_stride grid: returns the strongest
+// Whole-frame detection on a grid of stride s: returns the strongest
 // window among the pixels that pass the protrusion test, weighted by the
 // segmenter's hand probability.
 Window Detect(const CleanDepth& depth, const CameraIntrinsics& camera,
-              const SegmenterForest& segmenter, const RoiOptions& options) {
+              const SegmenterForest& segmenter, const RoiOptions& options,
+              int s) {
   const float z_bg = depth.z_bg;
-  const int s = options.detect_stride;
   const int gw = (camera.width + s - 1) / s, gh = (camera.height + s - 1) / s;
   const Box2d grid_box{0.0, 0.0, double(gw) * s, double(gh) * s};
   const CameraIntrinsics grid_camera = camera.Crop(grid_box, gw, gh);
@@ -493,6 +493,9 @@ std::string RoiOptions::Validate() const {
   if (localize_stride < 1 || detect_stride < 1) {
     return StrCat("localize_stride and detect_stride must be >= 1, got ",
                   localize_stride, " and ", detect_stride);
+  }
+  if (detect_fine_stride < 0) {
+    return StrCat("detect_fine_stride must be >= 0, got ", detect_fine_stride);
   }
   if (!(min_probability >= 0 && min_probability < 1)) {
     return StrCat("min_probability must be in [0, 1), got ", min_probability);
@@ -559,8 +562,17 @@ Roi ExtractRoi(const DepthImage& frame, const CameraIntrinsics& camera,
     return roi;
   }
   if (x_hat) return Localize(depth, camera, segmenter, *x_hat, options);
-  const Window detected = Detect(depth, camera, segmenter, options);
-  if (!(detected.mass >= options.min_hand_mass) || detected.mass == 0) {
+  Window detected =
+      Detect(depth, camera, segmenter, options, options.detect_stride);
+  auto weak = [&](const Window& w) {
+    return !(w.mass >= options.min_hand_mass) || w.mass == 0;
+  };
+  if (weak(detected) && options.detect_fine_stride > 0 &&
+      options.detect_fine_stride != options.detect_stride) {
+    detected =
+        Detect(depth, camera, segmenter, options, options.detect_fine_stride);
+  }
+  if (weak(detected)) {
     Roi roi;
     roi.reason = StrCat(
         "no hand detected: strongest window holds ", detected.mass,

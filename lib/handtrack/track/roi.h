@@ -37,6 +37,11 @@ struct RoiOptions {
   double box_half_size = 0.12;
   int localize_stride = 2;  // pixels: segmenter evaluated every n-th pixel
   int detect_stride = 6;    // pixels: the whole-frame detector's grid
+  // When no window of the detect_stride grid reaches min_hand_mass, the
+  // detector tries again on this finer grid (0: no second try). Small or
+  // far hands (under about 200 pixels, a few cells of the coarse grid)
+  // look like arm or nothing to the segmenter there (docs/roi.md).
+  int detect_fine_stride = 3;
   // Pixels with no more hand probability than this add nothing to the
   // window (the segmenter calls them arm): the forearm's many uncertain
   // pixels would otherwise pull x toward the wrist. 0: the paper's plain
@@ -109,7 +114,8 @@ struct Roi {
 // infinite, beyond camera.max_depth or >= z_bg count as invalid; the frame
 // is not modified). With x_hat (camera frame, metres), localizes around it.
 // Without, first detects the hand over the whole frame: the segmenter runs
-// on a detect_stride grid of the pixels that pass the protrusion test, the
+// on a detect_stride grid (then, if that finds nothing, the
+// detect_fine_stride grid) of the pixels that pass the protrusion test, the
 // strongest window gives x_hat, then it localizes around that.
 // Never throws for frames without a hand (found = false with a reason);
 // throws handtrack::Error on invalid options, a non-finite x_hat or a frame

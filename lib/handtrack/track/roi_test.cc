@@ -35,11 +35,17 @@ struct Frame {
   long hand_pixels = 0;
 };
 
-// Near-frontal hands within 1.5 m (as in segmenter_test.cc).
-std::vector<Frame> Frames(long begin, long end) {
+// Near-frontal hands within 1.5 m (as in segmenter_test.cc), or between
+// near and far metres.
+std::vector<Frame> Frames(long begin, long end, double near = 0.0,
+                          double far = 0.0) {
   const GeneratorInputs in = TestGeneratorInputs(0, true);
   GeneratorOptions o = SmallTestOptions(true);
   o.full_frames = true;
+  if (far > 0) {
+    o.prior.near_depth = near;
+    o.prior.far_depth = far;
+  }
   std::vector<Frame> frames;
   GenerateSamples(
       in, o, begin, end, [&](long, const std::vector<TrainingSample>& samples) {
@@ -192,6 +198,32 @@ TEST(Roi, DetectsTheHandInFrontOfAWall) {
               near, n, near_clean);
   EXPECT_GE(near, n - n / 10);
   EXPECT_GE(near_clean, n - n / 10);
+}
+
+TEST(Roi, DetectsFarHandsOnTheFineGrid) {
+  // Hands 4-4.5 m away cover a few cells of the coarse detect_stride
+  // grid, where the segmenter sees too little of them; the finer second
+  // grid finds them.
+  const std::vector<Frame> far = Frames(600, 640, 4.0, 4.5);
+  RoiOptions coarse_only;
+  coarse_only.detect_fine_stride = 0;
+  const RoiOptions options;
+  long coarse = 0, fine = 0;
+  for (const Frame& f : far) {
+    const Roi a = ExtractRoi(f.depth, Camera(), Segmenter(), kBg, std::nullopt,
+                             coarse_only);
+    coarse += a.found && (a.center - f.hand_center).norm() < 0.05;
+    const Roi b =
+        ExtractRoi(f.depth, Camera(), Segmenter(), kBg, std::nullopt, options);
+    fine += b.found && (b.center - f.hand_center).norm() < 0.05;
+  }
+  const long n = long(far.size());
+  std::printf(
+      "far hands detected within 5 cm: %ld of %ld coarse only, %ld "
+      "with the fine grid\n",
+      coarse, n, fine);
+  EXPECT_GE(fine, n - n / 10);
+  EXPECT_GT(fine, coarse);
 }
 
 TEST(Roi, ReportsFramesWithoutAHand) {
@@ -401,6 +433,7 @@ TEST(RoiOptions, ValidateRejectsBadOptions) {
   EXPECT_NE(bad([](RoiOptions& o) { o.box_half_size = 0; }), "");
   EXPECT_NE(bad([](RoiOptions& o) { o.localize_stride = 0; }), "");
   EXPECT_NE(bad([](RoiOptions& o) { o.detect_stride = 0; }), "");
+  EXPECT_NE(bad([](RoiOptions& o) { o.detect_fine_stride = -1; }), "");
   EXPECT_NE(bad([](RoiOptions& o) { o.min_probability = 1; }), "");
   EXPECT_NE(bad([](RoiOptions& o) { o.min_hand_mass = -1; }), "");
   EXPECT_NE(bad([](RoiOptions& o) { o.min_pixels = 0; }), "");
