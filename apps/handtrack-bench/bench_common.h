@@ -9,6 +9,7 @@
 #include <string>
 
 #include "handtrack/geometry/camera.h"
+#include "handtrack/optim/pso.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
 
@@ -70,6 +71,17 @@ inline fs::path StartResults(const fs::path& out, bool resume) {
              "remove it");
   }
   return partial;
+}
+
+// The swarm's coefficients, for a run's config.json.
+inline json PsoJson(const PsoOptions& o) {
+  return {{"inertia", o.inertia},
+          {"cognitive", o.cognitive},
+          {"social", o.social},
+          {"max_age", o.use_ages ? o.max_age : 0},
+          {"rerandomize_every", o.rerandomize_every},
+          {"rerandomize_fraction", o.rerandomize_fraction},
+          {"mutate_fraction", o.mutate_fraction}};
 }
 
 // Writes `config` to <partial>/config.json; a resumed run must have the

@@ -192,6 +192,7 @@ void Fingerpaint(int argc, char** argv) {
                          {"frames_per_sequence", frames_per_sequence},
                          {"particles", options.fitter.pso.particles},
                          {"generations", options.fitter.pso.generations},
+                         {"pso", bench::PsoJson(options.fitter.pso)},
                          {"rerandomize", options.fitter.rerandomize},
                          {"seed", options.seed},
                          {"fill_holes", options.roi.fill_passes > 0},

@@ -351,6 +351,7 @@ void Synthetic(int argc, char** argv) {
                          {"frames", count},
                          {"particles", base.fitter.pso.particles},
                          {"generations", base.fitter.pso.generations},
+                         {"pso", bench::PsoJson(base.fitter.pso)},
                          {"seed", base.seed},
                          {"fill_holes", base.roi.fill_passes > 0},
                          {"quick", quick}};

@@ -20,6 +20,13 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 
 }  // namespace
 
+PsoOptions FitterOptions::DefaultPso() {
+  PsoOptions pso;
+  pso.inertia = 0.8;
+  pso.social = 0.5;
+  return pso;
+}
+
 std::string FitterOptions::Validate() const {
   std::string pso_problem = pso.Validate();
   if (!pso_problem.empty()) return pso_problem;

@@ -20,7 +20,8 @@ namespace handtrack {
 // perturbations, splicing) and particle ages (docs/fitter.md). Every
 // extension can be switched off for ablations.
 struct FitterOptions {
-  PsoOptions pso;  // 100 particles x 30 generations, ages, A_max, seed
+  // 100 particles x 30 generations, ages, A_max, seed (DefaultPso).
+  PsoOptions pso = DefaultPso();
 
   // Per generation (pso.mutate_fraction of the particles): one digit
   // chosen uniformly; with probability abduction_share its base abduction
@@ -50,6 +51,13 @@ struct FitterOptions {
   double translation_range = 0.35;
 
   std::string Validate() const;
+
+  // The paper's 100 x 30 with ages (A_max 3) and a gentler swarm than the
+  // standard constriction coefficients (w 0.7298, c1 = c2 1.4962):
+  // inertia 0.8, social 0.5, cognitive 1.4962. The paper only says
+  // "standard PSO"; these won 5-6 points on the SYNTHETIC validation
+  // split (docs/fitter.md).
+  static PsoOptions DefaultPso();
 };
 
 // One frame's problem.
