@@ -140,8 +140,7 @@ int main(int argc, char** argv) {
         ("roi-size", "RoI tile size S; must match the model (0 = the model's)",
          cxxopts::value<int>()->default_value("0"))
         ("no-rerandomize", "Fitter: no every-third-generation "
-         "re-randomization (better on our generated sequences, "
-         "docs/performance.md; the paper's default is on)")
+         "re-randomization (an ablation; docs/performance.md)")
         ("no-swarm-per-bin", "Fitter: reinitializer draws of all bins in "
          "one swarm per age (the paper's; default: a swarm per bin)")
         ("no-fill-holes", "RoI: no filling of sensor dropouts before the "
