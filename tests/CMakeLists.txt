@@ -202,6 +202,8 @@ cli_test(track_bad_roi_size fail "--roi-size 128 does not match" ${TRACK}
   --input ${SEQ} --roi-size 128 --out ${WORK}/track_bad_roi_size/p.jsonl)
 cli_test(track_bad_format fail "--format must be jsonl, hdf5 or auto" ${TRACK}
   --input ${SEQ} --format xml --out ${WORK}/track_bad_format/p.jsonl)
+cli_test(track_bad_social fail "--social must be >= 0, got -1" ${TRACK}
+  --input ${SEQ} --social -1 --out ${WORK}/track_bad_social/p.jsonl)
 
 # handtrack-bench synthetic on a 6-frame SYNTHETIC set.
 set(SI ${PROJECT_BINARY_DIR}/cli_synthetic_inputs)

@@ -15,6 +15,7 @@
 
 #include "bench_common.h"
 #include "common/app_main.h"
+#include "common/swarm_options.h"
 #include "handtrack/dataset/fingerpaint_benchmark.h"
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/hand/mesh_io.h"
@@ -105,6 +106,7 @@ void Fingerpaint(int argc, char** argv) {
       ("seed", "Fitter seed", cxxopts::value<uint64_t>()->default_value("1"))
       ("quiet", "No progress output");
   // clang-format on
+  AddSwarmOptions(cli);
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args)) return;
   if (!args.count("input")) HT_THROW("--input is required");
@@ -175,6 +177,7 @@ void Fingerpaint(int argc, char** argv) {
   options.render.num_threads = args["threads"].as<int>();
   options.fitter.pso.particles = quick ? 32 : args["particles"].as<int>();
   options.fitter.pso.generations = quick ? 10 : args["generations"].as<int>();
+  ApplySwarmOptions(args, &options.fitter.pso);
   options.fitter.rerandomize = !args.count("no-rerandomize");
   if (args.count("no-fill-holes")) options.roi.fill_passes = 0;
   options.seed = args["seed"].as<uint64_t>();

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "common/app_main.h"
+#include "common/swarm_options.h"
 #include "handtrack/dataset/fingerpaint_benchmark.h"
 #include "handtrack/dataset/training_set.h"
 #include "handtrack/geometry/rotation.h"
@@ -486,6 +487,7 @@ void Track(int argc, char** argv) {
       ("csv", "Append a result row to this CSV", cxxopts::value<std::string>())
       ("per-frame", "Print every frame's error");
   // clang-format on
+  AddSwarmOptions(cli);
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args)) return;
   const std::string kinds[] = {"global", "poses", "combined"};
@@ -542,6 +544,7 @@ void Track(int argc, char** argv) {
   to.roi.size = args["roi-size"].as<int>();
   to.fitter.pso.particles = args["particles"].as<int>();
   to.fitter.pso.generations = args["generations"].as<int>();
+  ApplySwarmOptions(args, &to.fitter.pso);
   to.fitter.pso.use_ages = !args.count("no-ages");
   to.fitter.adjust_fingers = !args.count("no-finger-adjust");
   to.fitter.rerandomize = !args.count("no-rerandomize");

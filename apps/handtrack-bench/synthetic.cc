@@ -14,6 +14,7 @@
 
 #include "bench_common.h"
 #include "common/app_main.h"
+#include "common/swarm_options.h"
 #include "handtrack/eval/metrics.h"
 #include "handtrack/hand/mesh_io.h"
 #include "handtrack/io/config_io.h"
@@ -297,6 +298,7 @@ void Synthetic(int argc, char** argv) {
        cxxopts::value<uint64_t>()->default_value("1"))
       ("quiet", "No progress output");
   // clang-format on
+  AddSwarmOptions(cli);
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args)) return;
   if (!args.count("input")) HT_THROW("--input is required");
@@ -332,6 +334,7 @@ void Synthetic(int argc, char** argv) {
   base.render.num_threads = args["threads"].as<int>();
   base.fitter.pso.particles = quick ? 32 : args["particles"].as<int>();
   base.fitter.pso.generations = quick ? 10 : args["generations"].as<int>();
+  ApplySwarmOptions(args, &base.fitter.pso);
   base.seed = args["seed"].as<uint64_t>();
   if (args.count("no-fill-holes")) base.roi.fill_passes = 0;
   base.fitter.pso.seed = base.seed;

@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "common/app_main.h"
+#include "common/swarm_options.h"
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/hand/mesh_io.h"
 #include "handtrack/io/config_io.h"
@@ -166,6 +167,7 @@ int main(int argc, char** argv) {
          cxxopts::value<double>()->default_value("30"))
         ("quiet", "No progress output");
     // clang-format on
+    AddSwarmOptions(cli);
     cxxopts::ParseResult args;
     if (!ParseOrHelp(cli, argc, argv, &args)) return;
     if (!args.count("input")) HT_THROW("--input is required");
@@ -194,6 +196,7 @@ int main(int argc, char** argv) {
     options.render.num_threads = args["threads"].as<int>();
     options.fitter.pso.particles = args["particles"].as<int>();
     options.fitter.pso.generations = args["generations"].as<int>();
+    ApplySwarmOptions(args, &options.fitter.pso);
     options.fitter.rerandomize = !args.count("no-rerandomize");
     options.fitter.swarm_per_bin = !args.count("no-swarm-per-bin");
     if (args.count("no-fill-holes")) options.roi.fill_passes = 0;
