@@ -15,15 +15,15 @@ handtrack_add_app(NAME handtrack-generate SOURCES handtrack-generate/main.cc
 handtrack_add_app(NAME handtrack-make-benchmark SOURCES handtrack-make-benchmark/main.cc
   LIBS handtrack_app_common handtrack_dataset handtrack_io)
 handtrack_add_app(NAME handtrack-train SOURCES handtrack-train/main.cc
-  LIBS handtrack_app_common handtrack_track handtrack_dataset handtrack_io nlohmann_json::nlohmann_json)
+  LIBS handtrack_app_common handtrack_train handtrack_reinit handtrack_dataset handtrack_io nlohmann_json::nlohmann_json)
 handtrack_add_app(NAME handtrack-bench SOURCES handtrack-bench/main.cc handtrack-bench/synthetic.cc handtrack-bench/fingerpaint.cc
-  LIBS handtrack_app_common handtrack_eval handtrack_track handtrack_dataset handtrack_io handtrack_hand nlohmann_json::nlohmann_json)
+  LIBS handtrack_app_common handtrack_eval handtrack_track handtrack_train handtrack_dataset handtrack_io handtrack_hand nlohmann_json::nlohmann_json)
 # With OpenCV's videoio (when the OpenCV of cmake/Dependencies.cmake has it)
 # for --video; without it, --video is an error.
 handtrack_add_app(NAME handtrack-track
   SOURCES handtrack-track/main.cc handtrack-track/overlay.cc
           handtrack-track/track_output.cc handtrack-track/video.cc
-  LIBS handtrack_app_common handtrack_track handtrack_dataset handtrack_io
+  LIBS handtrack_app_common handtrack_track handtrack_io
        nlohmann_json::nlohmann_json hdf5::hdf5_cpp hdf5::hdf5
        $<$<TARGET_EXISTS:opencv_videoio>:opencv_videoio>)
 target_compile_definitions(handtrack-track PRIVATE

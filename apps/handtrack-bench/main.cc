@@ -24,8 +24,9 @@
 #include "handtrack/hand/skeleton.h"
 #include "handtrack/io/config_io.h"
 #include "handtrack/io/data_path.h"
-#include "handtrack/track/reinitializer.h"
+#include "handtrack/reinit/reinit_model.h"
 #include "handtrack/track/tracker.h"
+#include "handtrack/train/reinit_data.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
 #include "handtrack/util/memory.h"
@@ -116,7 +117,7 @@ Row Evaluate(const fs::path& path, const fs::path& data_path, long count,
   Row row;
   row.file = path.filename().string();
   const Layer1Classifier& l1 = *model.layer1;
-  row.model = l1.model();
+  row.model = Layer1KindName(l1.kind());
   row.count = l1.Count();
   row.depth = l1.Depth();
   row.width = l1.Width();

@@ -10,11 +10,14 @@
 #include "common/app_main.h"
 #include "handtrack/dataset/training_set.h"
 #include "handtrack/io/config_io.h"
-#include "handtrack/track/reinitializer.h"
+#include "handtrack/reinit/reinit_model.h"
+#include "handtrack/train/reinit_data.h"
+#include "handtrack/train/train_layer1.h"
+#include "handtrack/train/train_layer2.h"
+#include "handtrack/train/train_segmenter.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/logging.h"
 #include "handtrack/util/memory.h"
-#include "handtrack/util/parallel.h"
 
 namespace fs = std::filesystem;
 using namespace handtrack;
@@ -250,7 +253,7 @@ void Train(int argc, char** argv) {
     const int turns = args["turns"].as<int>();
     data.AddTurnedCopies(turns, model.bins());
     if (stage == "layer1") {
-      l1.model = args["model"].as<std::string>();
+      l1.kind = ParseLayer1Kind(args["model"].as<std::string>());
       l1.ferns.num_ferns = args["ferns"].as<int>();
       l1.ferns.bits = args["bits"].as<int>();
       l1.ferns.epochs = args["epochs"].as<int>();
@@ -283,11 +286,11 @@ void Train(int argc, char** argv) {
       l1.num_threads = threads;
       const std::string problem = l1.Validate();
       if (!problem.empty()) HT_THROW(problem);
-      model.layer1 = Layer1Classifier::Train(data, model.bins().size(), l1,
-                                             progress("layer 1"));
+      model.layer1 =
+          TrainLayer1(data, model.bins().size(), l1, progress("layer 1"));
       model.layer1->Compact();
-      json o = {{"model", l1.model}, {"seed", seed}};
-      if (l1.model == "ferns") {
+      json o = {{"model", Layer1KindName(l1.kind)}, {"seed", seed}};
+      if (l1.kind == Layer1Kind::kFerns) {
         o["ferns"] = l1.ferns.num_ferns;
         o["bits"] = l1.ferns.bits;
         o["epochs"] = l1.ferns.epochs;
@@ -295,7 +298,7 @@ void Train(int argc, char** argv) {
         o["max_threshold"] = l1.ferns.max_threshold;
         o["training"] = l1.ferns.training;
       } else {
-        const bool forest = l1.model == "forest";
+        const bool forest = l1.kind == Layer1Kind::kForest;
         o["count"] = forest ? l1.forest.num_trees : l1.jungle.num_dags;
         o["depth"] = forest ? l1.forest.max_depth : l1.jungle.max_depth;
         if (!forest) o["width"] = l1.jungle.max_width;
@@ -330,19 +333,7 @@ void Train(int argc, char** argv) {
           args.count("bins")
               ? ParseBins(args["bins"].as<std::string>(), num_bins)
               : std::pair<int, int>{0, num_bins - 1};
-      const ProgressFn bins_progress = progress("layer 2 bins");
-      std::atomic<long> done{0};
-      std::vector<std::optional<BinPredictors>> trained(last - first + 1);
-      ParallelFor(first, last + 1, threads, [&](long b, int) {
-        trained[b - first] = TrainBin(data, int(b), model.bins()[int(b)],
-                                      int(model.proto_poses().size()), l2);
-        if (bins_progress) bins_progress(++done, last - first + 1);
-      });
-      for (int b = first; b <= last; ++b) {
-        model.layer2[b] = std::move(trained[b - first]);
-        model.layer2_done[b] = true;
-      }
-      model.layer2_pixels = l2.pixels;
+      TrainLayer2(data, first, last, l2, &model, progress("layer 2 bins"));
       config["layer2"] = {{"training_set", TrainingSetJson(info, data_path)},
                           {"options",
                            {{"dags", l2.jungle.num_dags},

@@ -10,7 +10,7 @@
 #include "handtrack/image/image.h"
 #include "handtrack/optim/pso.h"
 #include "handtrack/render/depth_renderer.h"
-#include "handtrack/track/reinitializer.h"
+#include "handtrack/reinit/reinit_model.h"
 
 namespace handtrack {
 

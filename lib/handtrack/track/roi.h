@@ -8,7 +8,7 @@
 #include "handtrack/geometry/camera.h"
 #include "handtrack/image/image.h"
 #include "handtrack/render/depth_renderer.h"
-#include "handtrack/track/segmenter.h"
+#include "handtrack/reinit/segmenter.h"
 
 namespace handtrack {
 

@@ -13,6 +13,7 @@
 #include "handtrack/dataset/test_data.h"
 #include "handtrack/hand/skeleton.h"
 #include "handtrack/image/depth_image.h"
+#include "handtrack/train/train_segmenter.h"
 #include "handtrack/util/random.h"
 
 namespace handtrack {

@@ -1,4 +1,4 @@
-#include "handtrack/track/reinitializer.h"
+#include "handtrack/reinit/reinit_model.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -18,8 +18,10 @@
 #include "handtrack/io/data_path.h"
 #include "handtrack/learn/forest_io.h"
 #include "handtrack/render/depth_renderer.h"
+#include "handtrack/train/reinit_data.h"
+#include "handtrack/train/train_layer1.h"
+#include "handtrack/train/train_layer2.h"
 #include "handtrack/util/file_util.h"
-#include "handtrack/util/parallel.h"
 #include "handtrack/util/random.h"
 
 namespace handtrack {
@@ -98,7 +100,7 @@ double Top1(const Layer1Classifier& l1, const ReinitData& test) {
 
 Layer1Options SmallLayer1(const std::string& model) {
   Layer1Options o;
-  o.model = model;
+  o.kind = ParseLayer1Kind(model);
   o.ferns.num_ferns = 20;
   o.ferns.bits = 8;
   o.forest.num_trees = 3;
@@ -132,27 +134,10 @@ ReinitModel EmptyModel() {
                      "{}");
 }
 
-// Layer 2 for every bin of the training data (bins in parallel, as
-// handtrack-train does).
-void TrainLayer2(const ReinitData& data, int first, int last,
-                 const Layer2Options& o, ReinitModel* model) {
-  std::vector<std::optional<BinPredictors>> out(last - first + 1);
-  ParallelFor(first, last + 1, o.num_threads, [&](long b, int) {
-    out[b - first] = TrainBin(data, int(b), model->bins()[int(b)],
-                              int(model->proto_poses().size()), o);
-  });
-  for (int b = first; b <= last; ++b) {
-    model->layer2[b] = std::move(out[b - first]);
-    model->layer2_done[b] = true;
-  }
-  model->layer2_pixels = o.pixels;
-}
-
 const ReinitModel& Model() {
   static const ReinitModel model = [] {
     ReinitModel m = EmptyModel();
-    m.layer1 =
-        Layer1Classifier::Train(Data().train, 128, SmallLayer1("forest"));
+    m.layer1 = TrainLayer1(Data().train, 128, SmallLayer1("forest"));
     m.layer1->Compact();
     TrainLayer2(Data().train, 0, 127, SmallLayer2(0), &m);
     return m;
@@ -165,7 +150,7 @@ class Layer1Models : public ::testing::TestWithParam<std::string> {};
 TEST_P(Layer1Models, BeatsTheMajorityBinOnHeldOutRoIs) {
   const SmallSet& d = Data();
   const Layer1Classifier l1 =
-      Layer1Classifier::Train(d.train, 128, SmallLayer1(GetParam()));
+      TrainLayer1(d.train, 128, SmallLayer1(GetParam()));
   const double top1 = Top1(l1, d.test);
   const double chance = MajorityShare(d.train.bins, d.test.bins);
   std::printf("%s: top-1 %.3f, majority bin %.3f, %zu bytes\n",

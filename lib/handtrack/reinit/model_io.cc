@@ -7,7 +7,7 @@
 
 #include "handtrack/learn/forest_io.h"
 #include "handtrack/learn/h5_util.h"
-#include "handtrack/track/reinitializer.h"
+#include "handtrack/reinit/reinit_model.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
 #include "handtrack/util/version.h"
@@ -108,6 +108,44 @@ std::string BinName(int b) {
   return name;
 }
 
+Layer1Classifier ReadLayer1(const H5::Group& g, int num_bins, int roi_size) {
+  const std::string name = h5::ReadString(g, "model");
+  const int classes = h5::ReadInt(g, "num_bins");
+  const PixelSampling pixels = ReadPixels(g);
+  if (classes != num_bins) {
+    HT_THROW("layer 1 predicts ", classes, " bins, the file has ", num_bins);
+  }
+  if (name == "ferns") {
+    if (!g.nameExists("ferns")) HT_THROW("missing group 'layer1/ferns'");
+    FernEnsemble ferns = FernEnsemble::LoadFrom(g.openGroup("ferns"));
+    if (ferns.num_classes() != num_bins ||
+        ferns.options().roi_size != roi_size) {
+      HT_THROW("layer-1 ferns do not match the bins or the RoI size");
+    }
+    return Layer1Classifier(std::move(ferns), classes, pixels);
+  }
+  if (name == "forest") {
+    if (!g.nameExists("forest")) HT_THROW("missing group 'layer1/forest'");
+    PixelClassForest forest =
+        ForestFromTables<DepthPairFeature, ClassHistogram>(
+            h5::ReadForestTables(g.openGroup("forest"), "handtrack.forest"),
+            "layer1/forest");
+    if (int(forest[0].nodes[0].stats.counts.size()) != num_bins) {
+      HT_THROW("layer-1 forest does not predict ", num_bins, " bins");
+    }
+    return Layer1Classifier(std::move(forest), classes, pixels);
+  }
+  if (name == "jungle") {
+    PixelClassJungle jungle =
+        ReadJungle<DepthPairFeature, ClassHistogram>(g, "jungle");
+    if (StatsWidth(jungle) != num_bins) {
+      HT_THROW("layer-1 jungle does not predict ", num_bins, " bins");
+    }
+    return Layer1Classifier(std::move(jungle), classes, pixels);
+  }
+  HT_THROW("unknown layer-1 model '", name, "'");
+}
+
 json ParseConfig(const std::string& text) {
   if (text.empty()) return json::object();
   json j = json::parse(text, nullptr, false);
@@ -152,17 +190,18 @@ void ReinitModel::Save(const fs::path& path) const {
       }
       if (layer1) {
         H5::Group g = root.createGroup("layer1");
-        h5::WriteString(g, "model", layer1->model_);
-        h5::WriteInt(g, "num_bins", layer1->num_bins_);
-        WritePixels(g, layer1->pixels_);
-        if (layer1->model_ == "ferns") {
+        h5::WriteString(g, "model", Layer1KindName(layer1->kind()));
+        h5::WriteInt(g, "num_bins", layer1->num_bins());
+        WritePixels(g, layer1->pixels());
+        const Layer1Classifier::Model& model = layer1->model();
+        if (const auto* ferns = std::get_if<FernEnsemble>(&model)) {
           H5::Group m = g.createGroup("ferns");
-          layer1->ferns_.SaveTo(m);
-        } else if (layer1->model_ == "forest") {
+          ferns->SaveTo(m);
+        } else if (const auto* forest = std::get_if<PixelClassForest>(&model)) {
           H5::Group m = g.createGroup("forest");
-          h5::WriteForestTables(m, ForestToTables(layer1->forest_, true));
+          h5::WriteForestTables(m, ForestToTables(*forest, true));
         } else {
-          WriteJungle(g, "jungle", layer1->jungle_);
+          WriteJungle(g, "jungle", std::get<PixelClassJungle>(model));
         }
       }
       H5::Group l2 = root.createGroup("layer2");
@@ -254,39 +293,7 @@ ReinitModel ReinitModel::Load(const fs::path& path) {
           float(h5::ReadDouble(g, "feature_radius"));
     }
     if (root.nameExists("layer1")) {
-      H5::Group g = root.openGroup("layer1");
-      Layer1Classifier c;
-      c.model_ = h5::ReadString(g, "model");
-      c.num_bins_ = h5::ReadInt(g, "num_bins");
-      c.pixels_ = ReadPixels(g);
-      if (c.num_bins_ != num_bins) {
-        HT_THROW("layer 1 predicts ", c.num_bins_, " bins, the file has ",
-                 num_bins);
-      }
-      if (c.model_ == "ferns") {
-        if (!g.nameExists("ferns")) HT_THROW("missing group 'layer1/ferns'");
-        c.ferns_ = FernEnsemble::LoadFrom(g.openGroup("ferns"));
-        if (c.ferns_.num_classes() != num_bins ||
-            c.ferns_.options().roi_size != m.roi_size_) {
-          HT_THROW("layer-1 ferns do not match the bins or the RoI size");
-        }
-      } else if (c.model_ == "forest") {
-        if (!g.nameExists("forest")) HT_THROW("missing group 'layer1/forest'");
-        c.forest_ = ForestFromTables<DepthPairFeature, ClassHistogram>(
-            h5::ReadForestTables(g.openGroup("forest"), "handtrack.forest"),
-            "layer1/forest");
-        if (int(c.forest_[0].nodes[0].stats.counts.size()) != num_bins) {
-          HT_THROW("layer-1 forest does not predict ", num_bins, " bins");
-        }
-      } else if (c.model_ == "jungle") {
-        c.jungle_ = ReadJungle<DepthPairFeature, ClassHistogram>(g, "jungle");
-        if (StatsWidth(c.jungle_) != num_bins) {
-          HT_THROW("layer-1 jungle does not predict ", num_bins, " bins");
-        }
-      } else {
-        HT_THROW("unknown layer-1 model '", c.model_, "'");
-      }
-      m.layer1 = std::move(c);
+      m.layer1 = ReadLayer1(root.openGroup("layer1"), num_bins, m.roi_size_);
     }
     m.layer2.assign(num_bins, std::nullopt);
     m.layer2_done.assign(num_bins, false);

@@ -1,4 +1,4 @@
-#include "handtrack/track/segmenter.h"
+#include "handtrack/reinit/segmenter.h"
 
 #include <gtest/gtest.h>
 
@@ -6,6 +6,7 @@
 
 #include "handtrack/dataset/test_data.h"
 #include "handtrack/hand/skeleton.h"
+#include "handtrack/train/train_segmenter.h"
 
 namespace handtrack {
 namespace {

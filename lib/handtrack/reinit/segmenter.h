@@ -9,18 +9,20 @@
 #include "handtrack/image/image.h"
 #include "handtrack/learn/depth_feature.h"
 #include "handtrack/learn/forest.h"
-#include "handtrack/util/logging.h"
 
 namespace handtrack {
 
 // The hand/arm pixel classifier of the paper's RoI extraction: a per-pixel
 // decision forest on full depth frames that labels foreground pixels hand
 // (palm and digits) or arm (forearm). Trained on rendered full frames
-// (handtrack-generate --full-frames).
+// (handtrack-generate --full-frames) by TrainSegmenter
+// (handtrack/train/train_segmenter.h).
 using SegmenterForest = Forest<DepthPairFeature, ClassHistogram>;
 inline constexpr int kSegmenterArm = 0;
 inline constexpr int kSegmenterHand = 1;
 
+// How a segmenter is trained; the model file keeps pixels_per_frame and
+// feature_radius with the forest.
 struct SegmenterOptions {
   ForestOptions forest;          // trees, depth, candidates, seed, threads
   int pixels_per_frame = 200;    // foreground pixels sampled per frame
@@ -29,15 +31,6 @@ struct SegmenterOptions {
 
   std::string Validate() const;
 };
-
-// Trains on full frames with their part labels (hand = label >= palm,
-// arm = forearm; background pixels are not sampled). The focal length is
-// the camera's, in pixels.
-SegmenterForest TrainSegmenter(const std::vector<DepthImage>& frames,
-                               const std::vector<LabelImage>& labels,
-                               const CameraIntrinsics& camera, float z_bg,
-                               const SegmenterOptions& options,
-                               const ProgressFn& progress = nullptr);
 
 // Probability that pixel (x, y) of `frame` shows the hand rather than the
 // arm (the frame's pixel must be foreground).
