@@ -45,7 +45,8 @@ class FernEnsemble {
   // background (>= z_bg) mapped to +1 m.
   static std::vector<float> Normalize(const DepthImage& roi, float z_bg);
 
-  // Trains on RoIs with class labels in [0, num_classes).
+  // Trains on RoIs with class labels in [0, num_classes). Defined in the
+  // training library handtrack_learn_train (ferns_train.cc).
   static FernEnsemble Train(const std::vector<DepthImage>& rois,
                             const std::vector<int>& labels, int num_classes,
                             float z_bg, const FernOptions& options);

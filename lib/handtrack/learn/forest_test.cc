@@ -11,6 +11,8 @@
 #include "handtrack/dataset/test_data.h"
 #include "handtrack/learn/depth_feature.h"
 #include "handtrack/learn/forest_io.h"
+#include "handtrack/learn/forest_train.h"
+#include "handtrack/learn/jungle_train.h"
 #include "handtrack/learn/jungle.h"
 #include "handtrack/learn/regression_stats.h"
 #include "handtrack/util/file_util.h"

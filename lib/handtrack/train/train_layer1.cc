@@ -2,6 +2,8 @@
 
 #include <chrono>
 
+#include "handtrack/learn/forest_train.h"
+#include "handtrack/learn/jungle_train.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/memory.h"
 #include "handtrack/util/random.h"

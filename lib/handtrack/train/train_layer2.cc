@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "handtrack/learn/forest_io.h"
+#include "handtrack/learn/jungle_train.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/parallel.h"
 #include "handtrack/util/random.h"

@@ -1,6 +1,7 @@
 #include "handtrack/train/train_segmenter.h"
 
 #include "handtrack/hand/skeleton.h"
+#include "handtrack/learn/forest_train.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/random.h"
 
