@@ -23,6 +23,19 @@ struct PerturbationOptions {
   double finger_twist_deg = 2.0;
 
   std::string Validate() const;
+
+  // Every field by name, for the options serializer (io/options_json.h):
+  // calls v(name, self.field) for each, v(name, self.field, to_name,
+  // from_name) for enums.
+  template <typename Self, typename Visitor>
+  static void Fields(Self& self, Visitor& v) {
+    v("rotation_deg", self.rotation_deg);
+    v("translation_m", self.translation_m);
+    v("wrist_deg", self.wrist_deg);
+    v("finger_flexion_deg", self.finger_flexion_deg);
+    v("finger_abduction_deg", self.finger_abduction_deg);
+    v("finger_twist_deg", self.finger_twist_deg);
+  }
 };
 
 // Returns a perturbed copy of theta (PoseLayout::Hand()).

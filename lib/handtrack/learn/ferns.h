@@ -37,6 +37,24 @@ struct FernOptions {
   int num_threads = 0;  // code computation
 
   std::string Validate() const;
+
+  // Every field by name, for the options serializer (io/options_json.h):
+  // calls v(name, self.field) for each, v(name, self.field, to_name,
+  // from_name) for enums.
+  template <typename Self, typename Visitor>
+  static void Fields(Self& self, Visitor& v) {
+    v("num_ferns", self.num_ferns);
+    v("bits", self.bits);
+    v("roi_size", self.roi_size);
+    v("max_threshold", self.max_threshold);
+    v("patch_radius", self.patch_radius);
+    v("training", self.training);
+    v("epochs", self.epochs);
+    v("learning_rate", self.learning_rate);
+    v("l2", self.l2);
+    v("seed", self.seed);
+    v("num_threads", self.num_threads);
+  }
 };
 
 class FernEnsemble {

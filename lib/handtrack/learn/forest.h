@@ -28,6 +28,20 @@ struct ForestOptions {
   int num_threads = 0;  // trees train in parallel; 0 = all cores
 
   std::string Validate() const;
+
+  // Every field by name, for the options serializer (io/options_json.h):
+  // calls v(name, self.field) for each, v(name, self.field, to_name,
+  // from_name) for enums.
+  template <typename Self, typename Visitor>
+  static void Fields(Self& self, Visitor& v) {
+    v("num_trees", self.num_trees);
+    v("max_depth", self.max_depth);
+    v("min_samples_split", self.min_samples_split);
+    v("candidate_features", self.candidate_features);
+    v("candidate_thresholds", self.candidate_thresholds);
+    v("seed", self.seed);
+    v("num_threads", self.num_threads);
+  }
 };
 
 // One binary tree: split nodes test response(feature) < threshold.

@@ -42,6 +42,22 @@ struct JungleOptions {
     if (num_threads < 0) return "num_threads must be >= 0";
     return "";
   }
+
+  // Every field by name, for the options serializer (io/options_json.h):
+  // calls v(name, self.field) for each, v(name, self.field, to_name,
+  // from_name) for enums.
+  template <typename Self, typename Visitor>
+  static void Fields(Self& self, Visitor& v) {
+    v("num_dags", self.num_dags);
+    v("max_width", self.max_width);
+    v("max_depth", self.max_depth);
+    v("min_samples_split", self.min_samples_split);
+    v("candidate_features", self.candidate_features);
+    v("candidate_thresholds", self.candidate_thresholds);
+    v("lsearch_iterations", self.lsearch_iterations);
+    v("seed", self.seed);
+    v("num_threads", self.num_threads);
+  }
 };
 
 template <typename Feature, typename Stats>

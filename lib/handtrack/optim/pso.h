@@ -40,6 +40,25 @@ struct PsoOptions {
   bool record_positions = false;
 
   std::string Validate() const;
+
+  // Every field by name, for the options serializer (io/options_json.h):
+  // calls v(name, self.field) for each, v(name, self.field, to_name,
+  // from_name) for enums.
+  template <typename Self, typename Visitor>
+  static void Fields(Self& self, Visitor& v) {
+    v("particles", self.particles);
+    v("generations", self.generations);
+    v("inertia", self.inertia);
+    v("cognitive", self.cognitive);
+    v("social", self.social);
+    v("mutate_fraction", self.mutate_fraction);
+    v("rerandomize_every", self.rerandomize_every);
+    v("rerandomize_fraction", self.rerandomize_fraction);
+    v("use_ages", self.use_ages);
+    v("max_age", self.max_age);
+    v("seed", self.seed);
+    v("record_positions", self.record_positions);
+  }
 };
 
 struct Particle {

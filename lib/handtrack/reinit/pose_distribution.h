@@ -38,6 +38,18 @@ struct ReinitAblation {
   }
   // "" for the full reinitializer, else e.g. "L1" or "R+T".
   std::string Name() const;
+
+  // Every field by name, for the options serializer (io/options_json.h):
+  // calls v(name, self.field) for each, v(name, self.field, to_name,
+  // from_name) for enums.
+  template <typename Self, typename Visitor>
+  static void Fields(Self& self, Visitor& v) {
+    v("random_bins", self.random_bins);
+    v("random_rotation", self.random_rotation);
+    v("random_translation", self.random_translation);
+    v("translation_range", self.translation_range);
+    v("random_proto_pose", self.random_proto_pose);
+  }
 };
 
 // The hierarchical pose distribution of one RoI.
@@ -56,6 +68,18 @@ struct SamplingOptions {
   double rotation_bandwidth = 0.12;     // mean-shift, quaternion chord
   double translation_bandwidth = 0.03;  // mean-shift, metres
   std::string Validate() const;
+
+  // Every field by name, for the options serializer (io/options_json.h):
+  // calls v(name, self.field) for each, v(name, self.field, to_name,
+  // from_name) for enums.
+  template <typename Self, typename Visitor>
+  static void Fields(Self& self, Visitor& v) {
+    v("top_bins", self.top_bins);
+    v("rotation_noise_deg", self.rotation_noise_deg);
+    v("translation_noise", self.translation_noise);
+    v("rotation_bandwidth", self.rotation_bandwidth);
+    v("translation_bandwidth", self.translation_bandwidth);
+  }
 };
 
 // Draws a full pose vector (PoseLayout::Hand()) from `distribution`: a bin by

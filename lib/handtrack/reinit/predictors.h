@@ -24,6 +24,16 @@ struct PixelSampling {
   int test_pixels = 64;          // per RoI at inference
   float feature_radius = 0.12f;  // offsets within +-radius metres
   std::string Validate() const;
+
+  // Every field by name, for the options serializer (io/options_json.h):
+  // calls v(name, self.field) for each, v(name, self.field, to_name,
+  // from_name) for enums.
+  template <typename Self, typename Visitor>
+  static void Fields(Self& self, Visitor& v) {
+    v("train_pixels", self.train_pixels);
+    v("test_pixels", self.test_pixels);
+    v("feature_radius", self.feature_radius);
+  }
 };
 
 // Random foreground pixels of `roi` (with replacement; none if the RoI

@@ -30,6 +30,17 @@ struct SegmenterOptions {
   uint64_t seed = 1;             // pixel sampling
 
   std::string Validate() const;
+
+  // Every field by name, for the options serializer (io/options_json.h):
+  // calls v(name, self.field) for each, v(name, self.field, to_name,
+  // from_name) for enums.
+  template <typename Self, typename Visitor>
+  static void Fields(Self& self, Visitor& v) {
+    v("forest", self.forest);
+    v("pixels_per_frame", self.pixels_per_frame);
+    v("feature_radius", self.feature_radius);
+    v("seed", self.seed);
+  }
 };
 
 // Probability that pixel (x, y) of `frame` shows the hand rather than the

@@ -58,6 +58,18 @@ struct RendererOptions {
   int num_threads = 0;  // cpu backend threads; 0 = all cores
 
   std::string Validate() const;
+
+  // Every field by name, for the options serializer (io/options_json.h):
+  // calls v(name, self.field) for each, v(name, self.field, to_name,
+  // from_name) for enums.
+  template <typename Self, typename Visitor>
+  static void Fields(Self& self, Visitor& v) {
+    v("backend", self.backend);
+    v("background_depth", self.background_depth);
+    v("truncation", self.truncation);
+    v("cull_back_faces", self.cull_back_faces);
+    v("num_threads", self.num_threads);
+  }
 };
 
 // Renders posed hand meshes into depth (and part-label) images and scores

@@ -6,3 +6,4 @@ handtrack_add_library(NAME track
 handtrack_add_test(NAME track/roi SOURCES roi_test.cc LIBS handtrack_track handtrack_train handtrack_dataset handtrack_io handtrack_render)
 handtrack_add_test(NAME track/model_fitter SOURCES model_fitter_test.cc LIBS handtrack_track handtrack_dataset handtrack_io handtrack_render)
 handtrack_add_test(NAME track/tracker SOURCES tracker_test.cc LIBS handtrack_track handtrack_dataset handtrack_io handtrack_render)
+handtrack_add_test(NAME track/options_json SOURCES options_json_test.cc LIBS handtrack_track handtrack_train handtrack_io)

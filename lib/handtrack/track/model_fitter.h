@@ -9,8 +9,8 @@
 #include "handtrack/hand/pose_perturbation.h"
 #include "handtrack/image/image.h"
 #include "handtrack/optim/pso.h"
-#include "handtrack/render/depth_renderer.h"
 #include "handtrack/reinit/reinit_model.h"
+#include "handtrack/render/depth_renderer.h"
 
 namespace handtrack {
 
@@ -58,6 +58,25 @@ struct FitterOptions {
   // "standard PSO"; these won 5-6 points on the SYNTHETIC validation
   // split (docs/fitter.md).
   static PsoOptions DefaultPso();
+
+  // Every field by name, for the options serializer (io/options_json.h):
+  // calls v(name, self.field) for each, v(name, self.field, to_name,
+  // from_name) for enums.
+  template <typename Self, typename Visitor>
+  static void Fields(Self& self, Visitor& v) {
+    v("pso", self.pso);
+    v("adjust_fingers", self.adjust_fingers);
+    v("abduction_share", self.abduction_share);
+    v("abduction_deg", self.abduction_deg);
+    v("flexion_deg", self.flexion_deg);
+    v("rerandomize", self.rerandomize);
+    v("reinit_share", self.reinit_share);
+    v("perturb_share", self.perturb_share);
+    v("splice_share", self.splice_share);
+    v("swarm_per_bin", self.swarm_per_bin);
+    v("perturbation", self.perturbation);
+    v("translation_range", self.translation_range);
+  }
 };
 
 // One frame's problem.

@@ -7,8 +7,8 @@
 #include "handtrack/geometry/box.h"
 #include "handtrack/geometry/camera.h"
 #include "handtrack/image/image.h"
-#include "handtrack/render/depth_renderer.h"
 #include "handtrack/reinit/segmenter.h"
+#include "handtrack/render/depth_renderer.h"
 
 namespace handtrack {
 
@@ -82,6 +82,31 @@ struct RoiOptions {
 
   // Empty when valid, else what is wrong.
   std::string Validate() const;
+
+  // Every field by name, for the options serializer (io/options_json.h):
+  // calls v(name, self.field) for each, v(name, self.field, to_name,
+  // from_name) for enums.
+  template <typename Self, typename Visitor>
+  static void Fields(Self& self, Visitor& v) {
+    v("size", self.size);
+    v("search_radius", self.search_radius);
+    v("keep_radius", self.keep_radius);
+    v("window", self.window);
+    v("window_depth", self.window_depth);
+    v("box_half_size", self.box_half_size);
+    v("localize_stride", self.localize_stride);
+    v("detect_stride", self.detect_stride);
+    v("detect_fine_stride", self.detect_fine_stride);
+    v("min_probability", self.min_probability);
+    v("min_hand_mass", self.min_hand_mass);
+    v("min_pixels", self.min_pixels);
+    v("protrusion_radius", self.protrusion_radius);
+    v("protrusion_depth", self.protrusion_depth);
+    v("protrusion_fraction", self.protrusion_fraction);
+    v("localize_protrusion", self.localize_protrusion);
+    v("fill_passes", self.fill_passes);
+    v("fill_min_neighbours", self.fill_min_neighbours);
+  }
 };
 
 // An extracted RoI, or why there is none.

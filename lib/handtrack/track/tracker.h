@@ -8,9 +8,9 @@
 #include "handtrack/geometry/camera.h"
 #include "handtrack/hand/hand_model.h"
 #include "handtrack/image/image.h"
+#include "handtrack/reinit/reinit_model.h"
 #include "handtrack/render/depth_renderer.h"
 #include "handtrack/track/model_fitter.h"
-#include "handtrack/reinit/reinit_model.h"
 #include "handtrack/track/roi.h"
 
 namespace handtrack {
@@ -37,6 +37,21 @@ struct TrackerOptions {
   uint64_t seed = 1;  // frame f is fitted with a seed drawn from (seed, f)
 
   std::string Validate() const;
+
+  // Every field by name, for the options serializer (io/options_json.h):
+  // calls v(name, self.field) for each, v(name, self.field, to_name,
+  // from_name) for enums.
+  template <typename Self, typename Visitor>
+  static void Fields(Self& self, Visitor& v) {
+    v("roi", self.roi);
+    v("fitter", self.fitter);
+    v("render", self.render);
+    v("min_confidence", self.min_confidence);
+    v("use_reinitializer", self.use_reinitializer);
+    v("reinit_ablation", self.reinit_ablation);
+    v("extrapolate_motion", self.extrapolate_motion);
+    v("seed", self.seed);
+  }
 };
 
 struct TrackTimings {

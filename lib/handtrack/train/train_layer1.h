@@ -24,6 +24,20 @@ struct Layer1Options {
   int num_threads = 0;   // 0 = all cores
   Layer1Options();       // the paper's best settings per kind
   std::string Validate() const;
+
+  // Every field by name, for the options serializer (io/options_json.h):
+  // calls v(name, self.field) for each, v(name, self.field, to_name,
+  // from_name) for enums.
+  template <typename Self, typename Visitor>
+  static void Fields(Self& self, Visitor& v) {
+    v("kind", self.kind, Layer1KindName, ParseLayer1Kind);
+    v("ferns", self.ferns);
+    v("forest", self.forest);
+    v("jungle", self.jungle);
+    v("pixels", self.pixels);
+    v("seed", self.seed);
+    v("num_threads", self.num_threads);
+  }
 };
 
 struct Layer1Summary {

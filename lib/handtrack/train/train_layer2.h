@@ -22,6 +22,17 @@ struct Layer2Options {
   int num_threads = 0;  // bins train in parallel; 0 = all cores
   Layer2Options();
   std::string Validate() const;
+
+  // Every field by name, for the options serializer (io/options_json.h):
+  // calls v(name, self.field) for each, v(name, self.field, to_name,
+  // from_name) for enums.
+  template <typename Self, typename Visitor>
+  static void Fields(Self& self, Visitor& v) {
+    v("jungle", self.jungle);
+    v("pixels", self.pixels);
+    v("seed", self.seed);
+    v("num_threads", self.num_threads);
+  }
 };
 
 struct Layer2Summary {
