@@ -5,7 +5,7 @@ target_link_libraries(handtrack_app_common PUBLIC handtrack_util cxxopts::cxxopt
 target_compile_options(handtrack_app_common PRIVATE ${HANDTRACK_WARNINGS})
 
 handtrack_add_app(NAME handtrack-mesh SOURCES handtrack-mesh/main.cc
-  LIBS handtrack_app_common handtrack_io handtrack_hand nlohmann_json::nlohmann_json)
+  LIBS handtrack_app_common handtrack_io handtrack_mesh handtrack_hand nlohmann_json::nlohmann_json)
 handtrack_add_app(NAME handtrack-render SOURCES handtrack-render/main.cc
   LIBS handtrack_app_common handtrack_io handtrack_render nlohmann_json::nlohmann_json)
 handtrack_add_app(NAME handtrack-sample-poses SOURCES handtrack-sample-poses/main.cc

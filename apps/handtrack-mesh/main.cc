@@ -5,10 +5,10 @@
 #include <nlohmann/json.hpp>
 
 #include "common/app_main.h"
-#include "handtrack/hand/mesh_builder.h"
 #include "handtrack/hand/mesh_io.h"
 #include "handtrack/io/config_io.h"
 #include "handtrack/io/data_path.h"
+#include "handtrack/mesh/mesh_builder.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
 

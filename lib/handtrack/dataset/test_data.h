@@ -4,9 +4,9 @@
 // hand seen by the shipped Kinect v2 camera, and small, fast options.
 
 #include "handtrack/dataset/generator.h"
-#include "handtrack/hand/test_hand.h"
 #include "handtrack/io/config_io.h"
 #include "handtrack/io/data_path.h"
+#include "handtrack/mesh/test_hand.h"
 
 namespace handtrack {
 

@@ -1,11 +1,11 @@
 handtrack_add_library(NAME hand
   SOURCES skeleton.cc pose_layout.cc hand_mesh.cc kinematics.cc
-          joint_limits.cc hand_shape.cc mesh_builder.cc mesh_io.cc
+          joint_limits.cc hand_shape.cc mesh_io.cc
           proto_pose.cc pose_prior.cc pose_perturbation.cc
   PUBLIC_LIBS handtrack_geometry handtrack_util Eigen3::Eigen
-  PRIVATE_LIBS handtrack_openvdb meshoptimizer::meshoptimizer assimp::assimp)
+  PRIVATE_LIBS assimp::assimp)
 handtrack_add_test(NAME hand/kinematics SOURCES kinematics_test.cc LIBS handtrack_hand)
-handtrack_add_test(NAME hand/mesh_builder SOURCES mesh_builder_test.cc LIBS handtrack_hand)
-handtrack_add_test(NAME hand/mesh_io SOURCES mesh_io_test.cc LIBS handtrack_hand)
-handtrack_add_test(NAME hand/shipped_models SOURCES shipped_models_test.cc LIBS handtrack_hand)
+# These two build hands with the procedural mesher.
+handtrack_add_test(NAME hand/mesh_io SOURCES mesh_io_test.cc LIBS handtrack_hand handtrack_mesh)
+handtrack_add_test(NAME hand/shipped_models SOURCES shipped_models_test.cc LIBS handtrack_hand handtrack_mesh)
 handtrack_add_test(NAME hand/proto_pose SOURCES proto_pose_test.cc LIBS handtrack_hand)

@@ -17,7 +17,7 @@
 
 #include "handtrack/geometry/rotation.h"
 #include "handtrack/hand/kinematics.h"
-#include "handtrack/hand/mesh_builder.h"
+#include "handtrack/mesh/mesh_builder.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/random.h"
 

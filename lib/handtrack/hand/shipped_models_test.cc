@@ -5,8 +5,8 @@
 #include <filesystem>
 
 #include "handtrack/hand/kinematics.h"
-#include "handtrack/hand/mesh_builder.h"
 #include "handtrack/hand/mesh_io.h"
+#include "handtrack/mesh/mesh_builder.h"
 
 namespace handtrack {
 namespace {

@@ -8,5 +8,5 @@ handtrack_add_library(NAME learn
 handtrack_add_library(NAME learn_train
   SOURCES ferns_train.cc
   PUBLIC_LIBS handtrack_learn handtrack_util)
-handtrack_add_test(NAME learn/forest SOURCES forest_test.cc LIBS handtrack_learn_train handtrack_dataset handtrack_io hdf5::hdf5_cpp hdf5::hdf5)
-handtrack_add_test(NAME learn/ferns SOURCES ferns_test.cc LIBS handtrack_learn_train handtrack_dataset handtrack_io)
+handtrack_add_test(NAME learn/forest SOURCES forest_test.cc LIBS handtrack_learn_train handtrack_dataset handtrack_io hdf5::hdf5_cpp hdf5::hdf5 handtrack_mesh)
+handtrack_add_test(NAME learn/ferns SOURCES ferns_test.cc LIBS handtrack_learn_train handtrack_dataset handtrack_io handtrack_mesh)

@@ -16,8 +16,8 @@
 
 #include "handtrack/geometry/rotation.h"
 #include "handtrack/hand/kinematics.h"
-#include "handtrack/hand/mesh_builder.h"
-#include "handtrack/hand/test_hand.h"
+#include "handtrack/mesh/mesh_builder.h"
+#include "handtrack/mesh/test_hand.h"
 #include "handtrack/render/cpu/cpu_renderer.h"
 #include "handtrack/render/depth_renderer.h"
 #include "handtrack/render/gl/gl_renderer.h"

@@ -6,8 +6,8 @@
 #include <cstdio>
 
 #include "handtrack/hand/kinematics.h"
-#include "handtrack/hand/test_hand.h"
 #include "handtrack/io/config_io.h"
+#include "handtrack/mesh/test_hand.h"
 #include "handtrack/util/random.h"
 
 namespace handtrack {

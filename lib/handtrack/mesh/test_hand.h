@@ -3,7 +3,7 @@
 // Shared by the tests of several modules: a procedural hand built at 2 mm
 // voxels (about 0.1 s, once per test binary) instead of the shipped 1 mm.
 
-#include "handtrack/hand/mesh_builder.h"
+#include "handtrack/mesh/mesh_builder.h"
 
 namespace handtrack {
 

@@ -1,4 +1,4 @@
-#include "handtrack/hand/mesh_builder.h"
+#include "handtrack/mesh/mesh_builder.h"
 
 #include <meshoptimizer.h>
 #include <openvdb/openvdb.h>
@@ -7,9 +7,9 @@
 
 #include <algorithm>
 #include <array>
-#include <map>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <mutex>
 #include <numeric>
 

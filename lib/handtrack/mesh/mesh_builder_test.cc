@@ -1,9 +1,9 @@
-#include "handtrack/hand/mesh_builder.h"
+#include "handtrack/mesh/mesh_builder.h"
 
 #include <gtest/gtest.h>
 
 #include "handtrack/hand/kinematics.h"
-#include "handtrack/hand/test_hand.h"
+#include "handtrack/mesh/test_hand.h"
 
 namespace handtrack {
 namespace {

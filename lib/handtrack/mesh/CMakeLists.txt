@@ -1,0 +1,7 @@
+# The procedural hand mesh: OpenVDB level set and meshoptimizer simplification
+# stay private here, so only what builds meshes pulls them in.
+handtrack_add_library(NAME mesh
+  SOURCES mesh_builder.cc
+  PUBLIC_LIBS handtrack_hand
+  PRIVATE_LIBS handtrack_openvdb meshoptimizer::meshoptimizer)
+handtrack_add_test(NAME mesh/mesh_builder SOURCES mesh_builder_test.cc LIBS handtrack_mesh)
