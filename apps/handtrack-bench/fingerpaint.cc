@@ -173,7 +173,8 @@ void Fingerpaint(int argc, char** argv) {
   const float z_bg = model->background_depth();
 
   TrackerOptions options;
-  options.render.backend = args["backend"].as<std::string>();
+  options.render.backend =
+      ParseRenderBackend(args["backend"].as<std::string>());
   options.render.num_threads = args["threads"].as<int>();
   options.fitter.pso.particles = quick ? 32 : args["particles"].as<int>();
   options.fitter.pso.generations = quick ? 10 : args["generations"].as<int>();

@@ -514,7 +514,7 @@ void Track(int argc, char** argv) {
   const fs::path hand_path = ResolveHandMesh(args["hand"].as<std::string>());
   in.model = LoadHandModel(hand_path);
   in.model.limits = in.limits;
-  in.render.backend = args["backend"].as<std::string>();
+  in.render.backend = ParseRenderBackend(args["backend"].as<std::string>());
   in.render.num_threads = args["threads"].as<int>();
   in.render.background_depth = model->background_depth();
 
@@ -720,7 +720,7 @@ void Speed(int argc, char** argv) {
   in.proto_poses = DefaultProtoPoses();
   in.model = LoadHandModel(ResolveHandMesh("adult_medium"));
   in.model.limits = in.limits;
-  in.render.backend = "cpu";
+  in.render.backend = RenderBackend::kCpu;
   in.render.background_depth = model->background_depth();
   FingerpaintOptions fo;
   fo.frames = std::max(1, args["frames"].as<int>());
@@ -739,12 +739,12 @@ void Speed(int argc, char** argv) {
     for (const auto& [p, g] : settings) {
       TrackerOptions to;
       to.render = in.render;
-      to.render.backend = backend;
       to.render.num_threads = args["threads"].as<int>();
       to.fitter.pso.particles = p;
       to.fitter.pso.generations = g;
       std::unique_ptr<Tracker> tracker;
       try {
+        to.render.backend = ParseRenderBackend(backend);
         tracker = std::make_unique<Tracker>(model, in.model, in.camera, to);
       } catch (const Error& e) {
         std::printf("%-8s not available here: %s\n", backend.c_str(), e.what());

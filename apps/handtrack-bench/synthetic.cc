@@ -330,7 +330,7 @@ void Synthetic(int argc, char** argv) {
       std::make_shared<const ReinitModel>(ReinitModel::Load(model_path));
 
   TrackerOptions base;
-  base.render.backend = args["backend"].as<std::string>();
+  base.render.backend = ParseRenderBackend(args["backend"].as<std::string>());
   base.render.num_threads = args["threads"].as<int>();
   base.fitter.pso.particles = quick ? 32 : args["particles"].as<int>();
   base.fitter.pso.generations = quick ? 10 : args["generations"].as<int>();

@@ -116,7 +116,7 @@ void Generate(int argc, char** argv) {
   const std::string hand = args["hand"].as<std::string>();
   const fs::path hand_path = ResolveHandMesh(hand);
   in.model = LoadHandModel(hand_path);
-  in.render.backend = args["backend"].as<std::string>();
+  in.render.backend = ParseRenderBackend(args["backend"].as<std::string>());
   in.render.num_threads = args["threads"].as<int>();
   const std::string problem = options.Validate(int(in.proto_poses.size()));
   if (!problem.empty()) HT_THROW(problem);

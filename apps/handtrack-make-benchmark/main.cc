@@ -78,7 +78,7 @@ void LoadCommonInputs(const cxxopts::ParseResult& args, GeneratorInputs* in) {
   in->noise = ResolveSensorNoise(camera_path, noise);
   in->limits = DefaultJointLimits();
   in->proto_poses = DefaultProtoPoses();
-  in->render.backend = "cpu";
+  in->render.backend = RenderBackend::kCpu;
   in->render.num_threads = args["threads"].as<int>();
 }
 

@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
          cxxopts::value<int>()->default_value("64"))
         ("labels", "Also write part-label images")
         ("backend", "Renderer: cpu, egl or auto",
-         cxxopts::value<std::string>()->default_value(render_options.backend))
+         cxxopts::value<std::string>()->default_value(RenderBackendName(render_options.backend)))
         ("sheet", "Also write a contact sheet PNG of all poses",
          cxxopts::value<std::string>())
         ("sheet-columns", "Contact sheet columns",
@@ -81,7 +81,8 @@ int main(int argc, char** argv) {
     cxxopts::ParseResult args;
     if (!ParseOrHelp(cli, argc, argv, &args)) return;
     if (!args.count("pose")) HT_THROW("--pose is required");
-    render_options.backend = args["backend"].as<std::string>();
+    render_options.backend =
+        ParseRenderBackend(args["backend"].as<std::string>());
     render_options.background_depth = args["z-bg"].as<float>();
     render_options.num_threads = args["threads"].as<int>();
     const std::string problem = render_options.Validate();

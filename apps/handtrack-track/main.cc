@@ -131,7 +131,7 @@ int main(int argc, char** argv) {
          "(default kinect_v2; for HDF5 input, the file's camera)",
          cxxopts::value<std::string>())
         ("backend", "Renderer: cpu, egl or auto",
-         cxxopts::value<std::string>()->default_value(options.render.backend))
+         cxxopts::value<std::string>()->default_value(RenderBackendName(options.render.backend)))
         ("threads", "CPU renderer threads (0 = all cores)",
          cxxopts::value<int>()->default_value("0"))
         ("particles", "PSO particles per frame",
@@ -192,7 +192,8 @@ int main(int argc, char** argv) {
     const double video_fps = args["video-fps"].as<double>();
     if (!(video_fps > 0)) HT_THROW("--video-fps must be positive");
 
-    options.render.backend = args["backend"].as<std::string>();
+    options.render.backend =
+        ParseRenderBackend(args["backend"].as<std::string>());
     options.render.num_threads = args["threads"].as<int>();
     options.fitter.pso.particles = args["particles"].as<int>();
     options.fitter.pso.generations = args["generations"].as<int>();

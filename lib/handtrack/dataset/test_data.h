@@ -22,7 +22,7 @@ inline GeneratorInputs TestGeneratorInputs(int threads = 0,
   }
   in.limits = DefaultJointLimits();
   in.proto_poses = DefaultProtoPoses();
-  in.render.backend = "cpu";
+  in.render.backend = RenderBackend::kCpu;
   in.render.num_threads = threads;
   return in;
 }

@@ -30,11 +30,26 @@ void PoseBatch::Append(const std::vector<SkinMatrix>& pose_matrices) {
   ++num_poses;
 }
 
-std::string RendererOptions::Validate() const {
-  if (backend != "auto" && backend != "cpu" && backend != "egl") {
-    return StrCat("unknown render backend '", backend,
-                  "' (expected auto, cpu or egl)");
+RenderBackend ParseRenderBackend(const std::string& name) {
+  if (name == "auto") return RenderBackend::kAuto;
+  if (name == "cpu") return RenderBackend::kCpu;
+  if (name == "egl") return RenderBackend::kEgl;
+  HT_THROW("unknown render backend '", name, "' (expected auto, cpu or egl)");
+}
+
+std::string RenderBackendName(RenderBackend backend) {
+  switch (backend) {
+    case RenderBackend::kAuto:
+      return "auto";
+    case RenderBackend::kCpu:
+      return "cpu";
+    case RenderBackend::kEgl:
+      return "egl";
   }
+  HT_THROW("invalid RenderBackend value ", static_cast<int>(backend));
+}
+
+std::string RendererOptions::Validate() const {
   if (!(background_depth > 0) || !std::isfinite(background_depth)) {
     return "background_depth must be positive and finite";
   }
@@ -49,8 +64,14 @@ std::unique_ptr<DepthRenderer> CreateDepthRenderer(
     const RendererOptions& options) {
   const std::string problem = options.Validate();
   HT_CHECK(problem.empty(), "renderer options: ", problem);
-  if (options.backend == "cpu") return CreateCpuRenderer(options);
-  if (options.backend == "egl") return CreateEglRenderer(options);
+  switch (options.backend) {
+    case RenderBackend::kCpu:
+      return CreateCpuRenderer(options);
+    case RenderBackend::kEgl:
+      return CreateEglRenderer(options);
+    case RenderBackend::kAuto:
+      break;
+  }
   // auto: the GL path only pays off on a real GPU.
   const EglProbe probe = ProbeEgl();
   if (probe.available && probe.hardware) {

@@ -47,11 +47,21 @@ struct PoseBatch {
   }
 };
 
+// Which DepthRenderer CreateDepthRenderer makes.
+enum class RenderBackend {
+  kAuto,  // egl when the EGL device is a hardware GPU, else cpu
+  kCpu,   // the reference tile rasterizer
+  kEgl,   // OpenGL 4.5 through a headless EGL context
+};
+
+// "auto", "cpu" or "egl" (the names of the tools' --backend); throws
+// handtrack::Error naming the bad value and the accepted ones.
+RenderBackend ParseRenderBackend(const std::string& name);
+// The name ParseRenderBackend accepts for `backend`.
+std::string RenderBackendName(RenderBackend backend);
+
 struct RendererOptions {
-  // "cpu" (the reference tile rasterizer), "egl" (OpenGL 4.5 through a
-  // headless EGL context) or "auto" (egl when the EGL device is a hardware
-  // GPU, else cpu).
-  std::string backend = "auto";
+  RenderBackend backend = RenderBackend::kAuto;
   float background_depth = kDefaultBackgroundDepth;  // z_bg, metres
   float truncation = 0.1f;  // tau of the golden energy, metres
   bool cull_back_faces = true;
@@ -104,12 +114,12 @@ class DepthRenderer {
   RendererOptions options_;
 };
 
-// Creates the backend named by options.backend; throws with the reason if it
-// cannot be created (e.g. no EGL display for "egl").
+// Creates the backend options.backend names; throws with the reason if it
+// cannot be created (e.g. no EGL display for kEgl).
 std::unique_ptr<DepthRenderer> CreateDepthRenderer(
     const RendererOptions& options);
 
-// Backends compiled into this build ("cpu", "egl").
+// Names of the backends compiled into this build ("cpu", "egl").
 std::vector<std::string> AvailableRenderBackends();
 
 // The golden energy of one rendered image against the observed one (CPU

@@ -23,7 +23,7 @@ HandModel TestModel() {
 
 std::unique_ptr<DepthRenderer> CpuRenderer(int threads = 0) {
   RendererOptions o;
-  o.backend = "cpu";
+  o.backend = RenderBackend::kCpu;
   o.num_threads = threads;
   return CreateDepthRenderer(o);
 }

@@ -54,7 +54,7 @@ struct Sequence {
 
 TrackerOptions CpuOptions() {
   TrackerOptions o;
-  o.render.backend = "cpu";
+  o.render.backend = RenderBackend::kCpu;
   return o;
 }
 
