@@ -13,6 +13,9 @@ endif()
 option(HANDTRACK_BUILD_TESTS "Build unit and end-to-end tests" ON)
 option(HANDTRACK_BUILD_BENCHMARKS "Build Google Benchmark programs" ON)
 option(HANDTRACK_WERROR "Treat warnings as errors" OFF)
+# The CPU renderer is always built; without EGL the egl backend is an error
+# at run time and "auto" picks cpu.
+option(HANDTRACK_WITH_EGL "Build the EGL/OpenGL render backend" ON)
 
 include(cmake/Dependencies.cmake)
 include(cmake/HandtrackHelpers.cmake)

@@ -11,7 +11,9 @@
 #include "handtrack/hand/mesh_io.h"
 #include "handtrack/io/data_path.h"
 #include "handtrack/render/cpu/cpu_renderer.h"
+#ifdef HANDTRACK_WITH_EGL
 #include "handtrack/render/gl/gl_renderer.h"
+#endif
 #include "handtrack/util/parallel.h"
 #include "handtrack/util/random.h"
 
@@ -118,6 +120,7 @@ BENCHMARK(BM_CpuRender)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+#ifdef HANDTRACK_WITH_EGL
 // The EGL backend on whatever device EGL offers (llvmpipe here).
 void RunEglBenchmark(benchmark::State& state, bool energies) {
   const EglProbe probe = ProbeEgl();
@@ -143,6 +146,7 @@ BENCHMARK(BM_EglRender)
     ->Arg(128)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+#endif  // HANDTRACK_WITH_EGL
 
 }  // namespace
 }  // namespace handtrack

@@ -6,7 +6,9 @@ find_package(assimp REQUIRED)                                    # assimp::assim
 find_package(OpenEXR REQUIRED CONFIG)                            # OpenEXR::OpenEXR
 find_package(Imath REQUIRED CONFIG)                              # Imath::Imath
 find_package(TBB REQUIRED CONFIG)                                # TBB::tbb
-find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)              # OpenGL::EGL OpenGL::OpenGL
+if(HANDTRACK_WITH_EGL)
+  find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)            # OpenGL::EGL OpenGL::OpenGL
+endif()
 find_package(HDF5 REQUIRED COMPONENTS C CXX)                     # hdf5::hdf5 hdf5::hdf5_cpp
 find_package(cxxopts REQUIRED)                                   # cxxopts::cxxopts
 find_package(yaml-cpp REQUIRED)                                  # yaml-cpp

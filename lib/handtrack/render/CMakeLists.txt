@@ -1,9 +1,23 @@
+# The CPU backend is always built; the EGL one only with HANDTRACK_WITH_EGL.
+set(render_sources depth_renderer.cc golden_energy.cc cpu/cpu_renderer.cc)
+set(render_private_libs)
+if(HANDTRACK_WITH_EGL)
+  list(APPEND render_sources gl/egl_context.cc gl/gl_renderer.cc)
+  list(APPEND render_private_libs OpenGL::EGL OpenGL::OpenGL)
+endif()
 handtrack_add_library(NAME render
-  SOURCES depth_renderer.cc golden_energy.cc cpu/cpu_renderer.cc
-          gl/egl_context.cc gl/gl_renderer.cc
+  SOURCES ${render_sources}
   PUBLIC_LIBS handtrack_hand handtrack_image handtrack_util
-  PRIVATE_LIBS OpenGL::EGL OpenGL::OpenGL)
+  PRIVATE_LIBS ${render_private_libs})
 handtrack_add_test(NAME render/depth_renderer SOURCES depth_renderer_test.cc LIBS handtrack_render)
 handtrack_add_test(NAME render/cpu_renderer SOURCES cpu/cpu_renderer_test.cc LIBS handtrack_render handtrack_mesh)
 handtrack_add_test(NAME render/golden_energy SOURCES golden_energy_test.cc LIBS handtrack_render handtrack_mesh)
-handtrack_add_test(NAME render/backend_agreement SOURCES backend_agreement_test.cc LIBS handtrack_render handtrack_mesh)
+if(HANDTRACK_WITH_EGL)
+  target_compile_definitions(handtrack_render PRIVATE HANDTRACK_WITH_EGL)
+  if(HANDTRACK_BUILD_TESTS)
+    # depth_renderer_test checks what "egl" does in a build with and without it.
+    target_compile_definitions(test_render_depth_renderer PRIVATE HANDTRACK_WITH_EGL)
+  endif()
+  # Compares the EGL backend with the CPU one: only a build with EGL has it.
+  handtrack_add_test(NAME render/backend_agreement SOURCES backend_agreement_test.cc LIBS handtrack_render handtrack_mesh)
+endif()

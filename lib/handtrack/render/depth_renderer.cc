@@ -3,7 +3,9 @@
 #include <cmath>
 
 #include "handtrack/render/cpu/cpu_renderer.h"
+#ifdef HANDTRACK_WITH_EGL
 #include "handtrack/render/gl/gl_renderer.h"
+#endif
 #include "handtrack/util/error.h"
 #include "handtrack/util/logging.h"
 
@@ -58,7 +60,13 @@ std::string RendererOptions::Validate() const {
   return "";
 }
 
-std::vector<std::string> AvailableRenderBackends() { return {"cpu", "egl"}; }
+std::vector<std::string> AvailableRenderBackends() {
+#ifdef HANDTRACK_WITH_EGL
+  return {"cpu", "egl"};
+#else
+  return {"cpu"};
+#endif
+}
 
 std::unique_ptr<DepthRenderer> CreateDepthRenderer(
     const RendererOptions& options) {
@@ -68,16 +76,24 @@ std::unique_ptr<DepthRenderer> CreateDepthRenderer(
     case RenderBackend::kCpu:
       return CreateCpuRenderer(options);
     case RenderBackend::kEgl:
+#ifdef HANDTRACK_WITH_EGL
       return CreateEglRenderer(options);
+#else
+      HT_THROW(
+          "render backend 'egl' requested, but this build has no EGL backend "
+          "(configure with -DHANDTRACK_WITH_EGL=ON)");
+#endif
     case RenderBackend::kAuto:
       break;
   }
+#ifdef HANDTRACK_WITH_EGL
   // auto: the GL path only pays off on a real GPU.
   const EglProbe probe = ProbeEgl();
   if (probe.available && probe.hardware) {
     Log(LogLevel::kDebug, "render backend auto: egl on " + probe.description);
     return CreateEglRenderer(options);
   }
+#endif
   return CreateCpuRenderer(options);
 }
 

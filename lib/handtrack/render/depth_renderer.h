@@ -55,7 +55,8 @@ enum class RenderBackend {
 };
 
 // "auto", "cpu" or "egl" (the names of the tools' --backend); throws
-// handtrack::Error naming the bad value and the accepted ones.
+// handtrack::Error naming the bad value and the accepted ones. Accepts "egl"
+// in every build: whether that backend exists is CreateDepthRenderer's to say.
 RenderBackend ParseRenderBackend(const std::string& name);
 // The name ParseRenderBackend accepts for `backend`.
 std::string RenderBackendName(RenderBackend backend);
@@ -115,11 +116,13 @@ class DepthRenderer {
 };
 
 // Creates the backend options.backend names; throws with the reason if it
-// cannot be created (e.g. no EGL display for kEgl).
+// cannot be created (e.g. no EGL display for kEgl, or kEgl in a build
+// configured with -DHANDTRACK_WITH_EGL=OFF). kAuto is cpu in such a build.
 std::unique_ptr<DepthRenderer> CreateDepthRenderer(
     const RendererOptions& options);
 
-// Names of the backends compiled into this build ("cpu", "egl").
+// Names of the backends compiled into this build: "cpu" always, then "egl"
+// unless configured with -DHANDTRACK_WITH_EGL=OFF.
 std::vector<std::string> AvailableRenderBackends();
 
 // The golden energy of one rendered image against the observed one (CPU

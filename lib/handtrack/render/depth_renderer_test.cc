@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 #include "handtrack/util/error.h"
 
@@ -38,6 +39,32 @@ TEST(RenderBackend, CpuIsAlwaysAvailable) {
   EXPECT_EQ(CreateDepthRenderer(options)->Name(), "cpu");
   EXPECT_EQ(AvailableRenderBackends().front(), "cpu");
 }
+
+#ifdef HANDTRACK_WITH_EGL
+TEST(RenderBackend, EglIsCompiledIn) {
+  EXPECT_EQ(AvailableRenderBackends(),
+            (std::vector<std::string>{"cpu", "egl"}));
+}
+#else
+// Configured with -DHANDTRACK_WITH_EGL=OFF: only the CPU backend exists.
+TEST(RenderBackend, WithoutEglAutoIsCpuAndEglThrows) {
+  EXPECT_EQ(AvailableRenderBackends(), std::vector<std::string>{"cpu"});
+  RendererOptions options;
+  EXPECT_EQ(CreateDepthRenderer(options)->Name(), "cpu");
+  options.backend = RenderBackend::kEgl;
+  try {
+    CreateDepthRenderer(options);
+    FAIL() << "no exception";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("this build has no EGL backend"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("-DHANDTRACK_WITH_EGL=ON"),
+              std::string::npos)
+        << e.what();
+  }
+}
+#endif
 
 }  // namespace
 }  // namespace handtrack
