@@ -75,7 +75,7 @@ struct RendererOptions {
   // from_name) for enums.
   template <typename Self, typename Visitor>
   static void Fields(Self& self, Visitor& v) {
-    v("backend", self.backend);
+    v("backend", self.backend, RenderBackendName, ParseRenderBackend);
     v("background_depth", self.background_depth);
     v("truncation", self.truncation);
     v("cull_back_faces", self.cull_back_faces);
