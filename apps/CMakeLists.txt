@@ -3,6 +3,10 @@ add_library(handtrack_app_common STATIC common/app_main.cc)
 target_include_directories(handtrack_app_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(handtrack_app_common PUBLIC handtrack_util cxxopts::cxxopts)
 target_compile_options(handtrack_app_common PRIVATE ${HANDTRACK_WARNINGS})
+# The tracker's flags and --config, for the tools that track or fit.
+add_library(handtrack_app_tracker STATIC common/tracker_flags.cc)
+target_link_libraries(handtrack_app_tracker PUBLIC handtrack_app_common handtrack_track handtrack_io)
+target_compile_options(handtrack_app_tracker PRIVATE ${HANDTRACK_WARNINGS})
 
 handtrack_add_app(NAME handtrack-mesh SOURCES handtrack-mesh/main.cc
   LIBS handtrack_app_common handtrack_io handtrack_mesh handtrack_hand nlohmann_json::nlohmann_json)

@@ -8,7 +8,7 @@
 
 #include "handtrack/geometry/rotation.h"
 #include "handtrack/hand/kinematics.h"
-#include "handtrack/hand/mesh_io.h"
+#include "handtrack/io/config_io.h"
 #include "handtrack/io/data_path.h"
 #include "handtrack/render/cpu/cpu_renderer.h"
 #ifdef HANDTRACK_WITH_EGL

@@ -242,7 +242,6 @@ void Fingerpaint(int argc, char** argv) {
       } else {
         fs::create_directories(dir);
         HandModel hand = LoadHandModel(ResolveHandMesh(seq.subject));
-        hand.limits = DefaultJointLimits();
         Tracker tracker(model, hand, camera, options);
         std::ostringstream rows;
         // accuracy: the mean per-label accuracy; nan without a painted hand.

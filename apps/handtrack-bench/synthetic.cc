@@ -322,7 +322,6 @@ void Synthetic(int argc, char** argv) {
                          : manifest.value("hand", std::string("adult_medium"));
   const fs::path hand_path = ResolveHandMesh(hand_name);
   HandModel hand = LoadHandModel(hand_path);
-  hand.limits = DefaultJointLimits();
   const fs::path model_path = args.count("model")
                                   ? fs::path(args["model"].as<std::string>())
                                   : DataDir() / "models/reinit/default.h5";

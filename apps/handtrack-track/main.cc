@@ -223,7 +223,6 @@ int main(int argc, char** argv) {
 
     const fs::path hand_path = ResolveHandMesh(args["hand"].as<std::string>());
     HandModel hand = LoadHandModel(hand_path);
-    hand.limits = DefaultJointLimits();
 
     const FrameSource source = FrameSource::Open(input, z_bg);
     CameraIntrinsics camera;

@@ -655,7 +655,7 @@ HandModel ImportRiggedMesh(const fs::path& path, const RigMap& rig) {
   return model;
 }
 
-HandModel LoadHandModel(const fs::path& glb_path) {
+HandModel LoadHandMesh(const fs::path& glb_path) {
   return ImportRiggedMesh(glb_path, IdentityRigMap());
 }
 

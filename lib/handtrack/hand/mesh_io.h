@@ -103,7 +103,8 @@ HandModel ImportRiggedMesh(const std::filesystem::path& path,
                            const RigMap& rig);
 
 // Loads a model written by ExportGlb: ImportRiggedMesh(path,
-// IdentityRigMap()).
-HandModel LoadHandModel(const std::filesystem::path& glb_path);
+// IdentityRigMap()), with unbounded joint limits. Tools that fit poses load
+// through io/config_io.h's LoadHandModel, which adds the default limits.
+HandModel LoadHandMesh(const std::filesystem::path& glb_path);
 
 }  // namespace handtrack

@@ -240,7 +240,7 @@ fs::path* MeshIoTest::dir_ = nullptr;
 // ----------------------------------------------------------------- tests
 
 TEST_F(MeshIoTest, RoundTripPreservesSkinLabelsAndSkeleton) {
-  const HandModel loaded = LoadHandModel(Exported());
+  const HandModel loaded = LoadHandMesh(Exported());
   const HandModel& original = model();
   EXPECT_EQ(loaded.name, original.name);
   ASSERT_EQ(loaded.mesh.NumVertices(), original.mesh.NumVertices());
@@ -313,7 +313,7 @@ TEST_F(MeshIoTest, FlatRenamedCentimetreFileImportsWithRigMap) {
 
   // The file's node names are not the joint names.
   EXPECT_NE(ErrorOf([&] {
-              LoadHandModel(Path("flat_cm.glb"));
+              LoadHandMesh(Path("flat_cm.glb"));
             }).find("names node 'forearm'"),
             std::string::npos);
 }
@@ -324,7 +324,7 @@ TEST_F(MeshIoTest, UnmappedBoneFoldsIntoNearestMappedAncestor) {
   SplitBone(scene.get(), "wrist", "palm_helper",
             scene->mRootNode->FindNode("wrist"));
   WriteScene(*scene, Path("helper.glb"));
-  const HandModel loaded = LoadHandModel(Path("helper.glb"));
+  const HandModel loaded = LoadHandMesh(Path("helper.glb"));
   // Each vertex has the same weight per joint (equal weights may sit in
   // either order).
   for (int v = 0; v < loaded.mesh.NumVertices(); ++v) {
@@ -347,7 +347,7 @@ TEST_F(MeshIoTest, UnmappedBoneWithoutMappedAncestorThrowsNamingIt) {
   SplitBone(scene.get(), "wrist", "stray_bone", scene->mRootNode);
   WriteScene(*scene, Path("stray.glb"));
   const std::string message =
-      ErrorOf([&] { LoadHandModel(Path("stray.glb")); });
+      ErrorOf([&] { LoadHandMesh(Path("stray.glb")); });
   EXPECT_NE(message.find("stray_bone"), std::string::npos) << message;
 }
 
@@ -372,19 +372,19 @@ TEST_F(MeshIoTest, WeightsNotSummingToOneThrow) {
   }
   WriteScene(*scene, Path("half_weights.glb"));
   const std::string message =
-      ErrorOf([&] { LoadHandModel(Path("half_weights.glb")); });
+      ErrorOf([&] { LoadHandMesh(Path("half_weights.glb")); });
   EXPECT_NE(message.find("sum to 0.5"), std::string::npos) << message;
   EXPECT_NE(message.find("normalized integers"), std::string::npos) << message;
 }
 
 TEST_F(MeshIoTest, MissingAndUnreadableFilesThrowNamingThePath) {
   const fs::path missing = Path("no_such_hand.glb");
-  std::string message = ErrorOf([&] { LoadHandModel(missing); });
+  std::string message = ErrorOf([&] { LoadHandMesh(missing); });
   EXPECT_NE(message.find(missing.string()), std::string::npos) << message;
 
   const fs::path garbage = Path("garbage.glb");
   std::ofstream(garbage) << "this is not a glTF file";
-  message = ErrorOf([&] { LoadHandModel(garbage); });
+  message = ErrorOf([&] { LoadHandMesh(garbage); });
   EXPECT_NE(message.find(garbage.string()), std::string::npos) << message;
   EXPECT_NE(message.find("cannot read"), std::string::npos) << message;
   // Then assimp's reason.
@@ -394,7 +394,7 @@ TEST_F(MeshIoTest, MissingAndUnreadableFilesThrowNamingThePath) {
 }
 
 TEST_F(MeshIoTest, PositionFramesKeepJointPositionsOfFileFrames) {
-  const HandModel file_frames = LoadHandModel(Exported());
+  const HandModel file_frames = LoadHandMesh(Exported());
   RigMap rig = IdentityRigMap();
   rig.joint_frames = "positions";
   const HandModel rebuilt = ImportRiggedMesh(Exported(), rig);
@@ -462,7 +462,7 @@ TEST_F(MeshIoTest, ForeignFileWithoutLabelsDerivesThemFromTheSkin) {
   const aiString skin("skin");
   scene->mMaterials[0]->AddProperty(&skin, AI_MATKEY_NAME);
   WriteScene(*scene, Path("foreign.glb"));
-  const HandModel loaded = LoadHandModel(Path("foreign.glb"));
+  const HandModel loaded = LoadHandMesh(Path("foreign.glb"));
   EXPECT_EQ(loaded.name, "foreign");
   const HandMesh& mesh = loaded.mesh;
   ASSERT_EQ(mesh.NumVertices(), model().mesh.NumVertices());
@@ -484,7 +484,7 @@ TEST_F(MeshIoTest, ColladaFileImportsToTheSameSkin) {
   ASSERT_EQ(exporter.Export(scene.get(), "collada", Path("hand.dae").string()),
             AI_SUCCESS)
       << exporter.GetErrorString();
-  const HandModel loaded = LoadHandModel(Path("hand.dae"));
+  const HandModel loaded = LoadHandMesh(Path("hand.dae"));
   const HandMesh& original = model().mesh;
   ASSERT_EQ(loaded.mesh.NumVertices(), original.NumVertices());
   EXPECT_EQ(loaded.mesh.NumTriangles(), original.NumTriangles());

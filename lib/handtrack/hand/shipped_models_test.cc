@@ -18,7 +18,7 @@ class ShippedModelTest : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(ShippedModelTest, IsClosedSkinnedAndHasAForearm) {
   const HandModel model =
-      LoadHandModel(kModels / (std::string(GetParam()) + ".glb"));
+      LoadHandMesh(kModels / (std::string(GetParam()) + ".glb"));
   const HandMesh& mesh = model.mesh;
   EXPECT_EQ(CountNonManifoldEdges(mesh), 0);
   EXPECT_GT(SignedVolume(mesh), 0.0);
@@ -49,7 +49,7 @@ INSTANTIATE_TEST_SUITE_P(AllShapes, ShippedModelTest,
                                            "adult_medium_hd"));
 
 TEST(ShippedModels, DefaultMeshIsWhatTheBuilderMakes) {
-  const HandModel shipped = LoadHandModel(kModels / "adult_medium.glb");
+  const HandModel shipped = LoadHandMesh(kModels / "adult_medium.glb");
   const HandModel built =
       BuildHandModel(DefaultHandShape(), MeshBuildOptions());
   ASSERT_EQ(shipped.mesh.NumVertices(), built.mesh.NumVertices())

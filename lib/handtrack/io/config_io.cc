@@ -237,6 +237,12 @@ JointLimits DefaultJointLimits() {
   return LoadJointLimits(DataDir() / "configs" / "joint_limits.yaml");
 }
 
+HandModel LoadHandModel(const fs::path& glb_path) {
+  HandModel model = LoadHandMesh(glb_path);
+  model.limits = DefaultJointLimits();
+  return model;
+}
+
 RigMap LoadRigMap(const fs::path& path) {
   YamlMap map(LoadYamlDocument(path, "handtrack.rig_map", 1), path.string(),
               "");

@@ -40,6 +40,10 @@ JointLimits LoadJointLimits(const std::filesystem::path& path);
 // DataDir()/configs/joint_limits.yaml.
 JointLimits DefaultJointLimits();
 
+// A hand model written by ExportGlb (LoadHandMesh) with DefaultJointLimits():
+// what every tool that renders or fits the hand loads.
+HandModel LoadHandModel(const std::filesystem::path& glb_path);
+
 // protoposes/*.yaml (format handtrack.protopose): mean angles and jitter
 // per joint (degrees; keys as for joint limits, plus "prefix_*"), curl
 // rules per digit ("fingers" = index to little), and `pinch`.
