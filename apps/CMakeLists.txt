@@ -25,9 +25,10 @@ handtrack_add_app(NAME handtrack-bench SOURCES handtrack-bench/main.cc handtrack
 # With OpenCV's videoio (when the OpenCV of cmake/Dependencies.cmake has it)
 # for --video; without it, --video is an error.
 handtrack_add_app(NAME handtrack-track
-  SOURCES handtrack-track/main.cc handtrack-track/overlay.cc
-          handtrack-track/track_output.cc handtrack-track/video.cc
-  LIBS handtrack_app_common handtrack_track handtrack_io
+  SOURCES handtrack-track/main.cc handtrack-track/track_run.cc
+          handtrack-track/overlay.cc handtrack-track/track_output.cc
+          handtrack-track/video.cc
+  LIBS handtrack_app_tracker handtrack_track handtrack_io
        nlohmann_json::nlohmann_json hdf5::hdf5_cpp hdf5::hdf5
        $<$<TARGET_EXISTS:opencv_videoio>:opencv_videoio>)
 target_compile_definitions(handtrack-track PRIVATE

@@ -204,6 +204,29 @@ cli_test(track_bad_format fail "--format must be jsonl, hdf5 or auto" ${TRACK}
   --input ${SEQ} --format xml --out ${WORK}/track_bad_format/p.jsonl)
 cli_test(track_bad_social fail "--social must be >= 0, got -1" ${TRACK}
   --input ${SEQ} --social -1 --out ${WORK}/track_bad_social/p.jsonl)
+# The run's config.json takes the same tracker options back: a run with
+# non-default options, then one with only --config, gives the same poses.
+set(SAME_POSES "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/same_poses.py")
+set(C ${WORK}/track_config_round_trip)
+track_test(track_config_round_trip ok "same poses: 4 frames" sh -c
+  "${TRACK} --input ${SEQ} --particles 24 --generations 6 --social 0.7 --no-swarm-per-bin \
+     --seed 3 --backend cpu --quiet --out ${C}/a.jsonl && \
+   grep -q '\"social\": 0.7' ${C}/a.config.json && \
+   grep -q '\"particles\": 24' ${C}/a.config.json && \
+   ${TRACK} --input ${SEQ} --config ${C}/a.config.json --quiet --out ${C}/b.jsonl && \
+   ${SAME_POSES} ${C}/a.jsonl ${C}/b.jsonl")
+file(WRITE ${PROJECT_BINARY_DIR}/cli_test_inputs/bad_tracker.json
+  "{\"fitter\": {\"pso\": {\"particle\": 10}}}\n")
+cli_test(track_config_unknown_option fail
+  "bad_tracker.json: unknown option 'fitter.pso.particle'" ${TRACK}
+  --input ${SEQ} --config ${PROJECT_BINARY_DIR}/cli_test_inputs/bad_tracker.json
+  --out ${WORK}/track_config_unknown_option/p.jsonl)
+file(WRITE ${PROJECT_BINARY_DIR}/cli_test_inputs/zero_particles.json
+  "{\"tracker\": {\"fitter\": {\"pso\": {\"particles\": 0}}}}\n")
+cli_test(track_config_invalid fail
+  "zero_particles.json: tracker options: .*particles" ${TRACK}
+  --input ${SEQ} --config ${PROJECT_BINARY_DIR}/cli_test_inputs/zero_particles.json
+  --out ${WORK}/track_config_invalid/p.jsonl)
 
 # handtrack-bench synthetic on a 6-frame SYNTHETIC set.
 set(SI ${PROJECT_BINARY_DIR}/cli_synthetic_inputs)

@@ -69,7 +69,7 @@ TrackerOptions TrackerOptionsFromConfig(const OptionsJson& config,
 TrackerOptions TrackerOptionsFromFlags(const cxxopts::ParseResult& args,
                                        const TrackerOptions& defaults) {
   TrackerOptions o = defaults;
-  std::string source = "the command line";
+  std::string source;
   if (args.count("config")) {
     source = args["config"].as<std::string>();
     o = TrackerOptionsFromConfig(ReadJsonFile(source), source, defaults);
@@ -101,7 +101,10 @@ TrackerOptions TrackerOptionsFromFlags(const cxxopts::ParseResult& args,
     o.fitter.pso.seed = o.seed;
   }
   const std::string problem = o.Validate();
-  if (!problem.empty()) HT_THROW(source, ": tracker options: ", problem);
+  if (!problem.empty() && args.count("config")) {
+    HT_THROW(source, ": tracker options: ", problem);
+  }
+  if (!problem.empty()) HT_THROW(problem);
   return o;
 }
 

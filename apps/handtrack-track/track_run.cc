@@ -1,0 +1,294 @@
+#include "track_run.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "handtrack/hand/kinematics.h"
+#include "handtrack/io/config_io.h"
+#include "handtrack/io/data_path.h"
+#include "handtrack/io/depth_io.h"
+#include "handtrack/io/frame_source.h"
+#include "handtrack/io/pose_io.h"
+#include "handtrack/util/error.h"
+#include "handtrack/util/file_util.h"
+#include "handtrack/util/logging.h"
+#include "handtrack/util/version.h"
+#include "overlay.h"
+#include "track_output.h"
+#include "video.h"
+
+namespace handtrack {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr char kDefaultModel[] = "models/reinit/default.h5";
+
+// An output written under a temporary name and renamed into place only when
+// the whole run succeeds.
+struct Output {
+  fs::path path;
+  bool directory = false;
+};
+
+// Calls body(temporary paths, in `outputs` order); every output is renamed
+// into place only when body returns, and every temporary is removed when it
+// throws.
+void WriteOutputsAtomically(
+    const std::vector<Output>& outputs, size_t first,
+    std::vector<fs::path>* temporaries,
+    const std::function<void(const std::vector<fs::path>&)>& body) {
+  if (first == outputs.size()) return body(*temporaries);
+  auto next = [&](const fs::path& tmp) {
+    (*temporaries)[first] = tmp;
+    WriteOutputsAtomically(outputs, first + 1, temporaries, body);
+  };
+  if (outputs[first].directory) {
+    WriteDirectoryAtomically(outputs[first].path, next);
+  } else {
+    WriteFileAtomically(outputs[first].path, next);
+  }
+}
+
+// The model file: as given, else (a relative path) under DataDir().
+fs::path ResolveModel(const std::string& name) {
+  const fs::path given =
+      name.empty() ? fs::path(kDefaultModel) : fs::path(name);
+  if (fs::is_regular_file(given)) return given;
+  if (given.is_relative() && fs::is_regular_file(DataDir() / given)) {
+    return DataDir() / given;
+  }
+  HT_THROW("reinitializer model not found: ", given.string());
+}
+
+bool SameCamera(const CameraIntrinsics& a, const CameraIntrinsics& b) {
+  auto near = [](double x, double y) { return std::abs(x - y) < 1e-6; };
+  return a.width == b.width && a.height == b.height && near(a.fx, b.fx) &&
+         near(a.fy, b.fy) && near(a.cx, b.cx) && near(a.cy, b.cy);
+}
+
+std::string Describe(const CameraIntrinsics& c) {
+  return StrCat("'", c.name, "' ", c.width, "x", c.height, ", fx ", c.fx,
+                ", fy ", c.fy, ", cx ", c.cx, ", cy ", c.cy);
+}
+
+// Frame counts and per-stage times of a run.
+struct RunStats {
+  long frames = 0, lost = 0, no_hand = 0;
+  TrackTimings sum;
+  void Add(const TrackResult& r) {
+    ++frames;
+    lost += r.lost;
+    no_hand += !r.hand_found;
+    sum.roi_ms += r.timings.roi_ms;
+    sum.reinit_ms += r.timings.reinit_ms;
+    sum.fit_ms += r.timings.fit_ms;
+    sum.total_ms += r.timings.total_ms;
+  }
+};
+
+// Everything a run reads, checked before anything is written.
+struct Inputs {
+  fs::path model_path, hand_path;
+  std::shared_ptr<const ReinitModel> model;
+  HandModel hand;
+  std::optional<FrameSource> source;
+  CameraIntrinsics camera;
+  TrackerOptions options;
+  long end = 0;
+  std::optional<Eigen::VectorXd> start_pose;
+};
+
+Inputs ReadInputs(const TrackJob& job) {
+  Inputs in;
+  in.model_path = ResolveModel(job.model);
+  in.model =
+      std::make_shared<const ReinitModel>(ReinitModel::Load(in.model_path));
+  const ReinitModel& model = *in.model;
+  in.options = job.tracker;
+  in.options.roi.size = job.roi_size > 0 ? job.roi_size : model.roi_size();
+  if (in.options.roi.size != model.roi_size()) {
+    HT_THROW("--roi-size ", in.options.roi.size, " does not match ",
+             in.model_path.string(), ", trained on ", model.roi_size(), "x",
+             model.roi_size(), " RoIs");
+  }
+  const std::string problem = in.options.Validate();
+  if (!problem.empty()) HT_THROW(problem);
+  in.hand_path = ResolveHandMesh(job.hand);
+  in.hand = LoadHandModel(in.hand_path);
+  in.source = FrameSource::Open(job.input, model.background_depth());
+  const FrameSource& source = *in.source;
+  if (!job.camera.empty()) {
+    in.camera = ResolveCamera(job.camera);
+    if (source.camera() && !SameCamera(in.camera, *source.camera())) {
+      HT_THROW("--camera ", Describe(in.camera), " differs from the camera ",
+               Describe(*source.camera()), " stored in ", job.input.string());
+    }
+  } else {
+    in.camera = source.camera() ? *source.camera() : ResolveCamera("kinect_v2");
+  }
+  if (job.first >= source.size()) {
+    HT_THROW("--first ", job.first,
+             " is beyond the last frame: ", job.input.string(), " has ",
+             source.size(), " frame(s)");
+  }
+  in.end = job.count > 0 ? std::min(source.size(), job.first + job.count)
+                         : source.size();
+  if (!job.start_pose.empty()) {
+    const std::vector<Eigen::VectorXd> poses = LoadPoses(job.start_pose);
+    if (poses.empty()) HT_THROW(job.start_pose, ": holds no pose");
+    in.start_pose = poses[0];
+  }
+  return in;
+}
+
+// --out, its configuration beside it, and optionally overlays and a video;
+// no two may name the same path.
+std::vector<Output> PlanOutputs(const TrackJob& job) {
+  fs::path config_path = job.out;
+  config_path.replace_extension(".config.json");
+  std::vector<Output> outputs = {{job.out, false}, {config_path, false}};
+  if (job.overlay) outputs.push_back({*job.overlay, true});
+  if (job.video) outputs.push_back({*job.video, false});
+  for (size_t a = 0; a < outputs.size(); ++a) {
+    for (size_t b = 0; b < a; ++b) {
+      if (fs::weakly_canonical(outputs[a].path) ==
+          fs::weakly_canonical(outputs[b].path)) {
+        HT_THROW("output ", outputs[a].path.string(),
+                 " is given twice (--out, its configuration ",
+                 config_path.string(),
+                 ", --overlay and --video must "
+                 "differ)");
+      }
+    }
+  }
+  return outputs;
+}
+
+OptionsJson RunConfig(const TrackJob& job, const Inputs& in,
+                      const std::string& backend) {
+  return {{"tool", "handtrack-track"},
+          {"handtrack_version", Version()},
+          {"input", job.input.string()},
+          {"input_kind", FrameSourceKindName(in.source->kind())},
+          {"first", job.first},
+          {"count", in.end - job.first},
+          {"model", in.model_path.string()},
+          {"hand", in.hand_path.string()},
+          {"camera", in.camera.name},
+          {"backend", backend},
+          {"start_pose", job.start_pose},
+          {"background_depth", in.model->background_depth()},
+          {"format", job.format},
+          {"tracker", ToJson(in.options)}};
+}
+
+// The overlay of one frame: the fitted hand's depth drawn over the input.
+RgbImage Overlay(const DepthImage& frame, const TrackResult& result,
+                 const Inputs& in, Tracker* tracker) {
+  std::vector<DepthImage> rendered;
+  const bool render = result.pose.size() == in.hand.layout().Size() &&
+                      frame.width() == in.camera.width &&
+                      frame.height() == in.camera.height;
+  if (render) {
+    PoseBatch batch;
+    batch.Append(SkinningMatrices(
+        in.hand.skeleton,
+        ForwardKinematics(in.hand.skeleton, in.hand.layout(), result.pose)));
+    tracker->renderer().Render(RenderView::FullImage(in.camera), batch,
+                               &rendered, nullptr);
+  }
+  return DrawOverlay(frame, render ? &rendered[0] : nullptr, result, in.camera,
+                     in.model->background_depth());
+}
+
+void PrintSummary(const TrackJob& job, const RunStats& stats, double wall_s,
+                  const std::string& backend) {
+  const double n = double(std::max(stats.frames, 1L));
+  std::printf("tracked %ld frames of %s: %ld lost, %ld without a hand found\n",
+              stats.frames, job.input.string().c_str(), stats.lost,
+              stats.no_hand);
+  std::printf(
+      "mean ms per frame: roi %.1f, reinit %.1f, fit %.1f, total %.1f; "
+      "%.1f fps tracking, %.1f fps overall (%s backend)\n",
+      stats.sum.roi_ms / n, stats.sum.reinit_ms / n, stats.sum.fit_ms / n,
+      stats.sum.total_ms / n,
+      stats.sum.total_ms > 0 ? 1000.0 * n / stats.sum.total_ms : 0.0,
+      wall_s > 0 ? n / wall_s : 0.0, backend.c_str());
+  std::printf("wrote %s (%s)", job.out.string().c_str(), job.format.c_str());
+  if (job.overlay) std::printf(", overlays in %s", job.overlay->c_str());
+  if (job.video) std::printf(", video %s", job.video->c_str());
+  std::printf("\n");
+}
+
+}  // namespace
+
+std::string TrackJob::Validate() const {
+  if (format != "jsonl" && format != "hdf5") {
+    return "--format must be jsonl, hdf5 or auto, got '" + format + "'";
+  }
+  if (first < 0) return StrCat("--first must be >= 0, got ", first);
+  if (count < 0) return StrCat("--count must be >= 0, got ", count);
+  if (!(video_fps > 0)) return "--video-fps must be positive";
+  return "";
+}
+
+void RunTrackJob(const TrackJob& job) {
+  const std::string problem = job.Validate();
+  if (!problem.empty()) HT_THROW(problem);
+  if (job.video) VideoSink::CheckAvailable(job.video->string());
+  const Inputs in = ReadInputs(job);
+  Tracker tracker(in.model, in.hand, in.camera, in.options);
+  if (in.start_pose) tracker.SetPose(*in.start_pose);
+  const std::vector<Output> outputs = PlanOutputs(job);
+  const std::string backend = tracker.renderer().Name();
+  const OptionsJson config = RunConfig(job, in, backend);
+  const ProgressFn progress =
+      job.quiet ? ProgressFn() : MakeConsoleProgress("track");
+  RunStats stats;
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<fs::path> temporaries(outputs.size());
+  WriteOutputsAtomically(
+      outputs, 0, &temporaries, [&](const std::vector<fs::path>& tmp) {
+        const auto writer =
+            TrackWriter::Create(job.format, tmp[0], config.dump());
+        const std::optional<fs::path> overlay_tmp =
+            job.overlay ? std::optional<fs::path>(tmp[2]) : std::nullopt;
+        std::unique_ptr<VideoSink> video;
+        if (job.video) {
+          video = std::make_unique<VideoSink>(tmp.back(), in.camera.width,
+                                              in.camera.height, job.video_fps);
+        }
+        for (long i = job.first; i < in.end; ++i) {
+          const DepthImage frame = in.source->Read(i);
+          const TrackResult result = tracker.Track(frame);
+          stats.Add(result);
+          writer->Add(i, in.source->Name(i), result);
+          if (overlay_tmp || video) {
+            const RgbImage image = Overlay(frame, result, in, &tracker);
+            if (overlay_tmp) {
+              char name[32];
+              std::snprintf(name, sizeof(name), "%06ld.png", i);
+              WriteRgbPng(*overlay_tmp / name, image.width, image.height,
+                          image.rgb);
+            }
+            if (video) video->Write(image);
+          }
+          if (progress) progress(i - job.first + 1, in.end - job.first);
+        }
+        writer->Close();
+        if (video) video->Close();
+        WriteTextFile(tmp[1], config.dump(2) + "\n");
+      });
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  PrintSummary(job, stats, wall_s, backend);
+}
+
+}  // namespace handtrack

@@ -1,0 +1,42 @@
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "handtrack/io/options_json.h"
+#include "handtrack/track/tracker.h"
+
+namespace handtrack {
+
+// One handtrack-track run: what to track, with what, and where to write.
+struct TrackJob {
+  std::filesystem::path input;   // frames (io/frame_source.h)
+  std::filesystem::path out;     // .jsonl or .h5
+  std::string format = "jsonl";  // jsonl | hdf5
+  std::string model;             // reinitializer file ("": the shipped one)
+  std::string hand = "adult_medium";  // name in models/hands/ or .glb path
+  std::string camera;                 // "": the input's, else kinect_v2
+  int roi_size = 0;                   // 0: the model's
+  long first = 0;                     // first frame index
+  long count = 0;                     // 0: to the end
+  std::string start_pose;             // pose file ("": automatic start)
+  std::optional<std::filesystem::path> overlay;  // folder of PNGs
+  std::optional<std::filesystem::path> video;    // mp4v file
+  double video_fps = 30.0;
+  bool quiet = false;
+  TrackerOptions tracker;
+
+  // Empty when valid, else what is wrong (the checks that need no file).
+  std::string Validate() const;
+};
+
+// Reads and checks every input, tracks frames [first, first + count) and
+// writes the results, the effective configuration (<out>.config.json, with
+// the tracker options under "tracker") and the overlays / video, each
+// through a temporary renamed only when the whole run succeeds. Prints the
+// run's summary. Throws naming the file on bad input.
+void RunTrackJob(const TrackJob& job);
+
+}  // namespace handtrack
