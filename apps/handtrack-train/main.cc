@@ -10,6 +10,7 @@
 #include "common/app_main.h"
 #include "handtrack/dataset/training_set.h"
 #include "handtrack/io/config_io.h"
+#include "handtrack/io/options_json.h"
 #include "handtrack/reinit/reinit_model.h"
 #include "handtrack/train/reinit_data.h"
 #include "handtrack/train/train_layer1.h"
@@ -87,15 +88,7 @@ void Report(const ReinitModel& model, const fs::path& out, double seconds) {
             << FormatBytes(double(PeakResidentBytes())) << std::endl;
 }
 
-void Train(int argc, char** argv) {
-  cxxopts::Options cli(
-      "handtrack-train",
-      "Train the reinitializer (docs/reinitializer.md): --stage segmenter, "
-      "layer1 or layer2 trains one part from a training set into a model "
-      "file; --stage bundle joins parts into the runtime's model.");
-  Layer1Options l1;
-  Layer2Options l2;
-  SegmenterOptions seg;
+void AddFlags(cxxopts::Options& cli, const Layer1Options& l1) {
   // clang-format off
   cli.add_options()
       ("stage", "segmenter | layer1 | layer2 | bundle", cxxopts::value<std::string>())
@@ -153,207 +146,205 @@ void Train(int argc, char** argv) {
   // clang-format on
   cli.parse_positional({"parts"});
   cli.positional_help("[PART.h5...]");
+}
+
+// Sets *target to the flag's value when the flag is given.
+template <typename T>
+void Given(const cxxopts::ParseResult& args, const char* name, T* target) {
+  if (args.count(name)) *target = args[name].as<T>();
+}
+
+// The flags' pixel sampling over `p`.
+void ApplyPixelFlags(const cxxopts::ParseResult& args, PixelSampling* p) {
+  Given(args, "pixels", &p->train_pixels);
+  Given(args, "test-pixels", &p->test_pixels);
+  Given(args, "radius", &p->feature_radius);
+}
+
+void Bundle(const cxxopts::ParseResult& args, const fs::path& output) {
+  if (!args.count("parts")) HT_THROW("bundle: no part files given");
+  std::vector<ReinitModel> parts;
+  std::vector<std::string> names;
+  for (const auto& p : args["parts"].as<std::vector<std::string>>()) {
+    parts.push_back(ReinitModel::Load(p));
+    names.push_back(p);
+  }
+  const ReinitModel model = ReinitModel::Merge(parts, names);
+  if (!model.Complete()) HT_THROW("bundle: the parts lack ", model.Missing());
+  model.Save(output);
+  std::cout << output.string() << ": bundled " << parts.size()
+            << " parts; model " << FormatBytes(double(model.MemoryBytes()))
+            << ", file " << FormatBytes(double(fs::file_size(output)))
+            << std::endl;
+}
+
+// Everything a training stage shares: the set, its model frame and config.
+struct Stage {
+  fs::path data_path;
+  TrainingSetInfo info;
+  long count = 0;
+  uint64_t seed = 1;
+  int threads = 0;
+  bool quiet = false;
+  ReinitModel model;
+  json config = json::object();
+  ProgressFn Progress(const std::string& label) const {
+    return quiet ? ProgressFn() : MakeConsoleProgress(label);
+  }
+};
+
+void SegmenterStage(const cxxopts::ParseResult& args, Stage* s) {
+  if (!s->info.full_frames) {
+    HT_THROW(s->data_path.string(),
+             ": has no full frames (generate it with --full-frames)");
+  }
+  SegmenterOptions seg;
+  seg.forest.num_trees = 3;
+  seg.forest.max_depth = 16;
+  Given(args, "trees", &seg.forest.num_trees);
+  Given(args, "depth", &seg.forest.max_depth);
+  Given(args, "candidates", &seg.forest.candidate_features);
+  Given(args, "min-split", &seg.forest.min_samples_split);
+  Given(args, "pixels", &seg.pixels_per_frame);
+  Given(args, "radius", &seg.feature_radius);
+  seg.forest.seed = seg.seed = s->seed;
+  seg.forest.num_threads = s->threads;
+  TrainingSetReader reader(s->data_path);
+  std::vector<DepthImage> frames;
+  std::vector<LabelImage> labels;
+  const ProgressFn read = s->Progress("read frames");
+  for (long b = 0; b < s->count; b += 256) {
+    for (auto& sample : reader.Read(b, std::min(256L, s->count - b))) {
+      frames.push_back(std::move(sample.frame_depth));
+      labels.push_back(std::move(sample.frame_labels));
+    }
+    if (read) read(std::min(s->count, b + 256), s->count);
+  }
+  s->model.segmenter =
+      TrainSegmenter(frames, labels, s->info.camera, s->info.background_depth,
+                     seg, s->Progress("segmenter"));
+  s->model.segmenter_options = seg;
+  s->config["segmenter"] = {
+      {"training_set", TrainingSetJson(s->info, s->data_path)},
+      {"options", ToJson(seg)}};
+}
+
+void Layer1Stage(const cxxopts::ParseResult& args, const ReinitData& data,
+                 Layer1Options l1, Stage* s) {
+  l1.kind = ParseLayer1Kind(args["model"].as<std::string>());
+  l1.ferns.num_ferns = args["ferns"].as<int>();
+  l1.ferns.bits = args["bits"].as<int>();
+  l1.ferns.epochs = args["epochs"].as<int>();
+  l1.ferns.patch_radius = args["patch"].as<int>();
+  l1.ferns.max_threshold = args["max-threshold"].as<double>();
+  l1.ferns.training = args["fern-training"].as<std::string>();
+  l1.ferns.seed = s->seed;
+  l1.pixels.train_pixels = 20;  // x 100k images: 2M training pixels
+  l1.pixels.test_pixels = 256;
+  Given(args, "trees", &l1.forest.num_trees);
+  Given(args, "dags", &l1.jungle.num_dags);
+  Given(args, "width", &l1.jungle.max_width);
+  Given(args, "depth", &l1.forest.max_depth);
+  Given(args, "depth", &l1.jungle.max_depth);
+  Given(args, "candidates", &l1.forest.candidate_features);
+  Given(args, "candidates", &l1.jungle.candidate_features);
+  Given(args, "min-split", &l1.forest.min_samples_split);
+  Given(args, "min-split", &l1.jungle.min_samples_split);
+  ApplyPixelFlags(args, &l1.pixels);
+  l1.forest.seed = l1.jungle.seed = l1.seed = s->seed;
+  l1.num_threads = s->threads;
+  const std::string problem = l1.Validate();
+  if (!problem.empty()) HT_THROW(problem);
+  s->model.layer1 =
+      TrainLayer1(data, s->model.bins().size(), l1, s->Progress("layer 1"));
+  s->model.layer1->Compact();
+  s->config["layer1"] = {
+      {"training_set", TrainingSetJson(s->info, s->data_path)},
+      {"options", ToJson(l1)},
+      {"rotation_frame", RotationFrameName(data.frame)},
+      {"turns", args["turns"].as<int>()}};
+}
+
+std::string Layer2Stage(const cxxopts::ParseResult& args,
+                        const ReinitData& data, Stage* s) {
+  Layer2Options l2;
+  Given(args, "dags", &l2.jungle.num_dags);
+  Given(args, "width", &l2.jungle.max_width);
+  Given(args, "depth", &l2.jungle.max_depth);
+  Given(args, "candidates", &l2.jungle.candidate_features);
+  Given(args, "min-split", &l2.jungle.min_samples_split);
+  ApplyPixelFlags(args, &l2.pixels);
+  l2.seed = l2.jungle.seed = s->seed;
+  l2.num_threads = s->threads;
+  const std::string problem = l2.Validate();
+  if (!problem.empty()) HT_THROW(problem);
+  const int num_bins = s->model.bins().size();
+  const auto [first, last] =
+      args.count("bins") ? ParseBins(args["bins"].as<std::string>(), num_bins)
+                         : std::pair<int, int>{0, num_bins - 1};
+  TrainLayer2(data, first, last, l2, &s->model, s->Progress("layer 2 bins"));
+  s->config["layer2"] = {
+      {"training_set", TrainingSetJson(s->info, s->data_path)},
+      {"options", ToJson(l2)},
+      {"rotation_frame", RotationFrameName(data.frame)},
+      {"turns", args["turns"].as<int>()}};
+  return StrCat("layer2_bins_", first, "-", last);
+}
+
+void Train(int argc, char** argv) {
+  cxxopts::Options cli(
+      "handtrack-train",
+      "Train the reinitializer (docs/reinitializer.md): --stage segmenter, "
+      "layer1 or layer2 trains one part from a training set into a model "
+      "file; --stage bundle joins parts into the runtime's model.");
+  const Layer1Options l1;
+  AddFlags(cli, l1);
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args)) return;
   if (!args.count("stage")) HT_THROW("--stage is required");
   if (!args.count("output")) HT_THROW("--output is required");
   const std::string stage = args["stage"].as<std::string>();
   const fs::path output = args["output"].as<std::string>();
-  const bool quiet = args.count("quiet") > 0;
-  const int threads = args["threads"].as<int>();
-  const uint64_t seed = args["seed"].as<uint64_t>();
-  auto progress = [&](const std::string& label) {
-    return quiet ? ProgressFn() : MakeConsoleProgress(label);
-  };
-  auto opt_int = [&](const char* name, int* target) {
-    if (args.count(name)) *target = args[name].as<int>();
-  };
-
-  if (stage == "bundle") {
-    if (!args.count("parts")) HT_THROW("bundle: no part files given");
-    std::vector<ReinitModel> parts;
-    std::vector<std::string> names;
-    for (const auto& p : args["parts"].as<std::vector<std::string>>()) {
-      parts.push_back(ReinitModel::Load(p));
-      names.push_back(p);
-    }
-    const ReinitModel model = ReinitModel::Merge(parts, names);
-    if (!model.Complete()) {
-      HT_THROW("bundle: the parts lack ", model.Missing());
-    }
-    model.Save(output);
-    std::cout << output.string() << ": bundled " << parts.size()
-              << " parts; model " << FormatBytes(double(model.MemoryBytes()))
-              << ", file " << FormatBytes(double(fs::file_size(output)))
-              << std::endl;
-    return;
-  }
+  if (stage == "bundle") return Bundle(args, output);
   if (stage != "segmenter" && stage != "layer1" && stage != "layer2") {
     HT_THROW("--stage must be segmenter, layer1, layer2 or bundle, got '",
              stage, "'");
   }
   if (!args.count("data")) HT_THROW("--data is required for --stage ", stage);
-  const fs::path data_path = args["data"].as<std::string>();
-  const TrainingSetInfo info = TrainingSetReader(data_path).info();
-  const long count =
-      args.count("count") ? args["count"].as<long>() : info.count;
-  if (count < 1 || count > info.count) {
-    HT_THROW("--count must be in [1, ", info.count, "]");
+  Stage s;
+  s.data_path = args["data"].as<std::string>();
+  s.info = TrainingSetReader(s.data_path).info();
+  s.count = args.count("count") ? args["count"].as<long>() : s.info.count;
+  if (s.count < 1 || s.count > s.info.count) {
+    HT_THROW("--count must be in [1, ", s.info.count, "]");
   }
-  ReinitModel model =
-      EmptyModel(info, data_path, args["protoposes"].as<std::string>());
-  json config = json::object();
+  s.seed = args["seed"].as<uint64_t>();
+  s.threads = args["threads"].as<int>();
+  s.quiet = args.count("quiet") > 0;
+  s.model =
+      EmptyModel(s.info, s.data_path, args["protoposes"].as<std::string>());
   const auto start = std::chrono::steady_clock::now();
-
+  std::string timing = stage;
   if (stage == "segmenter") {
-    if (!info.full_frames) {
-      HT_THROW(data_path.string(),
-               ": has no full frames (generate it with --full-frames)");
-    }
-    seg.forest.num_trees = 3;
-    seg.forest.max_depth = 16;
-    opt_int("trees", &seg.forest.num_trees);
-    opt_int("depth", &seg.forest.max_depth);
-    opt_int("candidates", &seg.forest.candidate_features);
-    opt_int("min-split", &seg.forest.min_samples_split);
-    opt_int("pixels", &seg.pixels_per_frame);
-    if (args.count("radius")) seg.feature_radius = args["radius"].as<float>();
-    seg.forest.seed = seed;
-    seg.seed = seed;
-    seg.forest.num_threads = threads;
-    TrainingSetReader reader(data_path);
-    std::vector<DepthImage> frames;
-    std::vector<LabelImage> labels;
-    const ProgressFn read = progress("read frames");
-    for (long b = 0; b < count; b += 256) {
-      for (auto& s : reader.Read(b, std::min(256L, count - b))) {
-        frames.push_back(std::move(s.frame_depth));
-        labels.push_back(std::move(s.frame_labels));
-      }
-      if (read) read(std::min(count, b + 256), count);
-    }
-    const CameraIntrinsics& camera = info.camera;
-    model.segmenter =
-        TrainSegmenter(frames, labels, camera, info.background_depth, seg,
-                       progress("segmenter"));
-    model.segmenter_options = seg;
-    config["segmenter"] = {{"training_set", TrainingSetJson(info, data_path)},
-                           {"trees", seg.forest.num_trees},
-                           {"depth", seg.forest.max_depth},
-                           {"pixels_per_frame", seg.pixels_per_frame},
-                           {"feature_radius", seg.feature_radius},
-                           {"seed", seed}};
-    config["timings"]["segmenter"] = Seconds(start);
+    SegmenterStage(args, &s);
   } else {
     const RotationFrame frame =
         ParseRotationFrame(args["rotation-frame"].as<std::string>());
-    model.rotation_frame = frame;
-    ReinitData data =
-        ReinitData::Read(data_path, frame, 0, count, progress("read RoIs"));
-    const int turns = args["turns"].as<int>();
-    data.AddTurnedCopies(turns, model.bins());
+    s.model.rotation_frame = frame;
+    ReinitData data = ReinitData::Read(s.data_path, frame, 0, s.count,
+                                       s.Progress("read RoIs"));
+    data.AddTurnedCopies(args["turns"].as<int>(), s.model.bins());
     if (stage == "layer1") {
-      l1.kind = ParseLayer1Kind(args["model"].as<std::string>());
-      l1.ferns.num_ferns = args["ferns"].as<int>();
-      l1.ferns.bits = args["bits"].as<int>();
-      l1.ferns.epochs = args["epochs"].as<int>();
-      l1.ferns.patch_radius = args["patch"].as<int>();
-      l1.ferns.max_threshold = args["max-threshold"].as<double>();
-      l1.ferns.training = args["fern-training"].as<std::string>();
-      l1.ferns.seed = seed;
-      l1.pixels.train_pixels = 20;  // x 100k images: 2M training pixels
-      l1.pixels.test_pixels = 256;
-      opt_int("trees", &l1.forest.num_trees);
-      opt_int("dags", &l1.jungle.num_dags);
-      opt_int("width", &l1.jungle.max_width);
-      if (args.count("depth")) {
-        l1.forest.max_depth = l1.jungle.max_depth = args["depth"].as<int>();
-      }
-      if (args.count("candidates")) {
-        l1.forest.candidate_features = l1.jungle.candidate_features =
-            args["candidates"].as<int>();
-      }
-      if (args.count("min-split")) {
-        l1.forest.min_samples_split = l1.jungle.min_samples_split =
-            args["min-split"].as<int>();
-      }
-      opt_int("pixels", &l1.pixels.train_pixels);
-      opt_int("test-pixels", &l1.pixels.test_pixels);
-      if (args.count("radius")) {
-        l1.pixels.feature_radius = args["radius"].as<float>();
-      }
-      l1.forest.seed = l1.jungle.seed = l1.seed = seed;
-      l1.num_threads = threads;
-      const std::string problem = l1.Validate();
-      if (!problem.empty()) HT_THROW(problem);
-      model.layer1 =
-          TrainLayer1(data, model.bins().size(), l1, progress("layer 1"));
-      model.layer1->Compact();
-      json o = {{"model", Layer1KindName(l1.kind)}, {"seed", seed}};
-      if (l1.kind == Layer1Kind::kFerns) {
-        o["ferns"] = l1.ferns.num_ferns;
-        o["bits"] = l1.ferns.bits;
-        o["epochs"] = l1.ferns.epochs;
-        o["patch_radius"] = l1.ferns.patch_radius;
-        o["max_threshold"] = l1.ferns.max_threshold;
-        o["training"] = l1.ferns.training;
-      } else {
-        const bool forest = l1.kind == Layer1Kind::kForest;
-        o["count"] = forest ? l1.forest.num_trees : l1.jungle.num_dags;
-        o["depth"] = forest ? l1.forest.max_depth : l1.jungle.max_depth;
-        if (!forest) o["width"] = l1.jungle.max_width;
-        o["candidates"] = forest ? l1.forest.candidate_features
-                                 : l1.jungle.candidate_features;
-        o["train_pixels"] = l1.pixels.train_pixels;
-        o["test_pixels"] = l1.pixels.test_pixels;
-        o["feature_radius"] = l1.pixels.feature_radius;
-      }
-      o["rotation_frame"] = RotationFrameName(frame);
-      o["turns"] = turns;
-      config["layer1"] = {{"training_set", TrainingSetJson(info, data_path)},
-                          {"options", o}};
-      config["timings"]["layer1"] = Seconds(start);
+      Layer1Stage(args, data, l1, &s);
     } else {
-      opt_int("dags", &l2.jungle.num_dags);
-      opt_int("width", &l2.jungle.max_width);
-      opt_int("depth", &l2.jungle.max_depth);
-      opt_int("candidates", &l2.jungle.candidate_features);
-      opt_int("min-split", &l2.jungle.min_samples_split);
-      opt_int("pixels", &l2.pixels.train_pixels);
-      opt_int("test-pixels", &l2.pixels.test_pixels);
-      if (args.count("radius")) {
-        l2.pixels.feature_radius = args["radius"].as<float>();
-      }
-      l2.seed = l2.jungle.seed = seed;
-      l2.num_threads = threads;
-      const std::string problem = l2.Validate();
-      if (!problem.empty()) HT_THROW(problem);
-      const int num_bins = model.bins().size();
-      const auto [first, last] =
-          args.count("bins")
-              ? ParseBins(args["bins"].as<std::string>(), num_bins)
-              : std::pair<int, int>{0, num_bins - 1};
-      TrainLayer2(data, first, last, l2, &model, progress("layer 2 bins"));
-      config["layer2"] = {{"training_set", TrainingSetJson(info, data_path)},
-                          {"options",
-                           {{"dags", l2.jungle.num_dags},
-                            {"width", l2.jungle.max_width},
-                            {"depth", l2.jungle.max_depth},
-                            {"candidates", l2.jungle.candidate_features},
-                            {"train_pixels", l2.pixels.train_pixels},
-                            {"test_pixels", l2.pixels.test_pixels},
-                            {"feature_radius", l2.pixels.feature_radius},
-                            {"seed", seed}}}};
-      config["timings"][StrCat("layer2_bins_", first, "-", last)] =
-          Seconds(start);
+      timing = Layer2Stage(args, data, &s);
     }
   }
-  for (const auto& [key, value] : config["timings"].items()) {
-    config["peak_memory"][key] = PeakResidentBytes();
-  }
-  model.set_config_json(config.dump());
-  model.Save(output);
-  Report(model, output, Seconds(start));
+  s.config["timings"][timing] = Seconds(start);
+  s.config["peak_memory"][timing] = PeakResidentBytes();
+  s.model.set_config_json(s.config.dump());
+  s.model.Save(output);
+  Report(s.model, output, Seconds(start));
 }
 
 }  // namespace
