@@ -141,6 +141,85 @@ std::vector<double> ModelFitter::Energies(
   return std::vector<double>(energies.begin(), energies.end());
 }
 
+void ModelFitter::SetBounds(const Eigen::Vector3d& roi_centre,
+                            PsoProblem* problem) const {
+  const PoseLayout& layout = model_.layout();
+  const int dim = layout.Size();
+  problem->lower = Eigen::VectorXd::Constant(dim, -M_PI);
+  problem->upper = Eigen::VectorXd::Constant(dim, M_PI);
+  problem->lower.segment<3>(layout.kGlobalScale) =
+      problem->upper.segment<3>(layout.kGlobalScale) =
+          shape_.segment<3>(layout.kGlobalScale);
+  for (int i = 0; i < 3; ++i) {
+    problem->lower[layout.kTranslation + i] =
+        roi_centre[i] - options_.translation_range;
+    problem->upper[layout.kTranslation + i] =
+        roi_centre[i] + options_.translation_range;
+  }
+  problem->lower.segment<4>(layout.kRotation).setConstant(-1.0);
+  problem->upper.segment<4>(layout.kRotation).setConstant(1.0);
+  for (int j = 0; j < model_.skeleton.NumJoints(); ++j) {
+    const int offset = layout.JointOffset(j);
+    if (offset < 0) continue;
+    problem->lower[offset] = problem->upper[offset] = shape_[offset];
+    for (int dof = kDofFlexion; dof <= kDofTwist; ++dof) {
+      if (j < int(model_.limits.ranges.size())) {
+        problem->lower[offset + dof] =
+            std::max(-M_PI, model_.limits.ranges[j][dof].min);
+        problem->upper[offset + dof] =
+            std::min(M_PI, model_.limits.ranges[j][dof].max);
+      }
+    }
+  }
+}
+
+void ModelFitter::Rerandomize(const std::vector<int>& worst,
+                              double reinit_share, const Draw& draw,
+                              std::vector<Particle>* particles,
+                              Rng& rng) const {
+  std::vector<bool> is_worst(particles->size(), false);
+  for (int i : worst) is_worst[i] = true;
+  std::vector<int> good;
+  for (int i = 0; i < int(particles->size()); ++i) {
+    if (!is_worst[i]) good.push_back(i);
+  }
+  if (good.empty()) good.push_back(0);
+  // Perturbations start from, and splices take the other half from,
+  // the personal best of a random particle of the better half.
+  int picked_group = 0;
+  auto pick = [&](Rng& r) {
+    const Particle& source = (*particles)[good[r.UniformInt(int(good.size()))]];
+    picked_group = source.group;
+    return source.best_x;
+  };
+
+  std::vector<Particle*> targets;
+  for (int i : worst) targets.push_back(&(*particles)[i]);
+  // A splice keeps the particle's own other half.
+  std::vector<Eigen::VectorXd> own;
+  for (Particle* p : targets) own.push_back(p->x);
+  const double total =
+      reinit_share + options_.perturb_share + options_.splice_share;
+  for (size_t k = 0; k < targets.size(); ++k) {
+    const double u = rng.Uniform() * total;
+    Eigen::VectorXd theta;
+    int group = targets[k]->group;
+    if (u < reinit_share) {
+      theta = draw(rng, &group);
+    } else if (u < reinit_share + options_.perturb_share) {
+      theta = PerturbPose(pick(rng), options_.perturbation, model_.limits, rng);
+      group = picked_group;
+    } else {
+      // A splice keeps its own swarm.
+      theta = own[k];
+      Splice(pick(rng), &theta, rng);
+    }
+    ApplyShape(&theta);
+    targets[k]->x = theta;
+    targets[k]->group = group;
+  }
+}
+
 FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
   const auto start = std::chrono::steady_clock::now();
   const PoseLayout& layout = model_.layout();
@@ -166,32 +245,7 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
 
   PsoProblem problem;
   problem.dim = dim;
-  problem.lower = Eigen::VectorXd::Constant(dim, -M_PI);
-  problem.upper = Eigen::VectorXd::Constant(dim, M_PI);
-  problem.lower.segment<3>(layout.kGlobalScale) =
-      problem.upper.segment<3>(layout.kGlobalScale) =
-          shape_.segment<3>(layout.kGlobalScale);
-  for (int i = 0; i < 3; ++i) {
-    problem.lower[layout.kTranslation + i] =
-        inputs.roi_centre[i] - options_.translation_range;
-    problem.upper[layout.kTranslation + i] =
-        inputs.roi_centre[i] + options_.translation_range;
-  }
-  problem.lower.segment<4>(layout.kRotation).setConstant(-1.0);
-  problem.upper.segment<4>(layout.kRotation).setConstant(1.0);
-  for (int j = 0; j < model_.skeleton.NumJoints(); ++j) {
-    const int offset = layout.JointOffset(j);
-    if (offset < 0) continue;
-    problem.lower[offset] = problem.upper[offset] = shape_[offset];
-    for (int dof = kDofFlexion; dof <= kDofTwist; ++dof) {
-      if (j < int(model_.limits.ranges.size())) {
-        problem.lower[offset + dof] =
-            std::max(-M_PI, model_.limits.ranges[j][dof].min);
-        problem.upper[offset + dof] =
-            std::min(M_PI, model_.limits.ranges[j][dof].max);
-      }
-    }
-  }
+  SetBounds(inputs.roi_centre, &problem);
   const Eigen::VectorXd lower = problem.lower, upper = problem.upper;
   auto clamp = [&](Eigen::VectorXd* x) {
     *x = x->cwiseMax(lower).cwiseMin(upper);
@@ -286,53 +340,15 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
     renew(targets, from_previous, donor, rng);
   };
 
+  const Draw grouped = [&](Rng& rng, int* group) {
+    Eigen::VectorXd theta = draw(rng);
+    *group = drawn_group;
+    return theta;
+  };
   if (options_.rerandomize) {
     problem.rerandomize = [&](const std::vector<int>& worst,
                               std::vector<Particle>* particles, Rng& rng) {
-      std::vector<bool> is_worst(particles->size(), false);
-      for (int i : worst) is_worst[i] = true;
-      std::vector<int> good;
-      for (int i = 0; i < int(particles->size()); ++i) {
-        if (!is_worst[i]) good.push_back(i);
-      }
-      if (good.empty()) good.push_back(0);
-      // Perturbations start from, and splices take the other half from,
-      // the personal best of a random particle of the better half.
-      int picked_group = 0;
-      auto pick = [&](Rng& r) {
-        const Particle& source =
-            (*particles)[good[r.UniformInt(int(good.size()))]];
-        picked_group = source.group;
-        return source.best_x;
-      };
-
-      std::vector<Particle*> targets;
-      for (int i : worst) targets.push_back(&(*particles)[i]);
-      // A splice keeps the particle's own other half.
-      std::vector<Eigen::VectorXd> own;
-      for (Particle* p : targets) own.push_back(p->x);
-      const double total =
-          reinit + options_.perturb_share + options_.splice_share;
-      for (size_t k = 0; k < targets.size(); ++k) {
-        const double u = rng.Uniform() * total;
-        Eigen::VectorXd theta;
-        int group = targets[k]->group;
-        if (u < reinit) {
-          theta = draw(rng);
-          group = drawn_group;
-        } else if (u < reinit + options_.perturb_share) {
-          theta =
-              PerturbPose(pick(rng), options_.perturbation, model_.limits, rng);
-          group = picked_group;
-        } else {
-          // A splice keeps its own swarm.
-          theta = own[k];
-          Splice(pick(rng), &theta, rng);
-        }
-        ApplyShape(&theta);
-        targets[k]->x = theta;
-        targets[k]->group = group;
-      }
+      Rerandomize(worst, reinit, grouped, particles, rng);
     };
   }
 

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -132,6 +133,18 @@ class ModelFitter {
   void ApplyShape(Eigen::VectorXd* theta) const;
 
  private:
+  // A pose drawn from the reinitializer; *group receives its swarm.
+  using Draw = std::function<Eigen::VectorXd(Rng& rng, int* group)>;
+  // The search box: fixed scales, the wrist within translation_range of
+  // roi_centre, joint angles within the limits.
+  void SetBounds(const Eigen::Vector3d& roi_centre, PsoProblem* problem) const;
+  // The every-third-generation step: the `worst` particles become
+  // reinitializer draws (share `reinit_share`), perturbations of a better
+  // particle's best or splices with one, by the options' shares.
+  void Rerandomize(const std::vector<int>& worst, double reinit_share,
+                   const Draw& draw, std::vector<Particle>* particles,
+                   Rng& rng) const;
+
   HandModel model_;
   std::shared_ptr<const ReinitModel> reinit_;
   DepthRenderer* renderer_;
