@@ -469,6 +469,134 @@ void ExportGlb(const HandModel& model, const fs::path& path) {
   });
 }
 
+// The skeleton of HandJointDefs()' hierarchy in the file's bind pose.
+Skeleton RestSkeleton(RigReader& reader, const RigMap& rig,
+                      const std::string& source) {
+  const auto& defs = HandJointDefs();
+  const int n = static_cast<int>(defs.size());
+  const double unit = rig.unit_scale;
+  Skeleton skeleton;
+  skeleton.joints = defs;
+  std::vector<Vector3d> positions(n);
+  std::vector<Matrix3d> file_rotations(n);
+  for (int j = 0; j < n; ++j) {
+    const Matrix4d frame = reader.JointFrame(j);
+    positions[j] = unit * frame.topRightCorner<3, 1>();
+    if (rig.joint_frames == "file") {
+      HT_CHECK(NearestRotation(frame.topLeftCorner<3, 3>(), &file_rotations[j]),
+               source, ": joint '", defs[j].name, "' (node '",
+               reader.JointNode(j)->mName.C_Str(),
+               "') has a singular or mirrored frame; expected a rotation, or "
+               "use joint_frames \"positions\"");
+    }
+  }
+  const std::vector<Matrix3d> rotations =
+      rig.joint_frames == "file"
+          ? file_rotations
+          : FramesFromPositions(positions, rig.thumb_roll_deg, source);
+  skeleton.model_from_joint_rest.resize(n);
+  for (int j = 0; j < n; ++j) {
+    Eigen::Isometry3d frame = Eigen::Isometry3d::Identity();
+    frame.linear() = rotations[j];
+    frame.translation() = positions[j];
+    skeleton.model_from_joint_rest[j] = frame;
+  }
+
+  return skeleton;
+}
+
+// What the meshes of a file contribute, in the model frame.
+struct ImportedSkin {
+  std::vector<Eigen::Vector3f> vertices;
+  std::vector<Eigen::Vector3i> triangles;
+  std::vector<Influences> influences;
+  std::vector<double> raw_sums;  // of each vertex's skin weights
+  std::vector<int> labels;       // -1: derive from the skin
+};
+
+// Appends one mesh instance: its vertices (scaled to metres), triangles,
+// part labels (own files) and skin influences, checking its weights.
+void ReadMeshInstance(const aiScene* scene, const MeshInstance& instance,
+                      RigReader& reader, double unit, const std::string& source,
+                      ImportedSkin* out) {
+  const aiMesh* mesh = instance.mesh;
+  const std::string mesh_name = mesh->mName.C_Str();
+  const Matrix4d root_from_mesh = reader.Global(instance.node);
+  const int offset = static_cast<int>(out->vertices.size());
+  const int count = static_cast<int>(mesh->mNumVertices);
+  const bool own_mesh = IsOwnMesh(scene, mesh, source);
+  for (int v = 0; v < count; ++v) {
+    const aiVector3D& a = mesh->mVertices[v];
+    const Vector3d p =
+        unit * (root_from_mesh * Eigen::Vector4d(a.x, a.y, a.z, 1.0)).head<3>();
+    out->vertices.push_back(p.cast<float>());
+    int label = -1;
+    if (own_mesh) {
+      const float u = mesh->mTextureCoords[0][v].x;
+      HT_CHECK(u == std::round(u) && u >= 0 && u < NumPartLabels(), source,
+               ": mesh '", mesh_name, "' vertex ", v, " has part label ", u,
+               " in TEXCOORD_0.u, expected an integer in [0, ", NumPartLabels(),
+               ")");
+      label = static_cast<int>(u);
+    }
+    out->labels.push_back(label);
+  }
+  out->influences.resize(out->vertices.size());
+  out->raw_sums.resize(out->vertices.size(), 0.0);
+  for (unsigned int f = 0; f < mesh->mNumFaces; ++f) {
+    const aiFace& face = mesh->mFaces[f];
+    if (face.mNumIndices != 3) continue;
+    out->triangles.emplace_back(offset + static_cast<int>(face.mIndices[0]),
+                                offset + static_cast<int>(face.mIndices[1]),
+                                offset + static_cast<int>(face.mIndices[2]));
+  }
+
+  if (mesh->mNumBones == 0) {
+    const int joint = reader.MappedJoint(instance.node);
+    HT_CHECK(joint >= 0, source, ": mesh '", mesh_name,
+             "' has no bones and its node '", instance.node->mName.C_Str(),
+             "' has no ancestor mapped to a joint; expected a skinned mesh");
+    for (int v = 0; v < count; ++v) {
+      AddInfluence(joint, 1.0, &out->influences[offset + v]);
+      out->raw_sums[offset + v] = 1.0;
+    }
+    return;
+  }
+  for (unsigned int b = 0; b < mesh->mNumBones; ++b) {
+    const aiBone* bone = mesh->mBones[b];
+    const std::string bone_name = bone->mName.C_Str();
+    const aiNode* bone_node = scene->mRootNode->FindNode(bone->mName.C_Str());
+    HT_CHECK(bone_node != nullptr, source, ": bone '", bone_name, "' of mesh '",
+             mesh_name, "' has no node in the scene");
+    const int joint = reader.MappedJoint(bone_node);
+    HT_CHECK(joint >= 0, source, ": bone '", bone_name, "' of mesh '",
+             mesh_name,
+             "' is weighted, but neither it nor any ancestor node is "
+             "mapped to a skeleton joint; expected it in the rig map");
+    reader.AddBind(bone_node,
+                   root_from_mesh * ToEigen(bone->mOffsetMatrix).inverse());
+    for (unsigned int k = 0; k < bone->mNumWeights; ++k) {
+      const aiVertexWeight& w = bone->mWeights[k];
+      HT_CHECK(w.mVertexId < mesh->mNumVertices, source, ": bone '", bone_name,
+               "' of mesh '", mesh_name, "' weights vertex ", w.mVertexId,
+               " of ", mesh->mNumVertices);
+      HT_CHECK(std::isfinite(w.mWeight) && w.mWeight >= 0, source, ": bone '",
+               bone_name, "' of mesh '", mesh_name, "' has weight ", w.mWeight,
+               " at vertex ", w.mVertexId, ", expected a finite weight >= 0");
+      out->raw_sums[offset + w.mVertexId] += w.mWeight;
+      AddInfluence(joint, w.mWeight, &out->influences[offset + w.mVertexId]);
+    }
+  }
+  for (int v = 0; v < count; ++v) {
+    const double sum = out->raw_sums[offset + v];
+    HT_CHECK(std::abs(sum - 1.0) <= kWeightSumTolerance, source, ": mesh '",
+             mesh_name, "' vertex ", v, ": skin weights sum to ", sum,
+             ", expected 1 (within ", kWeightSumTolerance,
+             "); assimp 5.2 reads weights stored as normalized integers "
+             "(unsigned byte / short) as zeros, so store them as floats");
+  }
+}
+
 HandModel ImportRiggedMesh(const fs::path& path, const RigMap& rig) {
   const std::string source = path.string();
   const std::string problem = rig.Validate();
@@ -504,93 +632,9 @@ HandModel ImportRiggedMesh(const fs::path& path, const RigMap& rig) {
   CollectMeshes(scene, scene->mRootNode, &instances);
   HT_CHECK(!instances.empty(), source, ": no triangle mesh in the file");
 
-  const auto& defs = HandJointDefs();
-  const int n = static_cast<int>(defs.size());
-  const double unit = rig.unit_scale;
-  std::vector<Eigen::Vector3f> vertices;
-  std::vector<Eigen::Vector3i> triangles;
-  std::vector<Influences> influences;
-  std::vector<double> raw_sums;
-  std::vector<int> labels;  // -1: derive from the skin
+  ImportedSkin skin;
   for (const MeshInstance& instance : instances) {
-    const aiMesh* mesh = instance.mesh;
-    const std::string mesh_name = mesh->mName.C_Str();
-    const Matrix4d root_from_mesh = reader.Global(instance.node);
-    const int offset = static_cast<int>(vertices.size());
-    const int count = static_cast<int>(mesh->mNumVertices);
-    const bool own_mesh = IsOwnMesh(scene, mesh, source);
-    for (int v = 0; v < count; ++v) {
-      const aiVector3D& a = mesh->mVertices[v];
-      const Vector3d p =
-          unit *
-          (root_from_mesh * Eigen::Vector4d(a.x, a.y, a.z, 1.0)).head<3>();
-      vertices.push_back(p.cast<float>());
-      int label = -1;
-      if (own_mesh) {
-        const float u = mesh->mTextureCoords[0][v].x;
-        HT_CHECK(u == std::round(u) && u >= 0 && u < NumPartLabels(), source,
-                 ": mesh '", mesh_name, "' vertex ", v, " has part label ", u,
-                 " in TEXCOORD_0.u, expected an integer in [0, ",
-                 NumPartLabels(), ")");
-        label = static_cast<int>(u);
-      }
-      labels.push_back(label);
-    }
-    influences.resize(vertices.size());
-    raw_sums.resize(vertices.size(), 0.0);
-    for (unsigned int f = 0; f < mesh->mNumFaces; ++f) {
-      const aiFace& face = mesh->mFaces[f];
-      if (face.mNumIndices != 3) continue;
-      triangles.emplace_back(offset + static_cast<int>(face.mIndices[0]),
-                             offset + static_cast<int>(face.mIndices[1]),
-                             offset + static_cast<int>(face.mIndices[2]));
-    }
-
-    if (mesh->mNumBones == 0) {
-      const int joint = reader.MappedJoint(instance.node);
-      HT_CHECK(joint >= 0, source, ": mesh '", mesh_name,
-               "' has no bones and its node '", instance.node->mName.C_Str(),
-               "' has no ancestor mapped to a joint; expected a skinned mesh");
-      for (int v = 0; v < count; ++v) {
-        AddInfluence(joint, 1.0, &influences[offset + v]);
-        raw_sums[offset + v] = 1.0;
-      }
-      continue;
-    }
-    for (unsigned int b = 0; b < mesh->mNumBones; ++b) {
-      const aiBone* bone = mesh->mBones[b];
-      const std::string bone_name = bone->mName.C_Str();
-      const aiNode* bone_node = scene->mRootNode->FindNode(bone->mName.C_Str());
-      HT_CHECK(bone_node != nullptr, source, ": bone '", bone_name,
-               "' of mesh '", mesh_name, "' has no node in the scene");
-      const int joint = reader.MappedJoint(bone_node);
-      HT_CHECK(joint >= 0, source, ": bone '", bone_name, "' of mesh '",
-               mesh_name,
-               "' is weighted, but neither it nor any ancestor node is "
-               "mapped to a skeleton joint; expected it in the rig map");
-      reader.AddBind(bone_node,
-                     root_from_mesh * ToEigen(bone->mOffsetMatrix).inverse());
-      for (unsigned int k = 0; k < bone->mNumWeights; ++k) {
-        const aiVertexWeight& w = bone->mWeights[k];
-        HT_CHECK(w.mVertexId < mesh->mNumVertices, source, ": bone '",
-                 bone_name, "' of mesh '", mesh_name, "' weights vertex ",
-                 w.mVertexId, " of ", mesh->mNumVertices);
-        HT_CHECK(std::isfinite(w.mWeight) && w.mWeight >= 0, source, ": bone '",
-                 bone_name, "' of mesh '", mesh_name, "' has weight ",
-                 w.mWeight, " at vertex ", w.mVertexId,
-                 ", expected a finite weight >= 0");
-        raw_sums[offset + w.mVertexId] += w.mWeight;
-        AddInfluence(joint, w.mWeight, &influences[offset + w.mVertexId]);
-      }
-    }
-    for (int v = 0; v < count; ++v) {
-      const double sum = raw_sums[offset + v];
-      HT_CHECK(std::abs(sum - 1.0) <= kWeightSumTolerance, source, ": mesh '",
-               mesh_name, "' vertex ", v, ": skin weights sum to ", sum,
-               ", expected 1 (within ", kWeightSumTolerance,
-               "); assimp 5.2 reads weights stored as normalized integers "
-               "(unsigned byte / short) as zeros, so store them as floats");
-    }
+    ReadMeshInstance(scene, instance, reader, rig.unit_scale, source, &skin);
   }
 
   HandModel model;
@@ -598,44 +642,18 @@ HandModel ImportRiggedMesh(const fs::path& path, const RigMap& rig) {
                         : path.stem().string();
   if (model.name.empty()) model.name = path.stem().string();
 
-  // Skeleton: HandJointDefs()' hierarchy, the file's bind pose.
-  Skeleton& skeleton = model.skeleton;
-  skeleton.joints = defs;
-  std::vector<Vector3d> positions(n);
-  std::vector<Matrix3d> file_rotations(n);
-  for (int j = 0; j < n; ++j) {
-    const Matrix4d frame = reader.JointFrame(j);
-    positions[j] = unit * frame.topRightCorner<3, 1>();
-    if (rig.joint_frames == "file") {
-      HT_CHECK(NearestRotation(frame.topLeftCorner<3, 3>(), &file_rotations[j]),
-               source, ": joint '", defs[j].name, "' (node '",
-               reader.JointNode(j)->mName.C_Str(),
-               "') has a singular or mirrored frame; expected a rotation, or "
-               "use joint_frames \"positions\"");
-    }
-  }
-  const std::vector<Matrix3d> rotations =
-      rig.joint_frames == "file"
-          ? file_rotations
-          : FramesFromPositions(positions, rig.thumb_roll_deg, source);
-  skeleton.model_from_joint_rest.resize(n);
-  for (int j = 0; j < n; ++j) {
-    Eigen::Isometry3d frame = Eigen::Isometry3d::Identity();
-    frame.linear() = rotations[j];
-    frame.translation() = positions[j];
-    skeleton.model_from_joint_rest[j] = frame;
-  }
+  model.skeleton = RestSkeleton(reader, rig, source);
 
   // Skin: the largest influences, renormalized.
   HandMesh& mesh = model.mesh;
-  const int m = static_cast<int>(vertices.size());
+  const int m = static_cast<int>(skin.vertices.size());
   mesh.rest_vertices.resize(3, m);
   mesh.joints.setZero(kMaxInfluences, m);
   mesh.weights.setZero(kMaxInfluences, m);
   mesh.vertex_labels.resize(m);
   for (int v = 0; v < m; ++v) {
-    mesh.rest_vertices.col(v) = vertices[v];
-    Influences& inf = influences[v];
+    mesh.rest_vertices.col(v) = skin.vertices[v];
+    Influences& inf = skin.influences[v];
     std::sort(inf.begin(), inf.end(), [](const auto& a, const auto& b) {
       return a.second != b.second ? a.second > b.second : a.first < b.first;
     });
@@ -647,9 +665,9 @@ HandModel ImportRiggedMesh(const fs::path& path, const RigMap& rig) {
       mesh.weights(k, v) = static_cast<float>(inf[k].second / sum);
     }
     mesh.vertex_labels[v] = static_cast<uint8_t>(
-        labels[v] >= 0 ? labels[v] : DerivedLabel(inf[0].first));
+        skin.labels[v] >= 0 ? skin.labels[v] : DerivedLabel(inf[0].first));
   }
-  mesh.triangles = std::move(triangles);
+  mesh.triangles = std::move(skin.triangles);
   mesh.ComputeTriangleLabels();
   model.Validate(source);
   return model;
