@@ -36,6 +36,44 @@ Box2d ParseBox(const std::string& text) {
   return box;
 }
 
+void AddFlags(cxxopts::Options& cli, const RendererOptions& render_options) {
+  // clang-format off
+  cli.add_options()
+      ("p,pose", "Pose file (JSON, format handtrack.pose)",
+       cxxopts::value<std::string>())
+      ("hand", "Hand mesh: a .glb/.fbx/.dae path or a name in models/hands/",
+       cxxopts::value<std::string>()->default_value("adult_medium"))
+      ("rig-map", "Rig map YAML for a rigged mesh not made by handtrack-mesh",
+       cxxopts::value<std::string>())
+      ("c,camera", "Camera: a name in configs/cameras/ or a YAML path",
+       cxxopts::value<std::string>()->default_value("kinect_v2"))
+      ("o,output-dir", "Output directory",
+       cxxopts::value<std::string>()->default_value("out/render"))
+      ("name", "Output file prefix",
+       cxxopts::value<std::string>()->default_value("pose"))
+      ("box", "Render only this region x_min,y_min,x_max,y_max (pixels)",
+       cxxopts::value<std::string>())
+      ("size", "Output size S of a --box render (S x S pixels)",
+       cxxopts::value<int>()->default_value("64"))
+      ("labels", "Also write part-label images")
+      ("backend", "Renderer: cpu, egl or auto",
+       cxxopts::value<std::string>()->default_value(RenderBackendName(render_options.backend)))
+      ("sheet", "Also write a contact sheet PNG of all poses",
+       cxxopts::value<std::string>())
+      ("sheet-columns", "Contact sheet columns",
+       cxxopts::value<int>()->default_value("8"))
+      ("sheet-cell", "Contact sheet cell size, pixels",
+       cxxopts::value<int>()->default_value("128"))
+      ("noise", "Sensor noise: none, or camera (the camera file's model)",
+       cxxopts::value<std::string>()->default_value("none"))
+      ("seed", "Noise seed", cxxopts::value<uint64_t>()->default_value("1"))
+      ("threads", "CPU renderer threads (0 = all cores)",
+       cxxopts::value<int>()->default_value("0"))
+      ("z-bg", "Background depth z_bg, metres",
+       cxxopts::value<float>()->default_value("10"));
+  // clang-format on
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -43,41 +81,7 @@ int main(int argc, char** argv) {
     cxxopts::Options cli("handtrack-render",
                          "Render hand poses (JSON) into depth images.");
     RendererOptions render_options;
-    // clang-format off
-    cli.add_options()
-        ("p,pose", "Pose file (JSON, format handtrack.pose)",
-         cxxopts::value<std::string>())
-        ("hand", "Hand mesh: a .glb/.fbx/.dae path or a name in models/hands/",
-         cxxopts::value<std::string>()->default_value("adult_medium"))
-        ("rig-map", "Rig map YAML for a rigged mesh not made by handtrack-mesh",
-         cxxopts::value<std::string>())
-        ("c,camera", "Camera: a name in configs/cameras/ or a YAML path",
-         cxxopts::value<std::string>()->default_value("kinect_v2"))
-        ("o,output-dir", "Output directory",
-         cxxopts::value<std::string>()->default_value("out/render"))
-        ("name", "Output file prefix",
-         cxxopts::value<std::string>()->default_value("pose"))
-        ("box", "Render only this region x_min,y_min,x_max,y_max (pixels)",
-         cxxopts::value<std::string>())
-        ("size", "Output size S of a --box render (S x S pixels)",
-         cxxopts::value<int>()->default_value("64"))
-        ("labels", "Also write part-label images")
-        ("backend", "Renderer: cpu, egl or auto",
-         cxxopts::value<std::string>()->default_value(RenderBackendName(render_options.backend)))
-        ("sheet", "Also write a contact sheet PNG of all poses",
-         cxxopts::value<std::string>())
-        ("sheet-columns", "Contact sheet columns",
-         cxxopts::value<int>()->default_value("8"))
-        ("sheet-cell", "Contact sheet cell size, pixels",
-         cxxopts::value<int>()->default_value("128"))
-        ("noise", "Sensor noise: none, or camera (the camera file's model)",
-         cxxopts::value<std::string>()->default_value("none"))
-        ("seed", "Noise seed", cxxopts::value<uint64_t>()->default_value("1"))
-        ("threads", "CPU renderer threads (0 = all cores)",
-         cxxopts::value<int>()->default_value("0"))
-        ("z-bg", "Background depth z_bg, metres",
-         cxxopts::value<float>()->default_value("10"));
-    // clang-format on
+    AddFlags(cli, render_options);
     cxxopts::ParseResult args;
     if (!ParseOrHelp(cli, argc, argv, &args)) return;
     if (!args.count("pose")) HT_THROW("--pose is required");
