@@ -3,7 +3,7 @@ handtrack_add_library(NAME hand
           joint_limits.cc hand_shape.cc mesh_io.cc
           proto_pose.cc pose_prior.cc pose_perturbation.cc
   PUBLIC_LIBS handtrack_geometry handtrack_util Eigen3::Eigen
-  PRIVATE_LIBS assimp::assimp)
+  PRIVATE_LIBS assimp::assimp nlohmann_json::nlohmann_json)
 handtrack_add_test(NAME hand/kinematics SOURCES kinematics_test.cc LIBS handtrack_hand)
 # These two build hands with the procedural mesher.
 handtrack_add_test(NAME hand/mesh_io SOURCES mesh_io_test.cc LIBS handtrack_hand handtrack_mesh)

@@ -10,8 +10,12 @@
 #include <assimp/Importer.hpp>
 #include <cctype>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <functional>
+#include <iterator>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <unordered_map>
 #include <utility>
@@ -428,6 +432,62 @@ RigMap IdentityRigMap() {
   return rig;
 }
 
+namespace {
+
+// assimp 5.2's glTF2 writer leaves the bytes of the binary chunk that no
+// bufferView covers (alignment gaps) uninitialized, so the same model gave
+// a different file on every run. Sets them to zero: the file's content is
+// unchanged and its bytes depend on the model only.
+void ZeroGlbGaps(const fs::path& path, const std::string& where) {
+  std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+  HT_CHECK(f, where, ": cannot reopen the exported GLB");
+  std::vector<char> bytes((std::istreambuf_iterator<char>(f)),
+                          std::istreambuf_iterator<char>());
+  auto u32 = [&](size_t at) {
+    HT_CHECK(at + 4 <= bytes.size(), where, ": exported GLB is truncated");
+    uint32_t v;
+    std::memcpy(&v, bytes.data() + at, 4);
+    return v;
+  };
+  // Header (magic, version, length), then chunks (length, type, data).
+  HT_CHECK(u32(0) == 0x46546C67u, where, ": exported file is not a GLB");
+  const size_t json_length = u32(12);
+  HT_CHECK(u32(16) == 0x4E4F534Au, where, ": GLB's first chunk is not JSON");
+  const size_t bin_header = 20 + json_length;
+  if (bin_header + 8 > bytes.size()) return;  // no binary chunk
+  const size_t bin_length = u32(bin_header);
+  const size_t bin_start = bin_header + 8;
+  HT_CHECK(u32(bin_header + 4) == 0x004E4942u &&
+               bin_start + bin_length <= bytes.size(),
+           where, ": GLB's second chunk is not a valid BIN chunk");
+  const nlohmann::json gltf = nlohmann::json::parse(
+      bytes.begin() + 20, bytes.begin() + 20 + json_length, nullptr, false);
+  HT_CHECK(gltf.is_object(), where, ": GLB's JSON chunk does not parse");
+  std::vector<bool> used(bin_length, false);
+  for (const auto& view : gltf.value("bufferViews", nlohmann::json::array())) {
+    if (view.value("buffer", 0) != 0) continue;
+    const size_t offset = view.value("byteOffset", size_t(0));
+    const size_t length = view.value("byteLength", size_t(0));
+    for (size_t i = offset; i < std::min(bin_length, offset + length); ++i) {
+      used[i] = true;
+    }
+  }
+  bool changed = false;
+  for (size_t i = 0; i < bin_length; ++i) {
+    if (!used[i] && bytes[bin_start + i] != 0) {
+      bytes[bin_start + i] = 0;
+      changed = true;
+    }
+  }
+  if (!changed) return;
+  f.seekp(0);
+  f.write(bytes.data(), std::streamsize(bytes.size()));
+  f.flush();
+  HT_CHECK(f, where, ": cannot rewrite the exported GLB");
+}
+
+}  // namespace
+
 void ExportGlb(const HandModel& model, const fs::path& path) {
   const std::string where = "ExportGlb " + path.string();
   model.Validate(where);
@@ -466,6 +526,7 @@ void ExportGlb(const HandModel& model, const fs::path& path) {
       HT_THROW(where,
                ": assimp glb2 export failed: ", exporter.GetErrorString());
     }
+    ZeroGlbGaps(tmp_path, where);
   });
 }
 

@@ -8,8 +8,10 @@
 #include <assimp/Exporter.hpp>
 #include <assimp/Importer.hpp>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <map>
 #include <memory>
 #include <string>
@@ -264,6 +266,59 @@ TEST_F(MeshIoTest, RoundTripPreservesSkinLabelsAndSkeleton) {
   EXPECT_LT(MaxSkinDifference(loaded, original), 1e-5);
 }
 
+// assimp leaves the binary chunk's alignment gaps uninitialized; the
+// exporter zeroes them, so a model's file depends on the model only.
+TEST_F(MeshIoTest, ExportedBytesOutsideBufferViewsAreZero) {
+  std::ifstream in(Exported(), std::ios::binary);
+  const std::vector<char> bytes((std::istreambuf_iterator<char>(in)),
+                                std::istreambuf_iterator<char>());
+  ASSERT_GT(bytes.size(), 28u);
+  auto u32 = [&](size_t at) {
+    uint32_t v;
+    std::memcpy(&v, bytes.data() + at, 4);
+    return v;
+  };
+  const size_t json_length = u32(12);
+  const std::string json(bytes.begin() + 20,
+                         bytes.begin() + 20 + long(json_length));
+  const size_t bin_start = 20 + json_length + 8;
+  const size_t bin_length = u32(20 + json_length);
+  // bufferViews' byteOffset / byteLength pairs, read without a JSON parser.
+  std::vector<bool> used(bin_length, false);
+  size_t views = 0;
+  for (size_t at = json.find("\"byteLength\""); at != std::string::npos;
+       at = json.find("\"byteLength\"", at + 1)) {
+    const size_t open = json.rfind('{', at);
+    const std::string view = json.substr(open, json.find('}', at) - open);
+    auto number = [&](const std::string& key) -> size_t {
+      const size_t k = view.find("\"" + key + "\"");
+      return k == std::string::npos
+                 ? 0
+                 : std::stoul(view.substr(view.find(':', k) + 1));
+    };
+    if (view.find("\"buffer\"") == std::string::npos) continue;
+    ++views;
+    const size_t offset = number("byteOffset"), length = number("byteLength");
+    for (size_t i = offset; i < std::min(bin_length, offset + length); ++i) {
+      used[i] = true;
+    }
+  }
+  ASSERT_GE(views, 5u);  // positions, normals, joints, weights, indices...
+  size_t gap = 0, nonzero = 0;
+  for (size_t i = 0; i < bin_length; ++i) {
+    if (used[i]) continue;
+    ++gap;
+    nonzero += bytes[bin_start + i] != 0;
+  }
+  EXPECT_EQ(nonzero, 0u) << gap << " gap bytes";
+  // Exporting again gives the same bytes.
+  ExportGlb(model(), Path("again.glb"));
+  std::ifstream again(Path("again.glb"), std::ios::binary);
+  const std::vector<char> bytes2((std::istreambuf_iterator<char>(again)),
+                                 std::istreambuf_iterator<char>());
+  EXPECT_TRUE(bytes == bytes2);
+}
+
 TEST_F(MeshIoTest, ExportHasNestedNamedNodesAndFloatSkin) {
   std::unique_ptr<aiScene> scene = ReadScene(Exported());
   ASSERT_TRUE(scene);
@@ -346,8 +401,7 @@ TEST_F(MeshIoTest, UnmappedBoneWithoutMappedAncestorThrowsNamingIt) {
   ASSERT_TRUE(scene);
   SplitBone(scene.get(), "wrist", "stray_bone", scene->mRootNode);
   WriteScene(*scene, Path("stray.glb"));
-  const std::string message =
-      ErrorOf([&] { LoadHandMesh(Path("stray.glb")); });
+  const std::string message = ErrorOf([&] { LoadHandMesh(Path("stray.glb")); });
   EXPECT_NE(message.find("stray_bone"), std::string::npos) << message;
 }
 
