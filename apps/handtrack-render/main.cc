@@ -80,7 +80,10 @@ int main(int argc, char** argv) {
   return RunTool("handtrack-render", [&] {
     cxxopts::Options cli("handtrack-render",
                          "Render hand poses (JSON) into depth images.");
+    // Tools that make data render with the reference CPU backend by default
+    // (docs/architecture.md).
     RendererOptions render_options;
+    render_options.backend = RenderBackend::kCpu;
     AddFlags(cli, render_options);
     cxxopts::ParseResult args;
     if (!ParseOrHelp(cli, argc, argv, &args)) return;
