@@ -5,7 +5,8 @@ Usage: compare_outputs.py DIR_A DIR_B
 
 Every file must exist in both trees and agree: JSON / JSON lines as parsed
 values, CSV cell by cell, HDF5 files dataset by dataset and attribute by
-attribute (h5py), text line by line, anything else byte for byte. Fields,
+attribute (h5py), GLB files by their JSON and buffer views, text line by line,
+anything else byte for byte. Fields,
 columns, attributes and text lines that hold run times or memory (names
 matching TIMING below) are left out, since they differ between any two runs;
 so are the trees' own paths (written as <OUT>) and durations in text
@@ -107,7 +108,24 @@ def read_h5(path):
     return out
 
 
+def read_glb(path):
+    # The JSON chunk and every bufferView's bytes: what the file says.
+    # Bytes between views are padding (older builds left garbage there).
+    import struct
+    with open(path, "rb") as f:
+        data = f.read()
+    (json_length,) = struct.unpack("<I", data[12:16])
+    gltf = json.loads(data[20:20 + json_length])
+    start = 20 + json_length + 8
+    views = [data[start + v.get("byteOffset", 0):
+                  start + v.get("byteOffset", 0) + v["byteLength"]]
+             for v in gltf.get("bufferViews", [])]
+    return [gltf, views]
+
+
 def read(path):
+    if path.endswith(".glb"):
+        return read_glb(path)
     if path.endswith((".json", ".jsonl")):
         return read_json(path)
     if path.endswith(".csv"):
