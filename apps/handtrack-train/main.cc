@@ -161,6 +161,23 @@ void ApplyPixelFlags(const cxxopts::ParseResult& args, PixelSampling* p) {
   Given(args, "radius", &p->feature_radius);
 }
 
+// --trees, --depth, --candidates, --min-split over a forest's options.
+void ApplyForestFlags(const cxxopts::ParseResult& args, ForestOptions* f) {
+  Given(args, "trees", &f->num_trees);
+  Given(args, "depth", &f->max_depth);
+  Given(args, "candidates", &f->candidate_features);
+  Given(args, "min-split", &f->min_samples_split);
+}
+
+// --dags, --width, --depth, --candidates, --min-split over a jungle's.
+void ApplyJungleFlags(const cxxopts::ParseResult& args, JungleOptions* j) {
+  Given(args, "dags", &j->num_dags);
+  Given(args, "width", &j->max_width);
+  Given(args, "depth", &j->max_depth);
+  Given(args, "candidates", &j->candidate_features);
+  Given(args, "min-split", &j->min_samples_split);
+}
+
 void Bundle(const cxxopts::ParseResult& args, const fs::path& output) {
   if (!args.count("parts")) HT_THROW("bundle: no part files given");
   std::vector<ReinitModel> parts;
@@ -201,10 +218,7 @@ void SegmenterStage(const cxxopts::ParseResult& args, Stage* s) {
   SegmenterOptions seg;
   seg.forest.num_trees = 3;
   seg.forest.max_depth = 16;
-  Given(args, "trees", &seg.forest.num_trees);
-  Given(args, "depth", &seg.forest.max_depth);
-  Given(args, "candidates", &seg.forest.candidate_features);
-  Given(args, "min-split", &seg.forest.min_samples_split);
+  ApplyForestFlags(args, &seg.forest);
   Given(args, "pixels", &seg.pixels_per_frame);
   Given(args, "radius", &seg.feature_radius);
   seg.forest.seed = seg.seed = s->seed;
@@ -241,15 +255,8 @@ void Layer1Stage(const cxxopts::ParseResult& args, const ReinitData& data,
   l1.ferns.seed = s->seed;
   l1.pixels.train_pixels = 20;  // x 100k images: 2M training pixels
   l1.pixels.test_pixels = 256;
-  Given(args, "trees", &l1.forest.num_trees);
-  Given(args, "dags", &l1.jungle.num_dags);
-  Given(args, "width", &l1.jungle.max_width);
-  Given(args, "depth", &l1.forest.max_depth);
-  Given(args, "depth", &l1.jungle.max_depth);
-  Given(args, "candidates", &l1.forest.candidate_features);
-  Given(args, "candidates", &l1.jungle.candidate_features);
-  Given(args, "min-split", &l1.forest.min_samples_split);
-  Given(args, "min-split", &l1.jungle.min_samples_split);
+  ApplyForestFlags(args, &l1.forest);
+  ApplyJungleFlags(args, &l1.jungle);
   ApplyPixelFlags(args, &l1.pixels);
   l1.forest.seed = l1.jungle.seed = l1.seed = s->seed;
   l1.num_threads = s->threads;
@@ -268,11 +275,7 @@ void Layer1Stage(const cxxopts::ParseResult& args, const ReinitData& data,
 std::string Layer2Stage(const cxxopts::ParseResult& args,
                         const ReinitData& data, Stage* s) {
   Layer2Options l2;
-  Given(args, "dags", &l2.jungle.num_dags);
-  Given(args, "width", &l2.jungle.max_width);
-  Given(args, "depth", &l2.jungle.max_depth);
-  Given(args, "candidates", &l2.jungle.candidate_features);
-  Given(args, "min-split", &l2.jungle.min_samples_split);
+  ApplyJungleFlags(args, &l2.jungle);
   ApplyPixelFlags(args, &l2.pixels);
   l2.seed = l2.jungle.seed = s->seed;
   l2.num_threads = s->threads;
