@@ -4,8 +4,9 @@
 # refactor) can be compared with scripts/compare_outputs.py:
 #   the demo's steps (mesh, render, generate, sample-poses, make-benchmark,
 #   the shipped reinitializer's evaluation, tracking with overlays), a
-#   300-frame tracking run of a combined sequence, a SYNTHETIC --quick run and
-#   a FINGERPAINT --quick run.
+#   300-frame tracking run of a combined sequence, tracking another hand (the
+#   child) and the real SR305 frames, a SYNTHETIC --quick run and a
+#   FINGERPAINT --quick run.
 # Usage: scripts/regression_outputs.sh BIN_DIR OUT_DIR   (OUT_DIR must not exist)
 set -euo pipefail
 [ $# -eq 2 ] || { echo "usage: $0 BIN_DIR OUT_DIR" >&2; exit 2; }
@@ -33,6 +34,17 @@ run "$bin/handtrack-track" --input "$out/sequence/adult_medium/combined" --count
   --quiet --out "$out/track90/poses.jsonl" --overlay "$out/track90/overlay"
 run "$bin/handtrack-track" --input "$out/sequence/adult_medium/combined" \
   --quiet --out "$out/track300/poses.jsonl"
+# Data the tracker was not tuned on: another hand (the child) and the real
+# SR305 frames of ../shared/data (when present), with overlays.
+run "$bin/handtrack-make-benchmark" fingerpaint --frames 60 --subjects child \
+  --quiet --output "$out/sequence_child"
+run "$bin/handtrack-track" --input "$out/sequence_child/child/combined" \
+  --hand child --quiet --out "$out/track_child/poses.jsonl"
+sr305="$root/../shared/data/real_sr305"
+if [ -d "$sr305/depth" ]; then
+  run "$bin/handtrack-track" --input "$sr305/depth" --camera "$sr305/camera_sr305.yaml" \
+    --quiet --out "$out/track_sr305/poses.jsonl" --overlay "$out/track_sr305/overlay"
+fi
 run "$bin/handtrack-bench" synthetic --quick --backend cpu --quiet --input "$out/synthetic" \
   --out "$out/bench_synthetic" > "$out/bench_synthetic.txt"
 run "$bin/handtrack-bench" fingerpaint --quick --backend cpu --quiet --input "$out/sequence" \
