@@ -252,4 +252,52 @@ void BuildFingerpaintBenchmark(const GeneratorInputs& in,
   });
 }
 
+fs::path FingerpaintSequence::FramePath(const std::string& kind,
+                                        int frame) const {
+  char file[32];
+  std::snprintf(file, sizeof(file), "%06d.png", frame);
+  return dir / kind / file;
+}
+
+FingerpaintManifest ReadFingerpaintManifest(const fs::path& dir) {
+  if (!fs::is_directory(dir)) HT_THROW(dir.string(), ": no such folder");
+  FingerpaintManifest m;
+  m.dir = dir;
+  m.manifest = dir / "manifest.json";
+  const nlohmann::json j = ReadJson(m.manifest);
+  if (j.value("format", "") != "handtrack.benchmark" ||
+      j.value("kind", "") != "fingerpaint") {
+    HT_THROW(m.manifest.string(),
+             ": not a FINGERPAINT benchmark (format handtrack.benchmark, kind "
+             "fingerpaint)");
+  }
+  m.camera = CameraFromJson(j.at("camera"), m.manifest);
+  m.subjects = j.at("subjects").get<std::vector<std::string>>();
+  m.frames_per_sequence = j.at("frames_per_sequence").get<int>();
+  m.sequences = j.at("sequences").get<std::vector<std::string>>();
+  return m;
+}
+
+std::vector<FingerpaintSequence> FingerpaintSequences(
+    const FingerpaintManifest& manifest,
+    const std::vector<std::string>& subjects, int frames) {
+  std::vector<FingerpaintSequence> out;
+  for (const auto& subject : subjects) {
+    for (const auto& name : manifest.sequences) {
+      FingerpaintSequence s{subject, name, manifest.dir / subject / name,
+                            frames};
+      for (int f = 0; f < s.frames; ++f) {
+        for (const char* kind : {"depth", "labels"}) {
+          if (!fs::exists(s.FramePath(kind, f))) {
+            HT_THROW("frame file ", s.FramePath(kind, f).string(),
+                     " is missing");
+          }
+        }
+      }
+      out.push_back(s);
+    }
+  }
+  return out;
+}
+
 }  // namespace handtrack

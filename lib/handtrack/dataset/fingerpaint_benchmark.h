@@ -63,4 +63,32 @@ std::vector<DepthImage> RenderSequenceFrames(
     const std::vector<Eigen::VectorXd>& poses, uint64_t noise_seed,
     uint64_t stream);
 
+// A FINGERPAINT benchmark's manifest as ReadFingerpaintManifest found it.
+struct FingerpaintManifest {
+  std::filesystem::path dir;       // the benchmark folder
+  std::filesystem::path manifest;  // dir / "manifest.json", for messages
+  CameraIntrinsics camera;
+  std::vector<std::string> subjects, sequences;
+  int frames_per_sequence = 0;
+};
+
+// One sequence to evaluate: frames 0 .. frames - 1 of dir.
+struct FingerpaintSequence {
+  std::string subject, name;
+  std::filesystem::path dir;  // <benchmark>/<subject>/<sequence>
+  int frames = 0;
+  // <dir>/<kind>/NNNNNN.png, kind "depth" or "labels".
+  std::filesystem::path FramePath(const std::string& kind, int frame) const;
+};
+
+// Reads the manifest BuildFingerpaintBenchmark wrote into `dir`; throws
+// naming the file when it is missing or not a FINGERPAINT manifest.
+FingerpaintManifest ReadFingerpaintManifest(const std::filesystem::path& dir);
+
+// The sequences of `subjects` (each in manifest.subjects), `frames` frames
+// each, after checking that every frame's depth and label files exist.
+std::vector<FingerpaintSequence> FingerpaintSequences(
+    const FingerpaintManifest& manifest,
+    const std::vector<std::string>& subjects, int frames);
+
 }  // namespace handtrack

@@ -47,6 +47,14 @@ TEST(Fingerpaint, WritesSmoothLabelledSequences) {
   const json manifest = json::parse(ReadTextFile(out / "manifest.json"));
   EXPECT_EQ(manifest["kind"], "fingerpaint");
   EXPECT_EQ(manifest["subjects"].size(), 2u);
+  const FingerpaintManifest read = ReadFingerpaintManifest(out);
+  EXPECT_EQ(read.subjects, (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(read.frames_per_sequence, 12);
+  const auto sequences = FingerpaintSequences(read, {"b"}, 5);
+  ASSERT_EQ(sequences.size(), 3u);
+  EXPECT_EQ(sequences[0].FramePath("labels", 4),
+            out / "b" / sequences[0].name / "labels" / "000004.png");
+  EXPECT_THROW(ReadFingerpaintManifest(out / "a"), Error);
   const PoseLayout& layout = PoseLayout::Hand();
   const int flex = layout.JointOffset(FindJoint("index_pip")) + kDofFlexion;
   for (const char* subject : {"a", "b"}) {

@@ -4,10 +4,14 @@
 // files (internal to the dataset module).
 
 #include <Eigen/Core>
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "handtrack/geometry/camera.h"
 #include "handtrack/hand/pose_layout.h"
+#include "handtrack/util/error.h"
 #include "handtrack/util/version.h"
 
 namespace handtrack {
@@ -48,6 +52,48 @@ inline nlohmann::json BenchmarkManifest(const std::string& kind,
           {"camera", CameraJson(camera)},
           {"noise", noise},
           {"pose_names", PoseLayout::Hand().Names()}};
+}
+
+// A JSON file; throws naming the file when it cannot be read or parsed.
+inline nlohmann::json ReadJson(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) HT_THROW(path.string(), ": cannot open");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const std::exception& e) {
+    HT_THROW(path.string(), ": invalid JSON: ", e.what());
+  }
+}
+
+inline Eigen::VectorXd VectorFromJson(const nlohmann::json& j,
+                                      const std::string& what) {
+  if (!j.is_array()) HT_THROW(what, " is not an array");
+  Eigen::VectorXd v(j.size());
+  for (size_t i = 0; i < j.size(); ++i) v[i] = j[i].get<double>();
+  return v;
+}
+
+// The camera CameraJson wrote; throws naming `source` on a missing field or
+// an invalid camera.
+inline CameraIntrinsics CameraFromJson(const nlohmann::json& j,
+                                       const std::filesystem::path& source) {
+  CameraIntrinsics c;
+  try {
+    c.name = j.at("name").get<std::string>();
+    c.width = j.at("width").get<int>();
+    c.height = j.at("height").get<int>();
+    c.fx = j.at("fx").get<double>();
+    c.fy = j.at("fy").get<double>();
+    c.cx = j.at("cx").get<double>();
+    c.cy = j.at("cy").get<double>();
+    c.min_depth = j.at("min_depth").get<double>();
+    c.max_depth = j.at("max_depth").get<double>();
+  } catch (const std::exception& e) {
+    HT_THROW(source.string(), ": camera: ", e.what());
+  }
+  const std::string bad = c.Validate();
+  if (!bad.empty()) HT_THROW(source.string(), ": camera: ", bad);
+  return c;
 }
 
 }  // namespace handtrack

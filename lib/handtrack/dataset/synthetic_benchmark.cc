@@ -1,6 +1,5 @@
 #include "handtrack/dataset/synthetic_benchmark.h"
 
-
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -177,6 +176,57 @@ void BuildSyntheticBenchmark(const GeneratorInputs& in,
                      {"hand", in.model.name}});
     WriteTextFile(tmp / "manifest.json", manifest.dump(2) + "\n");
   });
+}
+
+SyntheticBenchmark ReadSyntheticBenchmark(const fs::path& dir) {
+  using nlohmann::json;
+  if (!fs::is_directory(dir)) HT_THROW(dir.string(), ": no such folder");
+  const fs::path manifest_path = dir / "manifest.json";
+  const json manifest = ReadJson(manifest_path);
+  if (manifest.value("format", "") != "handtrack.benchmark" ||
+      manifest.value("kind", "") != "synthetic") {
+    HT_THROW(manifest_path.string(),
+             ": not a SYNTHETIC benchmark (format handtrack.benchmark, kind "
+             "synthetic)");
+  }
+  const fs::path truth_path = dir / "ground_truth.jsonl";
+  std::ifstream in(truth_path);
+  if (!in) HT_THROW(truth_path.string(), ": cannot open");
+  SyntheticBenchmark out;
+  std::string line;
+  long line_number = 0;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (line.empty()) continue;
+    try {
+      const json j = json::parse(line);
+      SyntheticFrame f;
+      f.index = j.at("frame").get<long>();
+      f.depth = dir / j.at("depth").get<std::string>();
+      f.start = j.at("start").get<std::string>();
+      f.start_pose = VectorFromJson(j.at("start_pose"), "start_pose");
+      const json& joints = j.at("joints");
+      f.joints.resize(3, joints.size());
+      for (size_t k = 0; k < joints.size(); ++k) {
+        for (int a = 0; a < 3; ++a) f.joints(a, k) = joints[k][a].get<double>();
+      }
+      if (!fs::exists(f.depth)) {
+        HT_THROW("frame file ", f.depth.string(), " is missing");
+      }
+      out.frames.push_back(std::move(f));
+    } catch (const std::exception& e) {
+      HT_THROW(truth_path.string(), ":", line_number, ": ", e.what());
+    }
+  }
+  if (out.frames.empty()) HT_THROW(truth_path.string(), ": no frames");
+  const long count = manifest.value("count", long(out.frames.size()));
+  if (count != long(out.frames.size())) {
+    HT_THROW(truth_path.string(), ": ", out.frames.size(),
+             " frames, the manifest says ", count);
+  }
+  out.camera = CameraFromJson(manifest.at("camera"), manifest_path);
+  out.hand = manifest.value("hand", std::string("adult_medium"));
+  return out;
 }
 
 }  // namespace handtrack

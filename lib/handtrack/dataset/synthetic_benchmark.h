@@ -45,4 +45,24 @@ void BuildSyntheticBenchmark(const GeneratorInputs& inputs,
                              const std::filesystem::path& out,
                              const ProgressFn& progress = nullptr);
 
+// One frame of a SYNTHETIC benchmark as ReadSyntheticBenchmark found it.
+struct SyntheticFrame {
+  long index = 0;
+  std::filesystem::path depth;  // the frame's depth PNG
+  std::string start;            // "perturbed" or "random"
+  Eigen::VectorXd start_pose;   // PoseLayout::Hand()
+  Eigen::Matrix3Xd joints;      // ground-truth keypoints, camera frame, m
+};
+
+struct SyntheticBenchmark {
+  CameraIntrinsics camera;
+  std::string hand;  // the manifest's hand, "adult_medium" when unnamed
+  std::vector<SyntheticFrame> frames;
+};
+
+// Reads the benchmark BuildSyntheticBenchmark wrote into `dir`: its
+// manifest and ground truth, checking that every frame file exists. Throws
+// naming the file (and line) on anything missing or malformed.
+SyntheticBenchmark ReadSyntheticBenchmark(const std::filesystem::path& dir);
+
 }  // namespace handtrack

@@ -71,6 +71,20 @@ TEST_F(SyntheticBenchmarkTest, WritesFramesGroundTruthAndManifest) {
     }
   }
   EXPECT_EQ(perturbed, 3);
+
+  // The reader gives back what was written.
+  const SyntheticBenchmark read = ReadSyntheticBenchmark(out);
+  ASSERT_EQ(read.frames.size(), 6u);
+  EXPECT_EQ(read.camera.width, 512);
+  EXPECT_EQ(read.frames[1].index, 1);
+  EXPECT_EQ(read.frames[1].start, truth[1]["start"].get<std::string>());
+  EXPECT_EQ(read.frames[1].joints.cols(), 21);
+  EXPECT_DOUBLE_EQ(read.frames[1].joints(2, 3),
+                   truth[1]["joints"][3][2].get<double>());
+  EXPECT_EQ(read.frames[1].start_pose.size(), 74);
+  fs::remove(read.frames[2].depth);
+  EXPECT_THROW(ReadSyntheticBenchmark(out), Error);
+  EXPECT_THROW(ReadSyntheticBenchmark(dir_ / "absent"), Error);
 }
 
 TEST_F(SyntheticBenchmarkTest, SeededBySplit) {
