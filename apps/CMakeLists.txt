@@ -20,8 +20,12 @@ handtrack_add_app(NAME handtrack-make-benchmark SOURCES handtrack-make-benchmark
   LIBS handtrack_app_common handtrack_dataset handtrack_io)
 handtrack_add_app(NAME handtrack-train SOURCES handtrack-train/main.cc
   LIBS handtrack_app_common handtrack_train handtrack_reinit handtrack_dataset handtrack_io nlohmann_json::nlohmann_json)
-handtrack_add_app(NAME handtrack-bench SOURCES handtrack-bench/main.cc handtrack-bench/synthetic.cc handtrack-bench/fingerpaint.cc
-  LIBS handtrack_app_common handtrack_eval handtrack_track handtrack_train handtrack_dataset handtrack_io handtrack_hand nlohmann_json::nlohmann_json)
+handtrack_add_app(NAME handtrack-bench
+  SOURCES handtrack-bench/main.cc handtrack-bench/reinit.cc
+          handtrack-bench/segmenter.cc handtrack-bench/track.cc
+          handtrack-bench/speed.cc handtrack-bench/synthetic.cc
+          handtrack-bench/fingerpaint.cc handtrack-bench/sequence_input.cc
+  LIBS handtrack_app_tracker handtrack_eval nlohmann_json::nlohmann_json)
 # With OpenCV's videoio (when the OpenCV of cmake/Dependencies.cmake has it)
 # for --video; without it, --video is an error.
 handtrack_add_app(NAME handtrack-track

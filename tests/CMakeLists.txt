@@ -289,6 +289,22 @@ synthetic_test(synthetic_not_a_benchmark fail "not a SYNTHETIC benchmark" ${RBEN
   synthetic --input ${SI}/fake --out ${WORK}/synthetic_not_a_benchmark/res --quick --quiet)
 synthetic_test(synthetic_bad_ablate fail "--ablate must be none, reinit, particles, optimizer or convergence" ${RBENCH}
   synthetic --input ${SI}/syn --out ${WORK}/synthetic_bad_ablate/res --ablate colour --quick --quiet)
+# config.json holds every tracker option ("tracker"): a run with --config
+# <first>/config.json gives the same per-frame results (without timings).
+set(SG ${WORK}/synthetic_config_rerun)
+synthetic_test(synthetic_config_rerun ok "full +6 frames" sh -c
+  "${RBENCH} synthetic --input ${SI}/syn --out ${SG}/a --quick --backend cpu --no-fill-holes \
+     --particles 20 --seed 7 --quiet && \
+   ${RBENCH} synthetic --input ${SI}/syn --out ${SG}/b --quick --config ${SG}/a/config.json --quiet && \
+   cmp ${SG}/a/full/joint_errors.csv ${SG}/b/full/joint_errors.csv && \
+   cut -d, -f1-8 ${SG}/a/full/per_frame.csv > ${SG}/a.csv && \
+   cut -d, -f1-8 ${SG}/b/full/per_frame.csv > ${SG}/b.csv && cmp ${SG}/a.csv ${SG}/b.csv")
+file(WRITE ${PROJECT_BINARY_DIR}/cli_test_inputs/unknown_tracker_option.json
+  "{\"tracker\": {\"fitter\": {\"swarms\": 3}}}\n")
+synthetic_test(synthetic_config_unknown_option fail
+  "unknown_tracker_option.json: unknown option 'tracker.fitter.swarms'" ${RBENCH}
+  synthetic --input ${SI}/syn --out ${WORK}/synthetic_config_unknown_option/res --quick --quiet
+  --config ${INPUTS}/unknown_tracker_option.json)
 
 # handtrack-bench fingerpaint on a 3-frame FINGERPAINT set of one subject.
 set(FI ${PROJECT_BINARY_DIR}/cli_fingerpaint_inputs)
