@@ -11,3 +11,5 @@ handtrack_add_test(NAME eval/metrics SOURCES metrics_test.cc LIBS handtrack_eval
 handtrack_add_test(NAME eval/results_folder SOURCES results_folder_test.cc LIBS handtrack_eval)
 handtrack_add_test(NAME eval/label_accuracy SOURCES label_accuracy_test.cc LIBS handtrack_eval)
 handtrack_add_test(NAME eval/ablation SOURCES ablation_test.cc LIBS handtrack_eval)
+handtrack_add_test(NAME eval/reinit_eval SOURCES reinit_eval_test.cc
+  LIBS handtrack_eval handtrack_mesh)
