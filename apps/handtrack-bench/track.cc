@@ -9,7 +9,7 @@
 #include <string>
 
 #include "common/app_main.h"
-#include "common/swarm_options.h"
+#include "common/tracker_flags.h"
 #include "handtrack/eval/sequence_eval.h"
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/io/data_path.h"
@@ -39,51 +39,38 @@ void AddFlags(cxxopts::Options& cli) {
       ("frames", "Frames to track", cxxopts::value<int>()->default_value("300"))
       ("distance", "Mean hand distance, metres",
        cxxopts::value<double>()->default_value("0.7"))
-      ("seed", "Sequence seed", cxxopts::value<uint64_t>()->default_value("3003"))
+      ("sequence-seed", "Seed of the generated sequence",
+       cxxopts::value<uint64_t>()->default_value("3003"))
       ("jump-at", "Forced loss: from this frame on the hand is --jump metres "
        "to the side and turned over (-1 = none)",
        cxxopts::value<int>()->default_value("-1"))
       ("jump", "Forced loss: sideways jump, metres",
        cxxopts::value<double>()->default_value("0.3"))
-      ("particles", "PSO particles", cxxopts::value<int>()->default_value("100"))
-      ("generations", "PSO generations", cxxopts::value<int>()->default_value("30"))
       ("roi-size", "RoI tile size S (must match the model)",
        cxxopts::value<int>()->default_value("64"))
       ("no-ages", "Ablation: one swarm, no particle ages")
       ("no-finger-adjust", "Ablation: no per-generation finger adjustments")
-      ("no-rerandomize", "Ablation: no every-third-generation re-randomization")
       ("no-reinit", "Ablation: no reinitializer draws (perturbations and "
        "splices only; needs a tracked start)")
-      ("no-swarm-per-bin", "Ablation (the paper's fitter): reinitializer "
-       "draws of all bins share one swarm per age")
-      ("no-fill-holes", "Ablation (the paper's RoI): no filling of sensor "
-       "dropouts")
       ("good", "A frame is good when its mean joint error is below this, metres",
        cxxopts::value<double>()->default_value("0.03"))
-      ("backend", "Renderer: cpu, egl or auto",
-       cxxopts::value<std::string>()->default_value("cpu"))
-      ("threads", "Renderer threads (0 = all cores)",
-       cxxopts::value<int>()->default_value("0"))
       ("csv", "Append a result row to this CSV", cxxopts::value<std::string>())
       ("per-frame", "Print every frame's error");
   // clang-format on
-  AddSwarmOptions(cli);
+  AddTrackerFlags(cli);
 }
 
-TrackerOptions Options(const cxxopts::ParseResult& args,
-                       const RendererOptions& render) {
-  TrackerOptions to;
-  to.render = render;
+// The shared tracker flags (and --config), then this tool's ablations; the
+// tracker renders like the sequence, with the model's background depth.
+TrackerOptions Options(const cxxopts::ParseResult& args, float z_bg) {
+  TrackerOptions to = TrackerOptionsFromFlags(args);
+  to.render.background_depth = z_bg;
   to.roi.size = args["roi-size"].as<int>();
-  to.fitter.pso.particles = args["particles"].as<int>();
-  to.fitter.pso.generations = args["generations"].as<int>();
-  ApplySwarmOptions(args, &to.fitter.pso);
   to.fitter.pso.use_ages = !args.count("no-ages");
   to.fitter.adjust_fingers = !args.count("no-finger-adjust");
-  to.fitter.rerandomize = !args.count("no-rerandomize");
   to.use_reinitializer = !args.count("no-reinit");
-  to.fitter.swarm_per_bin = !args.count("no-swarm-per-bin");
-  if (args.count("no-fill-holes")) to.roi.fill_passes = 0;
+  const std::string problem = to.Validate();
+  if (!problem.empty()) HT_THROW(problem);
   return to;
 }
 
@@ -219,12 +206,13 @@ void Track(int argc, char** argv) {
                                       args["hand"].as<std::string>(), *model);
   const std::string hand =
       ResolveHandMesh(args["hand"].as<std::string>()).stem().string();
-  in.render.backend = ParseRenderBackend(args["backend"].as<std::string>());
-  in.render.num_threads = args["threads"].as<int>();
+  const TrackerOptions to = Options(args, in.render.background_depth);
+  in.render.backend = to.render.backend;
+  in.render.num_threads = to.render.num_threads;
 
   FingerpaintOptions fo;
   fo.frames = args["frames"].as<int>();
-  fo.seed = args["seed"].as<uint64_t>();
+  fo.seed = args["sequence-seed"].as<uint64_t>();
   fo.distance = args["distance"].as<double>();
   const std::string bad = fo.Validate();
   if (!bad.empty()) HT_THROW(bad);
@@ -235,7 +223,6 @@ void Track(int argc, char** argv) {
   const std::vector<DepthImage> frames =
       RenderSequenceFrames(in, in.model, poses, fo.seed, 0);
 
-  const TrackerOptions to = Options(args, in.render);
   Tracker tracker(model, in.model, in.camera, to);
   if (args.count("no-reinit")) tracker.SetPose(poses[0]);
   SequenceEvalOptions options;
