@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Compares two output trees of scripts/regression_outputs.sh.
 
-Usage: compare_outputs.py DIR_A DIR_B
+Usage: compare_outputs.py [--ignore-configs] DIR_A DIR_B
 
 Every file must exist in both trees and agree: JSON / JSON lines as parsed
 values, CSV cell by cell, HDF5 files dataset by dataset and attribute by
@@ -12,6 +12,9 @@ matching TIMING below) are left out, since they differ between any two runs;
 so are the trees' own paths (written as <OUT>) and durations in text
 ("12 s", "3.4 ms"). Needs h5py (Debian's python3-h5py: run it with
 /usr/bin/python3 where another python3 comes first on PATH).
+--ignore-configs also leaves out the run configurations (config.json,
+*.config.json, the "config" entry of results.json and HDF5 "config"
+attributes), for a change that only changes how options are recorded.
 Prints each difference and exits 1 if there is one.
 """
 import csv
@@ -146,10 +149,27 @@ def files(root):
     return out
 
 
+IGNORE_CONFIGS = [False]
+
+
+def is_config_file(name):
+    base = os.path.basename(name)
+    return base == "config.json" or base.endswith(".config.json")
+
+
+def without_config(value):
+    if isinstance(value, dict):
+        return {k: v for k, v in value.items() if k != "config" and
+                not k.endswith("@config")}
+    return value
+
+
 def main(argv):
-    if len(argv) != 3:
+    args = [x for x in argv[1:] if x != "--ignore-configs"]
+    IGNORE_CONFIGS[0] = len(args) != len(argv) - 1
+    if len(args) != 2:
         sys.exit(__doc__)
-    a, b = argv[1], argv[2]
+    a, b = args
     fa, fb = files(a), files(b)
     bad = 0
     for f in sorted(fa ^ fb):
@@ -158,10 +178,14 @@ def main(argv):
     for f in sorted(fa & fb):
         if f == "commands.txt":
             continue
+        if IGNORE_CONFIGS[0] and is_config_file(f):
+            continue
         ROOT[0] = os.path.abspath(a)
         va = read(os.path.join(a, f))
         ROOT[0] = os.path.abspath(b)
         vb = read(os.path.join(b, f))
+        if IGNORE_CONFIGS[0]:
+            va, vb = without_config(va), without_config(vb)
         if va != vb:
             bad += 1
             print(f"differs: {f}")
