@@ -1,4 +1,9 @@
 set(HANDTRACK_WARNINGS -Wall -Wextra -Wno-unused-parameter)
+# GCC 12 warns wrongly about std::string assignments of short literals once
+# they are inlined (GCC bug 105329), e.g. from cxxopts.hpp's SplitInteger.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  list(APPEND HANDTRACK_WARNINGS -Wno-restrict)
+endif()
 if(HANDTRACK_WERROR)
   list(APPEND HANDTRACK_WARNINGS -Werror)
 endif()

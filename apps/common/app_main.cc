@@ -19,6 +19,13 @@ int RunTool(const std::string& tool, const std::function<void()>& body) {
   return 1;
 }
 
+void RequireFlags(const cxxopts::ParseResult& args,
+                  std::initializer_list<const char*> names) {
+  for (const char* name : names) {
+    if (!args.count(name)) HT_THROW("--", name, " is required");
+  }
+}
+
 bool ParseOrHelp(cxxopts::Options& options, int argc, char** argv,
                  cxxopts::ParseResult* result) {
   options.add_options("help")("h,help", "Print this help");

@@ -2,6 +2,7 @@
 
 #include <cxxopts.hpp>
 #include <functional>
+#include <initializer_list>
 #include <string>
 
 namespace handtrack {
@@ -10,6 +11,10 @@ namespace handtrack {
 // exception (library errors and bad options alike), 0 otherwise. Options
 // errors also print a hint to --help.
 int RunTool(const std::string& tool, const std::function<void()>& body);
+
+// Throws "--NAME is required" for the first of `names` not given.
+void RequireFlags(const cxxopts::ParseResult& args,
+                  std::initializer_list<const char*> names);
 
 // Parses argv; on --help prints the help text and returns false (exit 0).
 bool ParseOrHelp(cxxopts::Options& options, int argc, char** argv,

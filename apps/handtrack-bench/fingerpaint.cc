@@ -83,8 +83,7 @@ void Fingerpaint(int argc, char** argv) {
   AddTrackerFlags(cli);
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args)) return;
-  if (!args.count("input")) HT_THROW("--input is required");
-  if (!args.count("out")) HT_THROW("--out is required");
+  RequireFlags(args, {"input", "out"});
   const fs::path input = args["input"].as<std::string>();
   const ResultsFolder folder(args["out"].as<std::string>(),
                              args.count("resume") > 0);
@@ -158,13 +157,7 @@ void Fingerpaint(int argc, char** argv) {
     seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
             .count();
-    WriteTextFile(folder.work() / "results.json",
-                  json{{"benchmark", "fingerpaint"},
-                       {"config", config},
-                       {"sequences", results},
-                       {"seconds", seconds}}
-                          .dump(2) +
-                      "\n");
+    folder.WriteResults("fingerpaint", config, "sequences", results, seconds);
   });
   std::printf("results in %s (%.0f s)\n", folder.out().c_str(), seconds);
 }

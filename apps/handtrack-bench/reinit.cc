@@ -120,8 +120,7 @@ void Reinit(int argc, char** argv) {
   // clang-format on
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args)) return;
-  if (!args.count("model")) HT_THROW("--model is required");
-  if (!args.count("data")) HT_THROW("--data is required");
+  RequireFlags(args, {"model", "data"});
   const fs::path data_path = args["data"].as<std::string>();
   const long count = args.count("count") ? args["count"].as<long>() : -1;
   ReinitEvalOptions options;

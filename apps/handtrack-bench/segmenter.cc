@@ -34,8 +34,7 @@ void Segmenter(int argc, char** argv) {
   // clang-format on
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args)) return;
-  if (!args.count("model")) HT_THROW("--model is required");
-  if (!args.count("data")) HT_THROW("--data is required");
+  RequireFlags(args, {"model", "data"});
   const fs::path model_path = args["model"].as<std::string>();
   const ReinitModel model = ReinitModel::Load(model_path);
   if (!model.segmenter) HT_THROW(model_path.string(), ": has no segmenter");

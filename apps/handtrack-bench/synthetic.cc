@@ -58,8 +58,7 @@ void Synthetic(int argc, char** argv) {
   AddTrackerFlags(cli);
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args)) return;
-  if (!args.count("input")) HT_THROW("--input is required");
-  if (!args.count("out")) HT_THROW("--out is required");
+  RequireFlags(args, {"input", "out"});
   const fs::path input = args["input"].as<std::string>();
   const ResultsFolder folder(args["out"].as<std::string>(),
                              args.count("resume") > 0);
@@ -132,13 +131,7 @@ void Synthetic(int argc, char** argv) {
     seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
             .count();
-    WriteTextFile(folder.work() / "results.json",
-                  json{{"benchmark", "synthetic"},
-                       {"config", config},
-                       {"variants", results},
-                       {"seconds", seconds}}
-                          .dump(2) +
-                      "\n");
+    folder.WriteResults("synthetic", config, "variants", results, seconds);
   });
   std::printf("results in %s (%.0f s)\n", folder.out().c_str(), seconds);
 }

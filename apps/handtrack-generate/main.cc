@@ -42,7 +42,7 @@ void Merge(int argc, char** argv) {
   cli.positional_help("SHARD.h5...");
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args)) return;
-  if (!args.count("output")) HT_THROW("--output is required");
+  RequireFlags(args, {"output"});
   if (!args.count("shards")) HT_THROW("no shard files given");
   std::vector<fs::path> shards;
   for (const auto& s : args["shards"].as<std::vector<std::string>>())
@@ -92,7 +92,7 @@ void Generate(int argc, char** argv) {
   // clang-format on
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args)) return;
-  if (!args.count("output")) HT_THROW("--output is required");
+  RequireFlags(args, {"output"});
   options.count = args["count"].as<long>();
   options.seed = args["seed"].as<uint64_t>();
   options.roi_size = args["roi-size"].as<int>();

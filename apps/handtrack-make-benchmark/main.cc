@@ -48,7 +48,7 @@ void Synthetic(int argc, char** argv) {
   // clang-format on
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args)) return;
-  if (!args.count("output")) HT_THROW("--output is required");
+  RequireFlags(args, {"output"});
   o.count = args["count"].as<long>();
   o.split = args["split"].as<std::string>();
   o.seed = args["seed"].as<uint64_t>();
@@ -104,7 +104,7 @@ void Fingerpaint(int argc, char** argv) {
   // clang-format on
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args)) return;
-  if (!args.count("output")) HT_THROW("--output is required");
+  RequireFlags(args, {"output"});
   o.frames = args["frames"].as<int>();
   o.seed = args["seed"].as<uint64_t>();
   const std::string problem = o.Validate();

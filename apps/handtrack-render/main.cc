@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
     AddFlags(cli, render_options);
     cxxopts::ParseResult args;
     if (!ParseOrHelp(cli, argc, argv, &args)) return;
-    if (!args.count("pose")) HT_THROW("--pose is required");
+    RequireFlags(args, {"pose"});
     render_options.backend =
         ParseRenderBackend(args["backend"].as<std::string>());
     render_options.background_depth = args["z-bg"].as<float>();

@@ -42,7 +42,7 @@ int main(int argc, char** argv) {
     // clang-format on
     cxxopts::ParseResult args;
     if (!ParseOrHelp(cli, argc, argv, &args)) return;
-    if (!args.count("output")) HT_THROW("--output is required");
+    RequireFlags(args, {"output"});
     const int count = args["count"].as<int>();
     if (count <= 0) HT_THROW("--count must be positive, got ", count);
     prior.near_depth = args["near"].as<double>();

@@ -52,8 +52,7 @@ void AddFlags(cxxopts::Options& cli) {
 }
 
 TrackJob JobFromFlags(const cxxopts::ParseResult& args) {
-  if (!args.count("input")) HT_THROW("--input is required");
-  if (!args.count("out")) HT_THROW("--out is required");
+  RequireFlags(args, {"input", "out"});
   auto text = [&](const char* name) {
     return args.count(name) ? args[name].as<std::string>() : std::string();
   };

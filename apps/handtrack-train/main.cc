@@ -304,8 +304,7 @@ void Train(int argc, char** argv) {
   AddFlags(cli, l1);
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args)) return;
-  if (!args.count("stage")) HT_THROW("--stage is required");
-  if (!args.count("output")) HT_THROW("--output is required");
+  RequireFlags(args, {"stage", "output"});
   const std::string stage = args["stage"].as<std::string>();
   const fs::path output = args["output"].as<std::string>();
   if (stage == "bundle") return Bundle(args, output);

@@ -52,4 +52,17 @@ void ResultsFolder::Write(const std::function<void()>& body) const {
   fs::rename(work_, out_);
 }
 
+void ResultsFolder::WriteResults(const std::string& benchmark,
+                                 const nlohmann::json& config,
+                                 const std::string& key,
+                                 const nlohmann::json& entries,
+                                 double seconds) const {
+  WriteTextFile(work_ / "results.json", nlohmann::json{{"benchmark", benchmark},
+                                                       {"config", config},
+                                                       {key, entries},
+                                                       {"seconds", seconds}}
+                                                .dump(2) +
+                                            "\n");
+}
+
 }  // namespace handtrack

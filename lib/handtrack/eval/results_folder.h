@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <string>
 
 namespace handtrack {
 
@@ -24,6 +25,12 @@ class ResultsFolder {
   // Writes `config` (the run's effective settings) to work()/config.json;
   // throws when resuming a run whose config.json differs.
   void WriteConfig(const nlohmann::json& config) const;
+
+  // Writes work()/results.json: {"benchmark", "config", key: entries,
+  // "seconds"}.
+  void WriteResults(const std::string& benchmark, const nlohmann::json& config,
+                    const std::string& key, const nlohmann::json& entries,
+                    double seconds) const;
 
   // Creates work(), runs `body`, which fills it, then renames work() to
   // out(). If `body` throws and work() did not exist before (a fresh run),
