@@ -65,11 +65,6 @@ void Fingerpaint(int argc, char** argv) {
       "results.json.");
   // clang-format off
   cli.add_options()
-      ("i,input", "FINGERPAINT benchmark folder", cxxopts::value<std::string>())
-      ("o,out", "Results folder (must not exist; built as <out>.partial)",
-       cxxopts::value<std::string>())
-      ("m,model", "Reinitializer bundle (default: models/reinit/default.h5)",
-       cxxopts::value<std::string>())
       ("subjects", "Only these subjects (comma-separated)",
        cxxopts::value<std::string>())
       ("frames", "Track only the first N frames of each sequence",
@@ -77,9 +72,9 @@ void Fingerpaint(int argc, char** argv) {
       ("quick", "Smoke test: the first subject, 8 frames per sequence, 32 "
        "particles x 10 generations unless given")
       ("resume", "Continue an interrupted run from <out>.partial (finished "
-       "sequences are kept; an unfinished one is tracked again)")
-      ("quiet", "No progress output");
+       "sequences are kept; an unfinished one is tracked again)");
   // clang-format on
+  AddResultsFolderFlags(cli, "FINGERPAINT");
   AddTrackerFlags(cli);
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args)) return;

@@ -40,11 +40,6 @@ void Synthetic(int argc, char** argv) {
       "of frames correct after every generation (Fig. 9 d).");
   // clang-format off
   cli.add_options()
-      ("i,input", "SYNTHETIC benchmark folder", cxxopts::value<std::string>())
-      ("o,out", "Results folder (must not exist; built as <out>.partial)",
-       cxxopts::value<std::string>())
-      ("m,model", "Reinitializer bundle (default: models/reinit/default.h5)",
-       cxxopts::value<std::string>())
       ("hand", "Hand mesh (default: the benchmark's)", cxxopts::value<std::string>())
       ("ablate", "none, reinit (Fig. 9 a), particles (Fig. 9 b), optimizer "
        "(Fig. 9 c) or convergence (Fig. 9 d)",
@@ -52,9 +47,9 @@ void Synthetic(int argc, char** argv) {
       ("count", "Evaluate only the first N frames", cxxopts::value<long>())
       ("quick", "Smoke test: the first 10 frames, 32 particles x 10 "
        "generations unless given, fewer variants")
-      ("resume", "Continue an interrupted run from <out>.partial")
-      ("quiet", "No progress output");
+      ("resume", "Continue an interrupted run from <out>.partial");
   // clang-format on
+  AddResultsFolderFlags(cli, "SYNTHETIC");
   AddTrackerFlags(cli);
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args)) return;
