@@ -27,7 +27,8 @@ void RequireFlags(const cxxopts::ParseResult& args,
 }
 
 bool ParseOrHelp(cxxopts::Options& options, int argc, char** argv,
-                 cxxopts::ParseResult* result) {
+                 cxxopts::ParseResult* result,
+                 std::initializer_list<const char*> required) {
   options.add_options("help")("h,help", "Print this help");
   *result = options.parse(argc, argv);
   if (result->count("help")) {
@@ -37,6 +38,7 @@ bool ParseOrHelp(cxxopts::Options& options, int argc, char** argv,
   if (!result->unmatched().empty()) {
     HT_THROW("unexpected argument '", result->unmatched().front(), "'");
   }
+  RequireFlags(*result, required);
   return true;
 }
 

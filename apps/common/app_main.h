@@ -17,7 +17,9 @@ void RequireFlags(const cxxopts::ParseResult& args,
                   std::initializer_list<const char*> names);
 
 // Parses argv; on --help prints the help text and returns false (exit 0).
+// Then throws "--NAME is required" for the first of `required` not given.
 bool ParseOrHelp(cxxopts::Options& options, int argc, char** argv,
-                 cxxopts::ParseResult* result);
+                 cxxopts::ParseResult* result,
+                 std::initializer_list<const char*> required = {});
 
 }  // namespace handtrack

@@ -77,8 +77,7 @@ void Fingerpaint(int argc, char** argv) {
   AddResultsFolderFlags(cli, "FINGERPAINT");
   AddTrackerFlags(cli);
   cxxopts::ParseResult args;
-  if (!ParseOrHelp(cli, argc, argv, &args)) return;
-  RequireFlags(args, {"input", "out"});
+  if (!ParseOrHelp(cli, argc, argv, &args, {"input", "out"})) return;
   const fs::path input = args["input"].as<std::string>();
   const ResultsFolder folder(args["out"].as<std::string>(),
                              args.count("resume") > 0);
@@ -110,12 +109,6 @@ void Fingerpaint(int argc, char** argv) {
                          {"model", model_path.string()},
                          {"subjects", subjects},
                          {"frames_per_sequence", frames_per_sequence},
-                         {"particles", options.fitter.pso.particles},
-                         {"generations", options.fitter.pso.generations},
-                         {"pso", PsoJson(options.fitter.pso)},
-                         {"rerandomize", options.fitter.rerandomize},
-                         {"seed", options.seed},
-                         {"fill_holes", options.roi.fill_passes > 0},
                          {"quick", quick},
                          {"tracker", TrackerJson(options)}};
     folder.WriteConfig(config);

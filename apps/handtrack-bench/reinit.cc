@@ -119,8 +119,7 @@ void Reinit(int argc, char** argv) {
        cxxopts::value<int>()->default_value("0"));
   // clang-format on
   cxxopts::ParseResult args;
-  if (!ParseOrHelp(cli, argc, argv, &args)) return;
-  RequireFlags(args, {"model", "data"});
+  if (!ParseOrHelp(cli, argc, argv, &args, {"model", "data"})) return;
   const fs::path data_path = args["data"].as<std::string>();
   const long count = args.count("count") ? args["count"].as<long>() : -1;
   ReinitEvalOptions options;

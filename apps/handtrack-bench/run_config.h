@@ -12,17 +12,6 @@
 namespace handtrack {
 namespace bench {
 
-// The swarm's coefficients (config.json's "pso").
-inline nlohmann::json PsoJson(const PsoOptions& o) {
-  return {{"inertia", o.inertia},
-          {"cognitive", o.cognitive},
-          {"social", o.social},
-          {"max_age", o.use_ages ? o.max_age : 0},
-          {"rerandomize_every", o.rerandomize_every},
-          {"rerandomize_fraction", o.rerandomize_fraction},
-          {"mutate_fraction", o.mutate_fraction}};
-}
-
 // Every tracker option (config.json's "tracker"), so that --config
 // <results>/config.json reruns with them.
 inline nlohmann::json TrackerJson(const TrackerOptions& o) {

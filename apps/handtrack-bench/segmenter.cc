@@ -33,8 +33,7 @@ void Segmenter(int argc, char** argv) {
        cxxopts::value<int>()->default_value("0"));
   // clang-format on
   cxxopts::ParseResult args;
-  if (!ParseOrHelp(cli, argc, argv, &args)) return;
-  RequireFlags(args, {"model", "data"});
+  if (!ParseOrHelp(cli, argc, argv, &args, {"model", "data"})) return;
   const fs::path model_path = args["model"].as<std::string>();
   const ReinitModel model = ReinitModel::Load(model_path);
   if (!model.segmenter) HT_THROW(model_path.string(), ": has no segmenter");

@@ -52,8 +52,7 @@ void Synthetic(int argc, char** argv) {
   AddResultsFolderFlags(cli, "SYNTHETIC");
   AddTrackerFlags(cli);
   cxxopts::ParseResult args;
-  if (!ParseOrHelp(cli, argc, argv, &args)) return;
-  RequireFlags(args, {"input", "out"});
+  if (!ParseOrHelp(cli, argc, argv, &args, {"input", "out"})) return;
   const fs::path input = args["input"].as<std::string>();
   const ResultsFolder folder(args["out"].as<std::string>(),
                              args.count("resume") > 0);
@@ -91,11 +90,6 @@ void Synthetic(int argc, char** argv) {
                          {"hand", hand_path.string()},
                          {"ablate", ablate},
                          {"frames", count},
-                         {"particles", base.fitter.pso.particles},
-                         {"generations", base.fitter.pso.generations},
-                         {"pso", PsoJson(base.fitter.pso)},
-                         {"seed", base.seed},
-                         {"fill_holes", base.roi.fill_passes > 0},
                          {"quick", quick},
                          {"tracker", TrackerJson(base)}};
     folder.WriteConfig(config);

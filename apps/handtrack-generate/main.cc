@@ -41,8 +41,7 @@ void Merge(int argc, char** argv) {
   cli.parse_positional({"shards"});
   cli.positional_help("SHARD.h5...");
   cxxopts::ParseResult args;
-  if (!ParseOrHelp(cli, argc, argv, &args)) return;
-  RequireFlags(args, {"output"});
+  if (!ParseOrHelp(cli, argc, argv, &args, {"output"})) return;
   if (!args.count("shards")) HT_THROW("no shard files given");
   std::vector<fs::path> shards;
   for (const auto& s : args["shards"].as<std::vector<std::string>>())
@@ -91,8 +90,7 @@ void Generate(int argc, char** argv) {
       ("quiet", "No progress output");
   // clang-format on
   cxxopts::ParseResult args;
-  if (!ParseOrHelp(cli, argc, argv, &args)) return;
-  RequireFlags(args, {"output"});
+  if (!ParseOrHelp(cli, argc, argv, &args, {"output"})) return;
   options.count = args["count"].as<long>();
   options.seed = args["seed"].as<uint64_t>();
   options.roi_size = args["roi-size"].as<int>();

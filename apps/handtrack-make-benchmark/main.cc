@@ -47,8 +47,7 @@ void Synthetic(int argc, char** argv) {
       ("quiet", "No progress output");
   // clang-format on
   cxxopts::ParseResult args;
-  if (!ParseOrHelp(cli, argc, argv, &args)) return;
-  RequireFlags(args, {"output"});
+  if (!ParseOrHelp(cli, argc, argv, &args, {"output"})) return;
   o.count = args["count"].as<long>();
   o.split = args["split"].as<std::string>();
   o.seed = args["seed"].as<uint64_t>();
@@ -103,8 +102,7 @@ void Fingerpaint(int argc, char** argv) {
       ("quiet", "No progress output");
   // clang-format on
   cxxopts::ParseResult args;
-  if (!ParseOrHelp(cli, argc, argv, &args)) return;
-  RequireFlags(args, {"output"});
+  if (!ParseOrHelp(cli, argc, argv, &args, {"output"})) return;
   o.frames = args["frames"].as<int>();
   o.seed = args["seed"].as<uint64_t>();
   const std::string problem = o.Validate();

@@ -86,8 +86,7 @@ int main(int argc, char** argv) {
     render_options.backend = RenderBackend::kCpu;
     AddFlags(cli, render_options);
     cxxopts::ParseResult args;
-    if (!ParseOrHelp(cli, argc, argv, &args)) return;
-    RequireFlags(args, {"pose"});
+    if (!ParseOrHelp(cli, argc, argv, &args, {"pose"})) return;
     render_options.backend =
         ParseRenderBackend(args["backend"].as<std::string>());
     render_options.background_depth = args["z-bg"].as<float>();

@@ -41,8 +41,7 @@ int main(int argc, char** argv) {
          cxxopts::value<double>()->default_value(std::to_string(prior.far_depth)));
     // clang-format on
     cxxopts::ParseResult args;
-    if (!ParseOrHelp(cli, argc, argv, &args)) return;
-    RequireFlags(args, {"output"});
+    if (!ParseOrHelp(cli, argc, argv, &args, {"output"})) return;
     const int count = args["count"].as<int>();
     if (count <= 0) HT_THROW("--count must be positive, got ", count);
     prior.near_depth = args["near"].as<double>();

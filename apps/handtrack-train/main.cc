@@ -303,8 +303,7 @@ void Train(int argc, char** argv) {
   const Layer1Options l1;
   AddFlags(cli, l1);
   cxxopts::ParseResult args;
-  if (!ParseOrHelp(cli, argc, argv, &args)) return;
-  RequireFlags(args, {"stage", "output"});
+  if (!ParseOrHelp(cli, argc, argv, &args, {"stage", "output"})) return;
   const std::string stage = args["stage"].as<std::string>();
   const fs::path output = args["output"].as<std::string>();
   if (stage == "bundle") return Bundle(args, output);
