@@ -19,6 +19,17 @@ int RunTool(const std::string& tool, const std::function<void()>& body) {
   return 1;
 }
 
+void AddSceneFlags(cxxopts::Options& cli, bool hand) {
+  cli.add_options()("c,camera", "Camera (name or YAML path)",
+                    cxxopts::value<std::string>()->default_value("kinect_v2"))(
+      "noise", "camera (the camera's noise model) or none",
+      cxxopts::value<std::string>()->default_value("camera"));
+  if (!hand) return;
+  cli.add_options()(
+      "hand", "Hand mesh: a .glb path or a name in models/hands/",
+      cxxopts::value<std::string>()->default_value("adult_medium"));
+}
+
 void RequireFlags(const cxxopts::ParseResult& args,
                   std::initializer_list<const char*> names) {
   for (const char* name : names) {

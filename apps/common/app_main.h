@@ -12,6 +12,11 @@ namespace handtrack {
 // errors also print a hint to --help.
 int RunTool(const std::string& tool, const std::function<void()>& body);
 
+// --camera (name or YAML path, default kinect_v2) and --noise (camera or
+// none, default camera), and with `hand` --hand (default adult_medium): the
+// scene of the tools that render data.
+void AddSceneFlags(cxxopts::Options& cli, bool hand = true);
+
 // Throws "--NAME is required" for the first of `names` not given.
 void RequireFlags(const cxxopts::ParseResult& args,
                   std::initializer_list<const char*> names);

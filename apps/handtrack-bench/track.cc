@@ -28,12 +28,6 @@ void AddFlags(cxxopts::Options& cli) {
   cli.add_options()
       ("m,model", "Reinitializer bundle (default: models/reinit/default.h5)",
        cxxopts::value<std::string>())
-      ("hand", "Hand mesh: a .glb path or a name in models/hands/",
-       cxxopts::value<std::string>()->default_value("adult_medium"))
-      ("c,camera", "Camera (name or YAML path)",
-       cxxopts::value<std::string>()->default_value("kinect_v2"))
-      ("noise", "camera (the camera's noise model) or none",
-       cxxopts::value<std::string>()->default_value("camera"))
       ("sequence", "global, poses or combined",
        cxxopts::value<std::string>()->default_value("combined"))
       ("frames", "Frames to track", cxxopts::value<int>()->default_value("300"))
@@ -57,6 +51,7 @@ void AddFlags(cxxopts::Options& cli) {
       ("csv", "Append a result row to this CSV", cxxopts::value<std::string>())
       ("per-frame", "Print every frame's error");
   // clang-format on
+  AddSceneFlags(cli);
   AddTrackerFlags(cli);
 }
 

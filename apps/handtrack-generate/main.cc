@@ -72,12 +72,6 @@ void Generate(int argc, char** argv) {
        cxxopts::value<double>()->default_value(std::to_string(options.prior.near_depth)))
       ("far", "Farthest wrist depth, metres",
        cxxopts::value<double>()->default_value(std::to_string(options.prior.far_depth)))
-      ("c,camera", "Camera (name or YAML path)",
-       cxxopts::value<std::string>()->default_value("kinect_v2"))
-      ("noise", "camera (the camera's noise model) or none",
-       cxxopts::value<std::string>()->default_value("camera"))
-      ("hand", "Hand mesh: a .glb path or a name in models/hands/",
-       cxxopts::value<std::string>()->default_value("adult_medium"))
       ("shard", "Generate only shard K of N (K/N)", cxxopts::value<std::string>())
       ("batch", "Samples per renderer call",
        cxxopts::value<int>()->default_value(std::to_string(options.batch_size)))
@@ -89,6 +83,7 @@ void Generate(int argc, char** argv) {
       ("resume", "Continue an interrupted run (<output>.partial) of the same configuration")
       ("quiet", "No progress output");
   // clang-format on
+  AddSceneFlags(cli);
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args, {"output"})) return;
   options.count = args["count"].as<long>();

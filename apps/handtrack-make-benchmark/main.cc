@@ -33,12 +33,6 @@ void Synthetic(int argc, char** argv) {
       ("split", "validation or test (separate seeds)",
        cxxopts::value<std::string>()->default_value(o.split))
       ("seed", "Seed (0 = the split's own)", cxxopts::value<uint64_t>()->default_value("0"))
-      ("c,camera", "Camera (name or YAML path)",
-       cxxopts::value<std::string>()->default_value("kinect_v2"))
-      ("noise", "camera (the camera's noise model) or none",
-       cxxopts::value<std::string>()->default_value("camera"))
-      ("hand", "Hand mesh: a .glb path or a name in models/hands/",
-       cxxopts::value<std::string>()->default_value("adult_medium"))
       ("near", "Nearest wrist depth, metres",
        cxxopts::value<double>()->default_value(std::to_string(o.prior.near_depth)))
       ("far", "Farthest wrist depth, metres",
@@ -46,6 +40,7 @@ void Synthetic(int argc, char** argv) {
       ("threads", "Worker threads (0 = all cores)", cxxopts::value<int>()->default_value("0"))
       ("quiet", "No progress output");
   // clang-format on
+  AddSceneFlags(cli);
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args, {"output"})) return;
   o.count = args["count"].as<long>();
@@ -94,13 +89,10 @@ void Fingerpaint(int argc, char** argv) {
       ("subjects", "Hand shapes (models/hands/<name>.glb), comma-separated",
        cxxopts::value<std::string>()->default_value("adult_large,adult_medium,adult_small,slender,child"))
       ("seed", "Seed", cxxopts::value<uint64_t>()->default_value(std::to_string(o.seed)))
-      ("c,camera", "Camera (name or YAML path)",
-       cxxopts::value<std::string>()->default_value("kinect_v2"))
-      ("noise", "camera (the camera's noise model) or none",
-       cxxopts::value<std::string>()->default_value("camera"))
       ("threads", "Worker threads (0 = all cores)", cxxopts::value<int>()->default_value("0"))
       ("quiet", "No progress output");
   // clang-format on
+  AddSceneFlags(cli, false);
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args, {"output"})) return;
   o.frames = args["frames"].as<int>();
