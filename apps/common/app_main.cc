@@ -4,10 +4,12 @@
 #include <iostream>
 
 #include "handtrack/util/error.h"
+#include "handtrack/util/output.h"
 
 namespace handtrack {
 
 int RunTool(const std::string& tool, const std::function<void()>& body) {
+  SetOutputToolName(tool);
   try {
     body();
     return 0;

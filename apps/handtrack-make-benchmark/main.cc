@@ -13,6 +13,7 @@
 #include "handtrack/io/data_path.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
+#include "handtrack/util/output.h"
 
 namespace fs = std::filesystem;
 using namespace handtrack;
@@ -38,11 +39,15 @@ void Synthetic(int argc, char** argv) {
       ("far", "Farthest wrist depth, metres",
        cxxopts::value<double>()->default_value(std::to_string(o.prior.far_depth)))
       ("threads", "Worker threads (0 = all cores)", cxxopts::value<int>()->default_value("0"))
+      ("overwrite", "Replace an existing output folder this tool wrote")
       ("quiet", "No progress output");
   // clang-format on
   AddSceneFlags(cli);
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args, {"output"})) return;
+  const fs::path out = args["output"].as<std::string>();
+  const bool overwrite = args.count("overwrite") > 0;
+  CheckOutputDirectory(out, overwrite);
   o.count = args["count"].as<long>();
   o.split = args["split"].as<std::string>();
   o.seed = args["seed"].as<uint64_t>();
@@ -57,8 +62,7 @@ void Synthetic(int argc, char** argv) {
   if (!problem.empty()) HT_THROW(problem);
   const ProgressFn progress =
       args.count("quiet") ? ProgressFn() : MakeConsoleProgress("synthetic");
-  const fs::path out = args["output"].as<std::string>();
-  BuildSyntheticBenchmark(in, o, out, progress);
+  BuildSyntheticBenchmark(in, o, out, progress, overwrite);
   std::cout << "wrote " << o.count << " frames (" << o.split << " split, seed "
             << o.EffectiveSeed() << ") to " << out.string() << std::endl;
 }
@@ -90,11 +94,15 @@ void Fingerpaint(int argc, char** argv) {
        cxxopts::value<std::string>()->default_value("adult_large,adult_medium,adult_small,slender,child"))
       ("seed", "Seed", cxxopts::value<uint64_t>()->default_value(std::to_string(o.seed)))
       ("threads", "Worker threads (0 = all cores)", cxxopts::value<int>()->default_value("0"))
+      ("overwrite", "Replace an existing output folder this tool wrote")
       ("quiet", "No progress output");
   // clang-format on
   AddSceneFlags(cli, false);
   cxxopts::ParseResult args;
   if (!ParseOrHelp(cli, argc, argv, &args, {"output"})) return;
+  const fs::path out = args["output"].as<std::string>();
+  const bool overwrite = args.count("overwrite") > 0;
+  CheckOutputDirectory(out, overwrite);
   o.frames = args["frames"].as<int>();
   o.seed = args["seed"].as<uint64_t>();
   const std::string problem = o.Validate();
@@ -112,8 +120,7 @@ void Fingerpaint(int argc, char** argv) {
   if (subjects.empty()) HT_THROW("--subjects names no hand");
   const ProgressFn progress =
       args.count("quiet") ? ProgressFn() : MakeConsoleProgress("fingerpaint");
-  const fs::path out = args["output"].as<std::string>();
-  BuildFingerpaintBenchmark(in, subjects, o, out, progress);
+  BuildFingerpaintBenchmark(in, subjects, o, out, progress, overwrite);
   std::cout << "wrote " << subjects.size() << " subjects x 3 sequences x "
             << o.frames << " frames to " << out.string() << std::endl;
 }

@@ -46,6 +46,7 @@ void AddFlags(cxxopts::Options& cli) {
        cxxopts::value<std::string>())
       ("video-fps", "Frame rate of --video",
        cxxopts::value<double>()->default_value("30"))
+      ("overwrite", "Replace an existing --overlay folder this tool wrote")
       ("quiet", "No progress output");
   // clang-format on
   AddTrackerFlags(cli);
@@ -75,6 +76,7 @@ TrackJob JobFromFlags(const cxxopts::ParseResult& args) {
   if (args.count("video")) job.video = fs::path(text("video"));
   job.video_fps = args["video-fps"].as<double>();
   job.quiet = args.count("quiet") > 0;
+  job.overwrite = args.count("overwrite") > 0;
   const std::string problem = job.Validate();
   if (!problem.empty()) HT_THROW(problem);
   job.tracker = TrackerOptionsFromFlags(args);

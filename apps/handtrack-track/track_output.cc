@@ -9,6 +9,7 @@
 
 #include "handtrack/hand/pose_layout.h"
 #include "handtrack/hand/skeleton.h"
+#include "handtrack/learn/h5_util.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/version.h"
 
@@ -27,29 +28,30 @@ bool HasPose(const TrackResult& r) {
 
 class JsonlWriter : public TrackWriter {
  public:
-  explicit JsonlWriter(const fs::path& path) : path_(path), out_(path) {
-    if (!out_) HT_THROW("cannot open ", path.string(), " for writing");
+  JsonlWriter(const fs::path& path, std::string target)
+      : target_(std::move(target)), out_(path) {
+    if (!out_) HT_THROW("cannot open ", target_, " for writing");
   }
   void Add(long frame, const std::string& id,
            const TrackResult& result) override {
     out_ << TrackResultJson(frame, id, result).dump() << '\n';
-    if (!out_) HT_THROW("cannot write ", path_.string());
+    if (!out_) HT_THROW("cannot write ", target_);
   }
   void Close() override {
     out_.close();
-    if (!out_) HT_THROW("cannot write ", path_.string());
+    if (!out_) HT_THROW("cannot write ", target_);
   }
 
  private:
-  fs::path path_;
+  std::string target_;
   std::ofstream out_;
 };
 
 // Keeps compact rows in memory; writes the file on Close().
 class Hdf5Writer : public TrackWriter {
  public:
-  Hdf5Writer(const fs::path& path, std::string config)
-      : path_(path), config_(std::move(config)) {}
+  Hdf5Writer(const fs::path& path, std::string target, std::string config)
+      : path_(path), target_(std::move(target)), config_(std::move(config)) {}
 
   void Add(long frame, const std::string& id, const TrackResult& r) override {
     frames_.push_back(frame);
@@ -79,9 +81,7 @@ class Hdf5Writer : public TrackWriter {
   }
 
   void Close() override {
-    H5::Exception::dontPrint();
-    try {
-      H5::H5File file(path_.string(), H5F_ACC_TRUNC);
+    h5::WriteMemoryFile(path_, target_, [&](H5::H5File& file) {
       const hsize_t n = frames_.size();
       const hsize_t p = hsize_t(PoseLayout::Hand().Size());
       const hsize_t k = KeypointJoints().size();
@@ -115,9 +115,7 @@ class Hdf5Writer : public TrackWriter {
       StringAttribute(root, "pose_names", names);
       StringAttribute(root, "config", config_);
       StringAttribute(root, "handtrack_version", Version());
-    } catch (const H5::Exception& e) {
-      HT_THROW("cannot write ", path_.string(), ": ", e.getDetailMsg());
-    }
+    });
   }
 
  private:
@@ -144,6 +142,7 @@ class Hdf5Writer : public TrackWriter {
   }
 
   fs::path path_;
+  std::string target_;
   std::string config_;
   std::vector<int64_t> frames_;
   std::vector<std::string> ids_, reasons_;
@@ -191,9 +190,12 @@ json TrackResultJson(long frame, const std::string& id, const TrackResult& r) {
 
 std::unique_ptr<TrackWriter> TrackWriter::Create(const std::string& format,
                                                  const fs::path& path,
+                                                 const std::string& target,
                                                  const std::string& config) {
-  if (format == "jsonl") return std::make_unique<JsonlWriter>(path);
-  if (format == "hdf5") return std::make_unique<Hdf5Writer>(path, config);
+  if (format == "jsonl") return std::make_unique<JsonlWriter>(path, target);
+  if (format == "hdf5") {
+    return std::make_unique<Hdf5Writer>(path, target, config);
+  }
   HT_THROW("--format must be jsonl or hdf5, got '", format, "'");
 }
 

@@ -21,7 +21,8 @@ nlohmann::ordered_json TrackResultJson(long frame, const std::string& id,
                                        const TrackResult& result);
 
 // Receives the results frame by frame and writes them to `path` (a
-// temporary name: the caller renames it) by Close().
+// temporary name: the caller renames it to `target`, which errors name) by
+// Close(); every write is checked.
 class TrackWriter {
  public:
   virtual ~TrackWriter() = default;
@@ -32,6 +33,7 @@ class TrackWriter {
   // format "jsonl" or "hdf5"; `config_json` is stored with HDF5 files.
   static std::unique_ptr<TrackWriter> Create(const std::string& format,
                                              const std::filesystem::path& path,
+                                             const std::string& target,
                                              const std::string& config_json);
 };
 

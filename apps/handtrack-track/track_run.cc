@@ -16,6 +16,7 @@
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
 #include "handtrack/util/logging.h"
+#include "handtrack/util/output.h"
 #include "handtrack/util/version.h"
 #include "overlay.h"
 #include "track_output.h"
@@ -28,32 +29,6 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr char kDefaultModel[] = "models/reinit/default.h5";
-
-// An output written under a temporary name and renamed into place only when
-// the whole run succeeds.
-struct Output {
-  fs::path path;
-  bool directory = false;
-};
-
-// Calls body(temporary paths, in `outputs` order); every output is renamed
-// into place only when body returns, and every temporary is removed when it
-// throws.
-void WriteOutputsAtomically(
-    const std::vector<Output>& outputs, size_t first,
-    std::vector<fs::path>* temporaries,
-    const std::function<void(const std::vector<fs::path>&)>& body) {
-  if (first == outputs.size()) return body(*temporaries);
-  auto next = [&](const fs::path& tmp) {
-    (*temporaries)[first] = tmp;
-    WriteOutputsAtomically(outputs, first + 1, temporaries, body);
-  };
-  if (outputs[first].directory) {
-    WriteDirectoryAtomically(outputs[first].path, next);
-  } else {
-    WriteFileAtomically(outputs[first].path, next);
-  }
-}
 
 // The model file: as given, else (a relative path) under DataDir().
 fs::path ResolveModel(const std::string& name) {
@@ -147,27 +122,49 @@ Inputs ReadInputs(const TrackJob& job) {
   return in;
 }
 
-// --out, its configuration beside it, and optionally overlays and a video;
-// no two may name the same path.
-std::vector<Output> PlanOutputs(const TrackJob& job) {
+// --out, its configuration beside it, and optionally overlays and a video,
+// each checked (util/output.h) before anything is read or tracked; no two
+// may name the same path.
+struct Outputs {
+  OutputSet set;
+  OutputFile* out = nullptr;
+  OutputFile* config = nullptr;
+  OutputDirectory* overlay = nullptr;
+  OutputFile* video = nullptr;
+};
+
+fs::path ConfigPath(const TrackJob& job) {
   fs::path config_path = job.out;
   config_path.replace_extension(".config.json");
-  std::vector<Output> outputs = {{job.out, false}, {config_path, false}};
-  if (job.overlay) outputs.push_back({*job.overlay, true});
-  if (job.video) outputs.push_back({*job.video, false});
-  for (size_t a = 0; a < outputs.size(); ++a) {
+  return config_path;
+}
+
+void PlanOutputs(const TrackJob& job, Outputs* o) {
+  const fs::path config_path = ConfigPath(job);
+  std::vector<fs::path> paths = {job.out, config_path};
+  if (job.overlay) paths.push_back(*job.overlay);
+  if (job.video) paths.push_back(*job.video);
+  for (size_t a = 0; a < paths.size(); ++a) {
     for (size_t b = 0; b < a; ++b) {
-      if (fs::weakly_canonical(outputs[a].path) ==
-          fs::weakly_canonical(outputs[b].path)) {
-        HT_THROW("output ", outputs[a].path.string(),
+      if (fs::weakly_canonical(paths[a]) == fs::weakly_canonical(paths[b])) {
+        HT_THROW("output ", paths[a].string(),
                  " is given twice (--out, its configuration ",
                  config_path.string(),
-                 ", --overlay and --video must "
-                 "differ)");
+                 ", --overlay and --video must differ)");
       }
     }
   }
-  return outputs;
+  CheckOutputFile(job.out);
+  CheckOutputFile(config_path);
+  if (job.overlay) CheckOutputDirectory(*job.overlay, job.overwrite);
+  if (job.video) {
+    CheckWritable(*job.video, "--video");
+    VideoSink::CheckAvailable(job.video->string());
+  }
+  o->out = &o->set.AddFile(job.out);
+  o->config = &o->set.AddFile(config_path);
+  if (job.overlay) o->overlay = &o->set.AddDirectory(*job.overlay, job.overwrite);
+  if (job.video) o->video = &o->set.AddFile(*job.video);
 }
 
 OptionsJson RunConfig(const TrackJob& job, const Inputs& in,
@@ -241,50 +238,52 @@ std::string TrackJob::Validate() const {
 void RunTrackJob(const TrackJob& job) {
   const std::string problem = job.Validate();
   if (!problem.empty()) HT_THROW(problem);
-  if (job.video) VideoSink::CheckAvailable(job.video->string());
+  // Inputs are registered first, so that no output can replace one.
+  RegisterInput(job.input);
+  RegisterInput(ResolveModel(job.model));
+  RegisterInput(ResolveHandMesh(job.hand));
+  if (!job.start_pose.empty()) RegisterInput(job.start_pose);
+  Outputs outputs;
+  PlanOutputs(job, &outputs);
   const Inputs in = ReadInputs(job);
   Tracker tracker(in.model, in.hand, in.camera, in.options);
   if (in.start_pose) tracker.SetPose(*in.start_pose);
-  const std::vector<Output> outputs = PlanOutputs(job);
   const std::string backend = tracker.renderer().Name();
   const OptionsJson config = RunConfig(job, in, backend);
   const ProgressFn progress =
       job.quiet ? ProgressFn() : MakeConsoleProgress("track");
   RunStats stats;
   const auto start = std::chrono::steady_clock::now();
-  std::vector<fs::path> temporaries(outputs.size());
-  WriteOutputsAtomically(
-      outputs, 0, &temporaries, [&](const std::vector<fs::path>& tmp) {
-        const auto writer =
-            TrackWriter::Create(job.format, tmp[0], config.dump());
-        const std::optional<fs::path> overlay_tmp =
-            job.overlay ? std::optional<fs::path>(tmp[2]) : std::nullopt;
-        std::unique_ptr<VideoSink> video;
-        if (job.video) {
-          video = std::make_unique<VideoSink>(tmp.back(), in.camera.width,
-                                              in.camera.height, job.video_fps);
-        }
-        for (long i = job.first; i < in.end; ++i) {
-          const DepthImage frame = in.source->Read(i);
-          const TrackResult result = tracker.Track(frame);
-          stats.Add(result);
-          writer->Add(i, in.source->Name(i), result);
-          if (overlay_tmp || video) {
-            const RgbImage image = Overlay(frame, result, in, &tracker);
-            if (overlay_tmp) {
-              char name[32];
-              std::snprintf(name, sizeof(name), "%06ld.png", i);
-              WriteRgbPng(*overlay_tmp / name, image.width, image.height,
-                          image.rgb);
-            }
-            if (video) video->Write(image);
-          }
-          if (progress) progress(i - job.first + 1, in.end - job.first);
-        }
-        writer->Close();
-        if (video) video->Close();
-        WriteTextFile(tmp[1], config.dump(2) + "\n");
-      });
+  const auto writer = TrackWriter::Create(
+      job.format, outputs.out->temporary(), job.out.string(), config.dump());
+  std::unique_ptr<VideoSink> video;
+  if (outputs.video) {
+    video = std::make_unique<VideoSink>(outputs.video->temporary(),
+                                        in.camera.width, in.camera.height,
+                                        job.video_fps);
+  }
+  for (long i = job.first; i < in.end; ++i) {
+    const DepthImage frame = in.source->Read(i);
+    const TrackResult result = tracker.Track(frame);
+    stats.Add(result);
+    writer->Add(i, in.source->Name(i), result);
+    if (outputs.overlay || video) {
+      const RgbImage image = Overlay(frame, result, in, &tracker);
+      if (outputs.overlay) {
+        char name[32];
+        std::snprintf(name, sizeof(name), "%06ld.png", i);
+        WriteRgbPng(outputs.overlay->temporary() / name, image.width,
+                    image.height, image.rgb);
+      }
+      if (video) video->Write(image);
+    }
+    if (progress) progress(i - job.first + 1, in.end - job.first);
+  }
+  writer->Close();
+  if (video) video->Close();
+  WriteWholeFile(outputs.config->temporary(), config.dump(2) + "\n",
+                 outputs.config->target().string());
+  outputs.set.CommitAll();
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
           .count();

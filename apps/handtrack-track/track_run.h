@@ -25,6 +25,7 @@ struct TrackJob {
   std::optional<std::filesystem::path> overlay;  // folder of PNGs
   std::optional<std::filesystem::path> video;    // mp4v file
   double video_fps = 30.0;
+  bool overwrite = false;  // replace an --overlay folder this tool wrote
   bool quiet = false;
   TrackerOptions tracker;
 

@@ -162,7 +162,7 @@ std::string FingerpaintOptions::Validate() const {
 void BuildFingerpaintBenchmark(const GeneratorInputs& in,
                                const std::vector<FingerpaintSubject>& subjects,
                                const FingerpaintOptions& o, const fs::path& out,
-                               const ProgressFn& progress) {
+                               const ProgressFn& progress, bool overwrite) {
   const std::string problem = o.Validate();
   HT_CHECK(problem.empty(), "fingerpaint benchmark: ", problem);
   HT_CHECK(!subjects.empty(), "fingerpaint benchmark: no subjects");
@@ -170,7 +170,7 @@ void BuildFingerpaintBenchmark(const GeneratorInputs& in,
   const float z_bg = in.render.background_depth;
   const long total = long(subjects.size()) * 3 * o.frames;
   long done = 0;
-  WriteDirectoryAtomically(out, [&](const fs::path& tmp) {
+  WriteDirectoryAtomically(out, overwrite, [&](const fs::path& tmp) {
     auto renderer = CreateDepthRenderer(in.render);
     const RenderView view = RenderView::FullImage(in.camera);
     for (size_t s = 0; s < subjects.size(); ++s) {

@@ -47,7 +47,8 @@ void BuildFingerpaintBenchmark(const GeneratorInputs& inputs,
                                const std::vector<FingerpaintSubject>& subjects,
                                const FingerpaintOptions& options,
                                const std::filesystem::path& out,
-                               const ProgressFn& progress = nullptr);
+                               const ProgressFn& progress = nullptr,
+                               bool overwrite = false);
 
 // The ground-truth poses of one sequence (0 global, 1 poses, 2 combined),
 // drawn from (options.seed, stream); the benchmark uses stream 3 * s + q.

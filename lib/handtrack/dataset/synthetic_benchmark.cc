@@ -80,11 +80,12 @@ uint64_t SyntheticBenchmarkOptions::EffectiveSeed() const {
 
 void BuildSyntheticBenchmark(const GeneratorInputs& in,
                              const SyntheticBenchmarkOptions& o,
-                             const fs::path& out, const ProgressFn& progress) {
+                             const fs::path& out, const ProgressFn& progress,
+                             bool overwrite) {
   const std::string problem = o.Validate(int(in.proto_poses.size()));
   HT_CHECK(problem.empty(), "synthetic benchmark: ", problem);
   const uint64_t seed = o.EffectiveSeed();
-  WriteDirectoryAtomically(out, [&](const fs::path& tmp) {
+  WriteDirectoryAtomically(out, overwrite, [&](const fs::path& tmp) {
     fs::create_directories(tmp / "frames");
     auto renderer = CreateDepthRenderer(in.render);
     renderer->SetMesh(in.model.mesh);

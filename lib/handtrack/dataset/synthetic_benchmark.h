@@ -43,7 +43,8 @@ struct SyntheticBenchmarkOptions {
 void BuildSyntheticBenchmark(const GeneratorInputs& inputs,
                              const SyntheticBenchmarkOptions& options,
                              const std::filesystem::path& out,
-                             const ProgressFn& progress = nullptr);
+                             const ProgressFn& progress = nullptr,
+                             bool overwrite = false);
 
 // One frame of a SYNTHETIC benchmark as ReadSyntheticBenchmark found it.
 struct SyntheticFrame {

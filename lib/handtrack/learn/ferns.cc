@@ -199,13 +199,10 @@ FernEnsemble FernEnsemble::LoadFrom(const H5::Group& g) {
 void FernEnsemble::Save(const std::filesystem::path& path) const {
   H5::Exception::dontPrint();
   WriteFileAtomically(path, [&](const std::filesystem::path& tmp) {
-    try {
-      H5::H5File f(tmp.string(), H5F_ACC_TRUNC);
+    h5::WriteMemoryFile(tmp, "ferns " + path.string(), [&](H5::H5File& f) {
       H5::Group root = f.openGroup("/");
       SaveTo(root);
-    } catch (const H5::Exception& e) {
-      HT_THROW("cannot write ferns ", path.string(), ": ", e.getDetailMsg());
-    }
+    });
   });
 }
 

@@ -12,13 +12,10 @@ namespace fs = std::filesystem;
 void WriteForestTables(const fs::path& path, const ForestTables& t) {
   H5::Exception::dontPrint();
   WriteFileAtomically(path, [&](const fs::path& tmp) {
-    try {
-      H5::H5File file(tmp.string(), H5F_ACC_TRUNC);
+    h5::WriteMemoryFile(tmp, "forest " + path.string(), [&](H5::H5File& file) {
       H5::Group root = file.openGroup("/");
       h5::WriteForestTables(root, t);
-    } catch (const H5::Exception& e) {
-      HT_THROW("cannot write forest ", path.string(), ": ", e.getDetailMsg());
-    }
+    });
   });
 }
 

@@ -1,13 +1,41 @@
 #include "handtrack/learn/h5_util.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cstdint>
 
 #include "handtrack/util/error.h"
+#include "handtrack/util/file_util.h"
 #include "handtrack/util/version.h"
 
 namespace handtrack::h5 {
 using H5::PredType;
+
+void WriteMemoryFile(const std::filesystem::path& path, const std::string& what,
+                     const std::function<void(H5::H5File& file)>& fill) {
+  static std::atomic<long> counter{0};
+  H5::Exception::dontPrint();
+  std::vector<char> image;
+  try {
+    H5::FileAccPropList access;
+    access.setCore(1 << 20, false);
+    // A name of its own: the core driver never opens it.
+    H5::H5File file(StrCat(path.string(), ".memory", counter++),
+                    H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, access);
+    fill(file);
+    file.flush(H5F_SCOPE_GLOBAL);
+    const ssize_t size = H5Fget_file_image(file.getId(), nullptr, 0);
+    if (size < 0) HT_THROW("cannot write ", what, ": H5Fget_file_image failed");
+    image.resize(size_t(size));
+    if (H5Fget_file_image(file.getId(), image.data(), image.size()) != size) {
+      HT_THROW("cannot write ", what, ": H5Fget_file_image failed");
+    }
+    file.close();
+  } catch (const H5::Exception& e) {
+    HT_THROW("cannot write ", what, ": ", e.getDetailMsg());
+  }
+  WriteWholeFile(path, std::string(image.data(), image.size()), what);
+}
 
 void WriteString(H5::H5Object& o, const std::string& name,
                  const std::string& value) {

@@ -5,12 +5,22 @@
 
 #include <H5Cpp.h>
 
+#include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "handtrack/learn/forest_io.h"
 
 namespace handtrack::h5 {
+
+// Builds an HDF5 file in memory (the core driver, no backing store) with
+// `fill`, then writes its bytes to `path` with checked writes and a close
+// that reports errors. HDF5 itself never writes to disk, so a full disk is
+// an exception naming `what`, never a failed H5Fclose in a destructor.
+// Pass a temporary path (WriteFileAtomically).
+void WriteMemoryFile(const std::filesystem::path& path, const std::string& what,
+                     const std::function<void(H5::H5File& file)>& fill);
 
 void WriteString(H5::H5Object& o, const std::string& name,
                  const std::string& value);

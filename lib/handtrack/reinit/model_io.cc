@@ -157,8 +157,8 @@ json ParseConfig(const std::string& text) {
 void ReinitModel::Save(const fs::path& path) const {
   H5::Exception::dontPrint();
   WriteFileAtomically(path, [&](const fs::path& tmp) {
-    try {
-      H5::H5File file(tmp.string(), H5F_ACC_TRUNC);
+    h5::WriteMemoryFile(tmp, "reinitializer " + path.string(),
+                        [&](H5::H5File& file) {
       H5::Group root = file.openGroup("/");
       h5::WriteString(root, "format", kReinitFormat);
       h5::WriteInt(root, "version", kReinitVersion);
@@ -227,10 +227,7 @@ void ReinitModel::Save(const fs::path& path) const {
       }
       h5::WriteVector(l2, "covered", PredType::NATIVE_INT32, covered,
                       PredType::STD_I32LE);
-    } catch (const H5::Exception& e) {
-      HT_THROW("cannot write reinitializer ", path.string(), ": ",
-               e.getDetailMsg());
-    }
+    });
   });
 }
 

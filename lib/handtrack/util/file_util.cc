@@ -1,60 +1,40 @@
 #include "handtrack/util/file_util.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
-#include <atomic>
+#include <cerrno>
+#include <cstring>
+
 #include <fstream>
 #include <sstream>
 
 #include "handtrack/util/error.h"
+#include "handtrack/util/output.h"
 
 namespace handtrack {
 namespace fs = std::filesystem;
 
 void WriteFileAtomically(const fs::path& path,
                          const std::function<void(const fs::path&)>& write) {
-  static std::atomic<long> counter{0};
-  if (path.has_parent_path()) fs::create_directories(path.parent_path());
-  // Keep the extension last: some writers (OpenCV) pick the format from it.
-  fs::path tmp = path;
-  tmp.replace_filename(StrCat(".", path.stem().string(), ".tmp", getpid(), "_",
-                              counter++, path.extension().string()));
-  try {
-    write(tmp);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw;
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    HT_THROW("cannot write ", path.string(), ": rename failed");
-  }
+  OutputFile out(path);
+  write(out.temporary());
+  out.Commit();
 }
 
 void WriteDirectoryAtomically(
-    const fs::path& dir, const std::function<void(const fs::path&)>& write) {
-  static std::atomic<long> counter{0};
-  if (dir.has_parent_path()) fs::create_directories(dir.parent_path());
-  fs::path tmp = dir;
-  tmp.replace_filename(
-      StrCat(".", dir.filename().string(), ".tmp", getpid(), "_", counter++));
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
-  try {
-    write(tmp);
-    fs::remove_all(dir);
-    fs::rename(tmp, dir);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    throw;
-  }
+    const fs::path& dir, bool overwrite,
+    const std::function<void(const fs::path&)>& write) {
+  OutputDirectory out(dir, overwrite);
+  write(out.temporary());
+  out.Commit();
 }
 
 std::string ReadTextFile(const fs::path& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    HT_THROW("cannot read ", path.string(), ": it is a directory, not a file");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) HT_THROW("cannot open ", path.string());
   std::ostringstream buffer;
@@ -64,16 +44,37 @@ std::string ReadTextFile(const fs::path& path) {
 
 void WriteTextFile(const fs::path& path, const std::string& text) {
   WriteFileAtomically(path, [&](const fs::path& tmp) {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) HT_THROW("cannot open ", tmp.string(), " for writing");
-    out << text;
-    out.close();
-    if (!out) HT_THROW("cannot write ", tmp.string());
+    WriteWholeFile(tmp, text, path.string());
   });
 }
 
+void WriteWholeFile(const fs::path& path, const std::string& bytes,
+                    const std::string& what) {
+  const std::string name = what.empty() ? path.string() : what;
+  const int fd = open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) HT_THROW("cannot write ", name, ": ", std::strerror(errno));
+  size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      const int err = n < 0 ? errno : ENOSPC;
+      close(fd);
+      HT_THROW("cannot write ", name, ": ", std::strerror(err));
+    }
+    done += size_t(n);
+  }
+  if (close(fd) != 0) {
+    HT_THROW("cannot write ", name, ": ", std::strerror(errno));
+  }
+}
+
 void CheckFileExists(const fs::path& path, const std::string& what) {
-  if (!fs::is_regular_file(path)) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    HT_THROW(what, " ", path.string(), " is a directory, not a file");
+  }
+  if (!fs::is_regular_file(path, ec)) {
     HT_THROW(what, " not found: ", path.string());
   }
 }

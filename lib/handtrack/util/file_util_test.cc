@@ -45,11 +45,11 @@ TEST(WriteDirectoryAtomically, ReplacesOnSuccessAndLeavesNothingOnError) {
   const fs::path root = fs::temp_directory_path() / "handtrack_dir_atomic_test";
   fs::remove_all(root);
   const fs::path dir = root / "out";
-  WriteDirectoryAtomically(dir, [](const fs::path& tmp) {
+  WriteDirectoryAtomically(dir, false, [](const fs::path& tmp) {
     WriteTextFile(tmp / "a.txt", "first");
   });
   EXPECT_EQ(ReadTextFile(dir / "a.txt"), "first");
-  EXPECT_THROW(WriteDirectoryAtomically(dir,
+  EXPECT_THROW(WriteDirectoryAtomically(dir, true,
                                         [](const fs::path& tmp) {
                                           WriteTextFile(tmp / "b.txt", "x");
                                           HT_THROW("failed");
@@ -62,7 +62,10 @@ TEST(WriteDirectoryAtomically, ReplacesOnSuccessAndLeavesNothingOnError) {
     ++entries;
   }
   EXPECT_EQ(entries, 1);  // no temporary left
-  WriteDirectoryAtomically(dir, [](const fs::path& tmp) {
+  // Without overwrite an existing folder is refused; with it, replaced.
+  EXPECT_THROW(WriteDirectoryAtomically(dir, false, [](const fs::path&) {}),
+               Error);
+  WriteDirectoryAtomically(dir, true, [](const fs::path& tmp) {
     WriteTextFile(tmp / "c.txt", "second");
   });
   EXPECT_FALSE(fs::exists(dir / "a.txt"));
