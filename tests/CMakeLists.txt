@@ -342,3 +342,20 @@ cli_test(bench_speed ok "cpu +16 +4 " sh -c
    test -s ${WORK}/bench_speed/speed.csv")
 cli_test(bench_speed_bad_settings fail "--settings: '100by30' is not PARTICLESxGENERATIONS" ${RBENCH}
   speed --settings 100by30)
+
+# Fault tests (tests/faults.sh, docs/reliability.md): bad labels, a full
+# disk (ulimit -f with SIGXFSZ ignored), kill -9 and SIGTERM, input =
+# output, existing folders, leftovers, bounded memory, clear messages.
+set(FAULTS ${CMAKE_CURRENT_SOURCE_DIR}/faults.sh)
+foreach(case bad_proto_pose_layer2 bad_rotation_bin_bench
+    disk_full_train_layer1 disk_full_train_bundle disk_full_track_hdf5
+    disk_full_render disk_full_make_benchmark disk_full_generate_resume
+    damaged_partial_kept make_benchmark_existing_dir track_overlay_over_file
+    input_is_output render_bad_sheet_columns track_out_is_directory
+    kill_leaves_nothing_for_good kill_generate_resumes render_memory_bounded
+    huge_counts_refused messages)
+  add_test(NAME fault/${case} COMMAND ${FAULTS} ${case})
+  set_tests_properties(fault/${case} PROPERTIES TIMEOUT 300
+    FIXTURES_REQUIRED reinit
+    ENVIRONMENT "HANDTRACK_DATA_DIR=${DATA};BIN=$<TARGET_FILE_DIR:handtrack-train>;WORK=${PROJECT_BINARY_DIR}/fault_test_work;RI=${RI}")
+endforeach()

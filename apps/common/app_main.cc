@@ -1,6 +1,7 @@
 #include "common/app_main.h"
 
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 
 #include "handtrack/util/error.h"
@@ -18,7 +19,13 @@ int RunTool(const std::string& tool, const std::function<void()>& body) {
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
   }
-  return 1;
+  // Every output's temporary is gone (their destructors ran while the error
+  // unwound). Exit without the libraries' exit handlers: after a failed
+  // write HDF5's own clean-up at exit crashes on the file it could not close
+  // (HDF5 1.10, H5F__close_cb), turning a clean error into a segfault.
+  std::cout.flush();
+  std::fflush(nullptr);
+  std::_Exit(1);
 }
 
 void AddSceneFlags(cxxopts::Options& cli, bool hand) {

@@ -7,9 +7,10 @@
 
 namespace handtrack {
 
-// Runs a tool's body: prints "error: <message>" and returns 1 on any
-// exception (library errors and bad options alike), 0 otherwise. Options
-// errors also print a hint to --help.
+// Runs a tool's body: returns 0 when it returns; on any exception (library
+// errors and bad options alike) prints "error: <message>" and ends the
+// process with exit status 1 at once, skipping the libraries' exit handlers
+// (see app_main.cc). Options errors also print a hint to --help.
 int RunTool(const std::string& tool, const std::function<void()>& body);
 
 // --camera (name or YAML path, default kinect_v2) and --noise (camera or

@@ -87,8 +87,9 @@ void Fingerpaint(int argc, char** argv) {
   int frames_per_sequence = manifest.frames_per_sequence;
   if (quick) frames_per_sequence = std::min(frames_per_sequence, 8);
   if (args.count("frames")) {
-    frames_per_sequence =
-        std::min(frames_per_sequence, std::max(1, args["frames"].as<int>()));
+    const int frames = args["frames"].as<int>();
+    if (frames < 1) HT_THROW("--frames must be >= 1, got ", frames);
+    frames_per_sequence = std::min(frames_per_sequence, frames);
   }
   const std::vector<FingerpaintSequence> sequences =
       FingerpaintSequences(manifest, subjects, frames_per_sequence);

@@ -12,6 +12,7 @@
 #include "handtrack/eval/reinit_eval.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
+#include "handtrack/util/output.h"
 #include "subcommands.h"
 
 namespace handtrack {
@@ -122,13 +123,29 @@ void Reinit(int argc, char** argv) {
   if (!ParseOrHelp(cli, argc, argv, &args, {"model", "data"})) return;
   const fs::path data_path = args["data"].as<std::string>();
   const long count = args.count("count") ? args["count"].as<long>() : -1;
+  if (args.count("count") && count < 1) {
+    HT_THROW("--count must be >= 1, got ", count);
+  }
+  const int test_pixels = args["test-pixels"].as<int>();
+  if (test_pixels < 0 || test_pixels > 65536) {
+    HT_THROW("--test-pixels must be in [0, 65536] (0 = the model's), got ",
+             test_pixels);
+  }
+  if (args["samples"].as<int>() < 1 || args["samples"].as<int>() > 100000) {
+    HT_THROW("--samples must be in [1, 100000], got ",
+             args["samples"].as<int>());
+  }
+  if (args["timing-frames"].as<int>() < 0) {
+    HT_THROW("--timing-frames must be >= 0");
+  }
+  if (args.count("csv")) CheckWritable(args["csv"].as<std::string>(), "--csv");
   ReinitEvalOptions options;
   options.samples = args["samples"].as<int>();
   options.max_angle_deg = args["max-angle"].as<double>();
   options.max_dist = args["max-dist"].as<double>();
   options.threads = args["threads"].as<int>();
   options.timing_frames = args["timing-frames"].as<int>();
-  options.test_pixels = args["test-pixels"].as<int>();
+  options.test_pixels = test_pixels;
   options.rotation_noise_deg = args["rotation-noise"].as<double>();
   options.translation_noise = args["translation-noise"].as<double>();
   options.top_bins = args["top-bins"].as<int>();

@@ -44,8 +44,16 @@ void Segmenter(int argc, char** argv) {
              ": has no full frames (generate it with --full-frames)");
   }
   SegmenterEvalOptions options;
-  if (args.count("count")) options.count = args["count"].as<long>();
+  if (args.count("count")) {
+    options.count = args["count"].as<long>();
+    if (options.count < 1) {
+      HT_THROW("--count must be >= 1, got ", options.count);
+    }
+  }
   options.stride = args["stride"].as<int>();
+  if (options.stride < 1 || options.stride > 64) {
+    HT_THROW("--stride must be in [1, 64], got ", options.stride);
+  }
   options.threads = args["threads"].as<int>();
   const SegmenterEvalResult r =
       EvaluateSegmenter(*model.segmenter, reader, options);

@@ -13,6 +13,7 @@
 #include "handtrack/eval/sequence_eval.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
+#include "handtrack/util/output.h"
 #include "sequence_input.h"
 #include "subcommands.h"
 
@@ -65,7 +66,9 @@ void Speed(int argc, char** argv) {
   const GeneratorInputs in =
       SequenceInputs("kinect_v2", "camera", "adult_medium", *model);
   FingerpaintOptions fo;
-  fo.frames = std::max(1, args["frames"].as<int>());
+  fo.frames = args["frames"].as<int>();
+  if (fo.frames < 1) HT_THROW("--frames must be >= 1, got ", fo.frames);
+  if (args.count("csv")) CheckWritable(args["csv"].as<std::string>(), "--csv");
   const std::vector<Eigen::VectorXd> poses =
       FingerpaintSequencePoses(in, in.model, fo, 2, 0);
   const std::vector<DepthImage> frames =

@@ -61,7 +61,12 @@ void Synthetic(int argc, char** argv) {
   SyntheticBenchmark benchmark = ReadSyntheticBenchmark(input);
   long count = long(benchmark.frames.size());
   if (quick) count = std::min(count, 10L);
-  if (args.count("count")) count = std::min(count, args["count"].as<long>());
+  if (args.count("count")) {
+    if (args["count"].as<long>() < 1) {
+      HT_THROW("--count must be >= 1, got ", args["count"].as<long>());
+    }
+    count = std::min(count, args["count"].as<long>());
+  }
   benchmark.frames.resize(count);
   const fs::path hand_path = ResolveHandMesh(
       args.count("hand") ? args["hand"].as<std::string>() : benchmark.hand);

@@ -14,6 +14,7 @@
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/io/data_path.h"
 #include "handtrack/util/error.h"
+#include "handtrack/util/output.h"
 #include "sequence_input.h"
 #include "subcommands.h"
 
@@ -151,6 +152,7 @@ void AppendCsv(const cxxopts::ParseResult& args, const std::string& kind,
                const SequenceEvalResult& s) {
   const fs::path csv = args["csv"].as<std::string>();
   const bool header = !fs::exists(csv);
+  if (csv.has_parent_path()) fs::create_directories(csv.parent_path());
   std::ofstream out(csv, std::ios::app);
   if (header) {
     out << "sequence,frames,hand,particles,generations,roi,ablation,"
@@ -193,6 +195,11 @@ void Track(int argc, char** argv) {
                            std::begin(kinds));
   if (sequence == 3) {
     HT_THROW("--sequence must be global, poses or combined, not '", kind, "'");
+  }
+  if (args.count("csv")) {
+    // Appended to, so an existing CSV is fine; checked before the long run.
+    const fs::path csv = args["csv"].as<std::string>();
+    if (!fs::is_regular_file(csv)) CheckWritable(csv, "--csv");
   }
   const auto model = LoadReinitModel(
       args.count("model") ? args["model"].as<std::string>() : "");

@@ -16,11 +16,15 @@
 #include "handtrack/render/depth_renderer.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
+#include "handtrack/util/logging.h"
+#include "handtrack/util/output.h"
 
 namespace fs = std::filesystem;
 using namespace handtrack;
 
 namespace {
+
+constexpr size_t kChunk = 32;  // poses rendered and written at a time
 
 Box2d ParseBox(const std::string& text) {
   std::stringstream in(text);
@@ -70,7 +74,8 @@ void AddFlags(cxxopts::Options& cli, const RendererOptions& render_options) {
       ("threads", "CPU renderer threads (0 = all cores)",
        cxxopts::value<int>()->default_value("0"))
       ("z-bg", "Background depth z_bg, metres",
-       cxxopts::value<float>()->default_value("10"));
+       cxxopts::value<float>()->default_value("10"))
+      ("quiet", "No progress output");
   // clang-format on
 }
 
@@ -94,15 +99,27 @@ int main(int argc, char** argv) {
     const std::string problem = render_options.Validate();
     if (!problem.empty()) HT_THROW(problem);
 
-    // Read and check every input before writing anything.
-    const std::vector<Eigen::VectorXd> poses =
-        LoadPoses(args["pose"].as<std::string>());
+    const int columns = args["sheet-columns"].as<int>();
+    const int cell = args["sheet-cell"].as<int>();
+    if (columns < 1) HT_THROW("--sheet-columns must be >= 1, got ", columns);
+    if (cell < 8 || cell > 4096) {
+      HT_THROW("--sheet-cell must be in [8, 4096] pixels, got ", cell);
+    }
+
+    // Read and check every input, and every output, before writing.
+    const fs::path pose_path = args["pose"].as<std::string>();
+    RegisterInput(pose_path);
+    const std::vector<Eigen::VectorXd> poses = LoadPoses(pose_path);
+    if (poses.empty()) HT_THROW(pose_path.string(), ": holds no pose");
     const fs::path camera_path = ResolveConfig(args["camera"].as<std::string>(),
                                                "configs/cameras", "camera");
+    RegisterInput(camera_path);
     const CameraIntrinsics camera = LoadCamera(camera_path);
     const std::string noise_mode = args["noise"].as<std::string>();
     const SensorNoise noise = ResolveSensorNoise(camera_path, noise_mode);
     const fs::path hand_path = ResolveHandMesh(args["hand"].as<std::string>());
+    RegisterInput(hand_path);
+    if (args.count("rig-map")) RegisterInput(args["rig-map"].as<std::string>());
     const HandModel model =
         args.count("rig-map")
             ? ImportRiggedMesh(hand_path,
@@ -112,50 +129,63 @@ int main(int argc, char** argv) {
     if (args.count("box")) {
       view.box = ParseBox(args["box"].as<std::string>());
       view.width = view.height = args["size"].as<int>();
-      if (view.width <= 0) HT_THROW("--size must be positive");
-    }
-
-    auto renderer = CreateDepthRenderer(render_options);
-    renderer->SetMesh(model.mesh);
-    PoseBatch batch;
-    for (const auto& theta : poses) {
-      batch.Append(SkinningMatrices(
-          model.skeleton,
-          ForwardKinematics(model.skeleton, model.layout(), theta)));
-    }
-    const bool labels = args.count("labels") > 0;
-    const bool sheet = args.count("sheet") > 0;
-    std::vector<DepthImage> depths;
-    std::vector<LabelImage> label_images;
-    renderer->Render(view, batch, &depths,
-                     labels || sheet ? &label_images : nullptr);
-
-    const uint64_t seed = args["seed"].as<uint64_t>();
-    for (size_t i = 0; i < depths.size(); ++i) {
-      ApplySensorNoise(noise, view.OutputCamera(),
-                       render_options.background_depth, seed, i, &depths[i]);
-    }
-    const fs::path dir = args["output-dir"].as<std::string>();
-    const std::string name = args["name"].as<std::string>();
-    const float z_bg = render_options.background_depth;
-    for (size_t i = 0; i < depths.size(); ++i) {
-      char index[32];
-      std::snprintf(index, sizeof(index), "_%04zu", i);
-      const std::string stem = name + index;
-      WriteDepthExr(dir / (stem + ".exr"), depths[i]);
-      WriteDepthPng16(dir / (stem + ".png"), depths[i], z_bg);
-      WriteDepthFalseColour(dir / (stem + "_colour.png"), depths[i], z_bg);
-      if (labels) {
-        WriteLabelPng(dir / (stem + "_labels.png"), label_images[i]);
-        WriteLabelColourPng(dir / (stem + "_labels_colour.png"),
-                            label_images[i]);
+      if (view.width < 1 || view.width > 4096) {
+        HT_THROW("--size must be in [1, 4096] pixels, got ", view.width);
       }
     }
-    if (sheet) {
-      WriteContactSheet(args["sheet"].as<std::string>(), depths, &label_images,
-                        z_bg, args["sheet-columns"].as<int>(),
-                        args["sheet-cell"].as<int>());
+    const bool labels = args.count("labels") > 0;
+    const fs::path dir = args["output-dir"].as<std::string>();
+    const std::string name = args["name"].as<std::string>();
+    StagedOutputs outputs(dir);
+    std::unique_ptr<OutputFile> sheet_out;
+    std::unique_ptr<ContactSheet> sheet;
+    if (args.count("sheet")) {
+      sheet_out = std::make_unique<OutputFile>(args["sheet"].as<std::string>());
+      sheet = std::make_unique<ContactSheet>(int(poses.size()), columns, cell);
     }
+
+    // Poses are rendered and written a chunk at a time: memory does not grow
+    // with their number.
+    auto renderer = CreateDepthRenderer(render_options);
+    renderer->SetMesh(model.mesh);
+    const uint64_t seed = args["seed"].as<uint64_t>();
+    const float z_bg = render_options.background_depth;
+    const ProgressFn progress = poses.size() > kChunk && !args.count("quiet")
+                                    ? MakeConsoleProgress("render")
+                                    : ProgressFn();
+    for (size_t first = 0; first < poses.size(); first += kChunk) {
+      const size_t n = std::min(kChunk, poses.size() - first);
+      PoseBatch batch;
+      for (size_t i = first; i < first + n; ++i) {
+        batch.Append(SkinningMatrices(
+            model.skeleton,
+            ForwardKinematics(model.skeleton, model.layout(), poses[i])));
+      }
+      std::vector<DepthImage> depths;
+      std::vector<LabelImage> label_images;
+      renderer->Render(view, batch, &depths,
+                       labels || sheet ? &label_images : nullptr);
+      for (size_t k = 0; k < n; ++k) {
+        const size_t i = first + k;
+        ApplySensorNoise(noise, view.OutputCamera(), z_bg, seed, i,
+                         &depths[k]);
+        char index[32];
+        std::snprintf(index, sizeof(index), "_%04zu", i);
+        const std::string stem = name + index;
+        WriteDepthExr(outputs.Stage(stem + ".exr"), depths[k]);
+        WriteDepthPng16(outputs.Stage(stem + ".png"), depths[k], z_bg);
+        WriteDepthFalseColour(outputs.Stage(stem + "_colour.png"), depths[k],
+                              z_bg);
+        if (labels) {
+          WriteLabelPng(outputs.Stage(stem + "_labels.png"), label_images[k]);
+          WriteLabelColourPng(outputs.Stage(stem + "_labels_colour.png"),
+                              label_images[k]);
+        }
+        if (sheet) sheet->Add(int(i), depths[k], &label_images[k], z_bg);
+      }
+      if (progress) progress(long(first + n), long(poses.size()));
+    }
+    if (sheet) sheet->Write(sheet_out->temporary());
     const nlohmann::json config = {
         {"tool", "handtrack-render"},
         {"pose_file", args["pose"].as<std::string>()},
@@ -171,8 +201,11 @@ int main(int argc, char** argv) {
         {"noise", noise_mode},
         {"seed", seed},
         {"poses", poses.size()}};
-    WriteTextFile(dir / (name + "_render.json"), config.dump(2) + "\n");
-    std::cout << "rendered " << depths.size() << " pose(s) with the "
+    WriteWholeFile(outputs.Stage(name + "_render.json"), config.dump(2) + "\n",
+                   (dir / (name + "_render.json")).string());
+    outputs.Commit();
+    if (sheet_out) sheet_out->Commit();
+    std::cout << "rendered " << poses.size() << " pose(s) with the "
               << renderer->Name() << " backend into " << dir.string()
               << std::endl;
   });

@@ -11,6 +11,7 @@
 #include "handtrack/io/data_path.h"
 #include "handtrack/io/pose_io.h"
 #include "handtrack/util/error.h"
+#include "handtrack/util/logging.h"
 #include "handtrack/util/random.h"
 
 using namespace handtrack;
@@ -38,12 +39,17 @@ int main(int argc, char** argv) {
         ("near", "Nearest wrist depth of the prior, metres",
          cxxopts::value<double>()->default_value(std::to_string(prior.near_depth)))
         ("far", "Farthest wrist depth of the prior, metres",
-         cxxopts::value<double>()->default_value(std::to_string(prior.far_depth)));
+         cxxopts::value<double>()->default_value(std::to_string(prior.far_depth)))
+        ("quiet", "No progress output");
     // clang-format on
     cxxopts::ParseResult args;
     if (!ParseOrHelp(cli, argc, argv, &args, {"output"})) return;
     const int count = args["count"].as<int>();
     if (count <= 0) HT_THROW("--count must be positive, got ", count);
+    constexpr int kMaxCount = 10000000;
+    if (count > kMaxCount) {
+      HT_THROW("--count must be at most ", kMaxCount, ", got ", count);
+    }
     prior.near_depth = args["near"].as<double>();
     prior.far_depth = args["far"].as<double>();
 
@@ -69,11 +75,16 @@ int main(int argc, char** argv) {
 
     const uint64_t seed = args["seed"].as<uint64_t>();
     const double tilt = args["tilt"].as<double>() * M_PI / 180.0;
-    std::vector<Eigen::VectorXd> poses;
+    // Poses are written as they are drawn: memory does not grow with --count.
+    PoseFileWriter writer(args["output"].as<std::string>());
+    const ProgressFn progress = count >= 100000 && !args.count("quiet")
+                                    ? MakeConsoleProgress("sample")
+                                    : ProgressFn();
     for (int i = 0; i < count; ++i) {
+      if (progress && (i + 1) % 10000 == 0) progress(i + 1, count);
       Rng rng(seed, uint64_t(i));
       if (!only) {
-        poses.push_back(
+        writer.Add(
             SamplePosePrior(prior, camera, skeleton, limits, protos, rng)
                 .theta);
         continue;
@@ -90,10 +101,10 @@ int main(int argc, char** argv) {
       theta.segment<3>(PoseLayout::kTranslation) =
           Eigen::Vector3d(0, 0.05, 0.8);
       SampleProtoPose(*only, skeleton, limits, rng, &theta);
-      poses.push_back(theta);
+      writer.Add(theta);
     }
-    WritePoses(args["output"].as<std::string>(), poses);
-    std::cout << "wrote " << poses.size() << " poses to "
+    writer.Close();
+    std::cout << "wrote " << writer.count() << " poses to "
               << args["output"].as<std::string>() << std::endl;
   });
 }

@@ -17,6 +17,7 @@
 #include "handtrack/train/train_layer2.h"
 #include "handtrack/train/train_segmenter.h"
 #include "handtrack/util/error.h"
+#include "handtrack/util/output.h"
 #include "handtrack/util/logging.h"
 #include "handtrack/util/memory.h"
 
@@ -180,6 +181,10 @@ void ApplyJungleFlags(const cxxopts::ParseResult& args, JungleOptions* j) {
 
 void Bundle(const cxxopts::ParseResult& args, const fs::path& output) {
   if (!args.count("parts")) HT_THROW("bundle: no part files given");
+  for (const auto& p : args["parts"].as<std::vector<std::string>>()) {
+    RegisterInput(p);
+  }
+  CheckOutputFile(output);
   std::vector<ReinitModel> parts;
   std::vector<std::string> names;
   for (const auto& p : args["parts"].as<std::vector<std::string>>()) {
@@ -314,10 +319,14 @@ void Train(int argc, char** argv) {
   if (!args.count("data")) HT_THROW("--data is required for --stage ", stage);
   Stage s;
   s.data_path = args["data"].as<std::string>();
+  RegisterInput(s.data_path);
+  CheckOutputFile(output);  // before hours of training, not after
   s.info = TrainingSetReader(s.data_path).info();
+  if (s.info.count < 1) HT_THROW(s.data_path.string(), ": holds no samples");
   s.count = args.count("count") ? args["count"].as<long>() : s.info.count;
   if (s.count < 1 || s.count > s.info.count) {
-    HT_THROW("--count must be in [1, ", s.info.count, "]");
+    HT_THROW("--count must be in [1, ", s.info.count, "] (the samples in ",
+             s.data_path.string(), "), got ", s.count);
   }
   s.seed = args["seed"].as<uint64_t>();
   s.threads = args["threads"].as<int>();

@@ -41,7 +41,9 @@ Draw MakeDraw(const GeneratorInputs& in, const GeneratorOptions& options,
 
 std::string GeneratorOptions::Validate(int num_proto_poses) const {
   if (count < 0) return StrCat("count must be >= 0, got ", count);
-  if (roi_size <= 0) return StrCat("roi_size must be positive, got ", roi_size);
+  if (roi_size < 4 || roi_size > 512) {
+    return StrCat("roi_size must be in [4, 512], got ", roi_size);
+  }
   if (!(box_expand_px >= 0)) return "box_expand_px must be >= 0";
   if (min_hand_pixels < 1) return "min_hand_pixels must be >= 1";
   if (max_attempts < 1) return "max_attempts must be >= 1";
@@ -206,12 +208,19 @@ GeneratorSummary GenerateTrainingSet(const GeneratorInputs& in,
         progress);
     writer.Close();
     return summary;
-  } catch (...) {
-    // An error (not an interruption, which never gets here) leaves nothing
-    // to resume.
-    std::error_code ec;
-    std::filesystem::remove(writer.temporary_path(), ec);
-    throw;
+  } catch (const std::exception& e) {
+    // A failed run keeps what it wrote: hours of samples at 100k. Only a
+    // fresh run that finished no sample leaves nothing behind.
+    const long kept = writer.completed();
+    if (kept == 0 && !resume) {
+      std::error_code ec;
+      std::filesystem::remove(writer.temporary_path(), ec);
+      throw;
+    }
+    HT_THROW(e.what(), "\n  kept ", writer.temporary_path().string(), " (",
+             kept, " of ", info.count,
+             " samples); fix the problem and rerun the same command with "
+             "--resume to continue");
   }
 }
 

@@ -196,10 +196,11 @@ TEST_F(TrainingSetFileTest, ResumedRunEqualsAnUninterruptedOne) {
     writer.Write(0, Generate(in, o, 0, 13));
     writer.SetCompleted(13);
   }
-  ASSERT_TRUE(fs::exists(dir_ / "resumed.h5.partial"));
-  EXPECT_NE(ErrorOf([&] {
-              TrainingSetReader r(dir_ / "resumed.h5.partial");
-            }).find("incomplete"),
+  ASSERT_TRUE(fs::is_directory(dir_ / "resumed.h5.partial"));
+  EXPECT_FALSE(fs::exists(path));
+  // A fresh run does not start over the interrupted one's samples.
+  EXPECT_NE(ErrorOf([&] { GenerateTrainingSet(in, o, "{\"a\": 1}", path); })
+                .find("pass --resume"),
             std::string::npos);
   // A different configuration does not resume it.
   EXPECT_NE(ErrorOf([&] {

@@ -6,10 +6,13 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 #include <utility>
 
 #include "handtrack/util/error.h"
+#include "handtrack/util/file_util.h"
+#include "handtrack/util/output.h"
 #include "handtrack/util/version.h"
 
 namespace handtrack {
@@ -117,6 +120,7 @@ std::vector<hsize_t> Dims(const H5::DataSet& dataset) {
 
 struct TrainingSetWriter::Impl {
   fs::path path, tmp;
+  std::unique_ptr<OutputFile> output;  // kFresh: the temporary's owner
   TrainingSetInfo info;
   H5::H5File file;
   H5::DataSet depth, labels, box, pose, joints, rotation_bin, proto_pose;
@@ -138,64 +142,118 @@ struct TrainingSetWriter::Impl {
       frame_labels = file.openDataSet("frame_labels");
     }
   }
-  // Reopens an interrupted run's file; false if there is none.
-  bool Reopen();
+  // A resumable writer (kResumable, kResume): samples go to segment files
+  // in the .partial folder, each written whole through an OutputFile, so a
+  // failure or a kill never damages what earlier segments hold.
+  bool segmented = false;
+  std::vector<fs::path> segments;
+  std::vector<long> sizes;  // samples per segment
+  // Finds an interrupted run's segments (kResume).
+  void OpenSegments();
+  // Closes every dataset, then the file; throws when HDF5 cannot.
+  void CloseFile() {
+    for (H5::DataSet* d : {&depth, &labels, &box, &pose, &joints,
+                           &rotation_bin, &proto_pose, &frame_depth,
+                           &frame_labels}) {
+      if (d->getId() > 0) d->close();
+    }
+    file.close();
+  }
 };
 
-bool TrainingSetWriter::Impl::Reopen() {
-  if (!fs::is_regular_file(tmp)) return false;
+// The segments of a resumable writer's .partial folder: "segment_<first
+// file index>.h5", each a complete training set of its consecutive samples.
+std::string SegmentName(long first) {
+  char name[40];
+  std::snprintf(name, sizeof(name), "segment_%012ld.h5", first);
+  return name;
+}
+
+void TrainingSetWriter::Impl::OpenSegments() {
   const std::string name = tmp.string();
-  try {
-    file = H5::H5File(name, H5F_ACC_RDWR);
-    H5::Group root = file.openGroup("/");
-    const bool same =
-        ReadStringAttribute(root, "format") == kTrainingSetFormat &&
-        ReadScalarAttribute<int32_t>(root, "version",
-                                     H5::PredType::NATIVE_INT32) ==
-            kTrainingSetVersion &&
-        ReadStringAttribute(root, "config") == info.config_json &&
-        ReadScalarAttribute<int64_t>(
-            root, "count", H5::PredType::NATIVE_INT64) == info.count &&
-        ReadScalarAttribute<int64_t>(root, "first_index",
-                                     H5::PredType::NATIVE_INT64) ==
-            info.first_index &&
-        ReadScalarAttribute<int32_t>(
-            root, "roi_size", H5::PredType::NATIVE_INT32) == info.roi_size;
-    if (!same) {
-      HT_THROW("cannot resume ", name,
-               ": it was made with a different configuration (delete it to "
-               "start again)");
-    }
-    completed = ReadScalarAttribute<int64_t>(root, "completed",
-                                             H5::PredType::NATIVE_INT64);
-    OpenDatasets();
-  } catch (const H5::Exception& e) {
-    HT_THROW("cannot resume ", name, ": ", e.getDetailMsg(),
-             " (damaged by the interruption? delete it to start again)");
+  if (!fs::exists(tmp)) return;
+  if (!fs::is_directory(tmp)) {
+    HT_THROW("cannot resume ", name,
+             ": not a folder of segments (made by an older handtrack?); the "
+             "file is kept: delete it to start again");
   }
-  return true;
+  std::vector<std::pair<long, fs::path>> found;
+  std::vector<long> counts;
+  for (const auto& e : fs::directory_iterator(tmp)) {
+    const std::string file = e.path().filename().string();
+    if (file.rfind("segment_", 0) != 0 || e.path().extension() != ".h5") {
+      continue;  // temporaries of a killed run are removed when writing
+    }
+    std::unique_ptr<TrainingSetReader> reader;
+    try {
+      reader = std::make_unique<TrainingSetReader>(e.path());
+    } catch (const std::exception& err) {
+      HT_THROW("cannot resume ", name, ": segment ", err.what(),
+               " (the folder is kept; delete that segment to redo its "
+               "samples)");
+    }
+    const TrainingSetInfo& s = reader->info();
+    if (s.config_json != info.config_json || s.roi_size != info.roi_size ||
+        s.total_count != info.total_count ||
+        s.full_frames != info.full_frames) {
+      HT_THROW("cannot resume ", name,
+               ": it was made with a different configuration (",
+               e.path().filename().string(),
+               "); the folder is kept: delete it to start again");
+    }
+    found.emplace_back(s.first_index - info.first_index, e.path());
+    counts.push_back(s.count);
+  }
+  std::vector<size_t> order(found.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(),
+            [&](size_t a, size_t b) { return found[a].first < found[b].first; });
+  for (size_t i : order) {
+    if (found[i].first != completed) {
+      HT_THROW("cannot resume ", name, ": segments do not cover samples [",
+               completed, ", ", found[i].first,
+               ") (the folder is kept; delete it to start again)");
+    }
+    if (completed + counts[i] > info.count) {
+      HT_THROW("cannot resume ", name, ": ", found[i].second.string(),
+               " holds samples beyond the set's ", info.count);
+    }
+    segments.push_back(found[i].second);
+    sizes.push_back(counts[i]);
+    completed += counts[i];
+  }
 }
 
 TrainingSetWriter::TrainingSetWriter(const fs::path& path,
                                      const TrainingSetInfo& info,
                                      WriteMode mode)
     : impl_(std::make_unique<Impl>()) {
-  static std::atomic<long> counter{0};
   H5::Exception::dontPrint();
   HT_CHECK(info.count >= 0 && info.roi_size > 0, "training set ", path.string(),
            ": need count >= 0 and roi_size > 0");
   impl_->path = path;
   impl_->info = info;
-  if (path.has_parent_path()) fs::create_directories(path.parent_path());
+  CheckOutputFile(path);
   impl_->mode = mode;
-  impl_->tmp = path;
-  if (mode == WriteMode::kFresh) {
-    impl_->tmp.replace_filename(StrCat(".", path.filename().string(), ".tmp",
-                                       getpid(), "_", counter++));
-  } else {
-    impl_->tmp += ".partial";
+  if (mode != WriteMode::kFresh) {
+    impl_->segmented = true;
+    impl_->tmp = PartialPath(path);
+    if (mode == WriteMode::kResumable && fs::exists(impl_->tmp)) {
+      // Never start over an interrupted run's samples unasked.
+      HT_THROW(impl_->tmp.string(), " exists: an interrupted run (",
+               DescribePartial(impl_->tmp),
+               "); pass --resume to continue it, or delete it to start again");
+    }
+    impl_->OpenSegments();
+    std::error_code ec;
+    fs::create_directories(impl_->tmp, ec);
+    if (ec) {
+      HT_THROW("cannot create ", impl_->tmp.string(), ": ", ec.message());
+    }
+    return;
   }
-  if (mode == WriteMode::kResume && impl_->Reopen()) return;
+  impl_->output = std::make_unique<OutputFile>(path);
+  impl_->tmp = impl_->output->temporary();
   const hsize_t n = hsize_t(info.count), s = hsize_t(info.roi_size);
   const hsize_t p = hsize_t(info.pose_names.size());
   try {
@@ -272,15 +330,12 @@ TrainingSetWriter::TrainingSetWriter(const fs::path& path,
 }
 
 TrainingSetWriter::~TrainingSetWriter() {
-  if (impl_ && !impl_->closed) {
+  if (impl_ && !impl_->closed && !impl_->segmented) {
     try {
-      impl_->file.close();
+      impl_->CloseFile();
     } catch (...) {
     }
-    if (impl_->mode == WriteMode::kFresh) {
-      std::error_code ec;
-      fs::remove(impl_->tmp, ec);
-    }
+    // kFresh: the OutputFile removes the temporary; a .partial stays.
   }
 }
 
@@ -291,6 +346,12 @@ const fs::path& TrainingSetWriter::temporary_path() const { return impl_->tmp; }
 void TrainingSetWriter::SetCompleted(long n) {
   HT_CHECK(n >= 0 && n <= impl_->info.count, "training set: completed ", n,
            " out of range");
+  if (impl_->segmented) {
+    // The segments are the record: each was synced when written.
+    HT_CHECK(n == impl_->completed, "training set: completed ", n,
+             " but the segments hold ", impl_->completed);
+    return;
+  }
   try {
     H5::Attribute a = impl_->file.openGroup("/").openAttribute("completed");
     const int64_t value = n;
@@ -310,6 +371,22 @@ void TrainingSetWriter::Write(long first,
   const TrainingSetInfo& info = impl_->info;
   HT_CHECK(first >= 0 && first + n <= info.count, "training set: samples [",
            first, ", ", first + n, ") out of range [0, ", info.count, ")");
+  if (impl_->segmented) {
+    HT_CHECK(first == impl_->completed, "training set: a resumable writer "
+             "takes samples in order; got ", first, ", expected ",
+             impl_->completed);
+    TrainingSetInfo segment = info;
+    segment.first_index = info.first_index + first;
+    segment.count = n;
+    const fs::path file = impl_->tmp / SegmentName(segment.first_index);
+    TrainingSetWriter writer(file, segment);
+    writer.Write(0, samples);
+    writer.Close();
+    impl_->segments.push_back(file);
+    impl_->sizes.push_back(n);
+    impl_->completed += n;
+    return;
+  }
   const int s = info.roi_size;
   const size_t pixels = size_t(s) * s;
   const size_t p = info.pose_names.size();
@@ -388,19 +465,84 @@ void TrainingSetWriter::Write(long first,
 }
 
 void TrainingSetWriter::Close() {
+  if (impl_->segmented) {
+    Impl& m = *impl_;
+    HT_CHECK(m.completed == m.info.count, "training set ", m.path.string(),
+             ": closed with ", m.completed, " of ", m.info.count, " samples");
+    // Join the segments into the set; the .partial folder stays until the
+    // set is in place.
+    TrainingSetWriter whole(m.path, m.info);
+    long next = 0;
+    constexpr long kChunk = 1024;
+    for (const auto& file : m.segments) {
+      const TrainingSetReader reader(file);
+      for (long i = 0; i < reader.info().count; i += kChunk) {
+        const long n = std::min(kChunk, reader.info().count - i);
+        whole.Write(next, reader.Read(i, n));
+        next += n;
+      }
+    }
+    whole.Close();
+    m.closed = true;
+    std::error_code ec;
+    fs::remove_all(m.tmp, ec);
+    return;
+  }
   SetCompleted(impl_->info.count);
   try {
-    impl_->file.close();
+    impl_->CloseFile();
   } catch (const H5::Exception& e) {
     HT_THROW("cannot write training set ", impl_->path.string(), ": ",
              e.getDetailMsg());
   }
-  std::error_code ec;
-  fs::rename(impl_->tmp, impl_->path, ec);
-  if (ec)
-    HT_THROW("cannot write training set ", impl_->path.string(),
-             ": rename failed");
+  if (impl_->output) {
+    impl_->output->Commit();
+  } else {
+    SyncFile(impl_->tmp);
+    CheckOutputFile(impl_->path);
+    std::error_code ec;
+    fs::rename(impl_->tmp, impl_->path, ec);
+    if (ec) {
+      HT_THROW("cannot write training set ", impl_->path.string(),
+               ": rename failed (", ec.message(), ")");
+    }
+  }
   impl_->closed = true;
+}
+
+fs::path PartialPath(const fs::path& path) {
+  fs::path partial = path;
+  partial += ".partial";
+  return partial;
+}
+
+std::string DescribePartial(const fs::path& partial) {
+  H5::Exception::dontPrint();
+  if (fs::is_directory(partial)) {
+    long samples = 0, segments = 0;
+    for (const auto& e : fs::directory_iterator(partial)) {
+      if (e.path().filename().string().rfind("segment_", 0) != 0) continue;
+      try {
+        samples += TrainingSetReader(e.path()).info().count;
+        ++segments;
+      } catch (const std::exception&) {
+      }
+    }
+    return StrCat(samples, " samples done in ", segments, " segments");
+  }
+  try {
+    H5::H5File file(partial.string(), H5F_ACC_RDONLY);
+    H5::Group root = file.openGroup("/");
+    const long completed = ReadScalarAttribute<int64_t>(
+        root, "completed", H5::PredType::NATIVE_INT64);
+    const long count =
+        ReadScalarAttribute<int64_t>(root, "count", H5::PredType::NATIVE_INT64);
+    return StrCat(completed, " of ", count, " samples done");
+  } catch (const std::exception&) {
+    return "unreadable";
+  } catch (const H5::Exception&) {
+    return "unreadable";
+  }
 }
 
 struct TrainingSetReader::Impl {
@@ -413,8 +555,7 @@ TrainingSetReader::TrainingSetReader(const fs::path& path)
     : impl_(std::make_unique<Impl>()) {
   H5::Exception::dontPrint();
   impl_->path = path;
-  if (!fs::is_regular_file(path))
-    HT_THROW("training set not found: ", path.string());
+  CheckFileExists(path, "training set");
   TrainingSetInfo& info = impl_->info;
   try {
     if (!H5::H5File::isHdf5(path.string())) HT_THROW("not an HDF5 file");

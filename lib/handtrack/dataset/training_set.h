@@ -49,14 +49,19 @@ inline constexpr int kTrainingSetVersion = 1;
 
 // How a TrainingSetWriter treats its temporary file.
 enum class WriteMode {
-  // A uniquely named temporary, removed if the writer is destroyed
-  // unclosed.
+  // A uniquely named temporary (an OutputFile), removed if the writer is
+  // destroyed unclosed.
   kFresh,
-  // "<path>.partial", kept if the writer is destroyed unclosed (an
-  // interrupted run), so a later kResume writer can continue it.
+  // "<path>.partial", a folder of segment files (one per Write(), each a
+  // complete training set of its samples written through an OutputFile),
+  // kept if the writer is destroyed unclosed (an interrupted or failed run)
+  // so that a later kResume writer can continue it: a failure while writing
+  // never damages the segments already there. Close() joins the segments
+  // into `path`, then removes the folder. Samples must come in order.
+  // Refuses to start when a .partial exists (it holds a run's work).
   kResumable,
-  // Like kResumable, but first reopens an existing "<path>.partial" made
-  // with the same info and continues after its completed() samples.
+  // Like kResumable, but first takes up an existing "<path>.partial" made
+  // with the same configuration and continues after its segments.
   kResume,
 };
 
@@ -100,6 +105,11 @@ class TrainingSetReader {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// "<path>.partial": where a resumable writer keeps an unfinished set.
+std::filesystem::path PartialPath(const std::filesystem::path& path);
+// "N of M samples done" for a .partial file, or "unreadable".
+std::string DescribePartial(const std::filesystem::path& partial);
 
 // Joins shards (files of one set with consecutive first_index ranges that
 // together cover [0, total_count)) into one file at `path`. Throws, leaving

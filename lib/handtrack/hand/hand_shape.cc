@@ -8,7 +8,10 @@
 namespace handtrack {
 
 std::string HandShape::Validate() const {
-  if (!(scale > 0)) return StrCat("scale must be positive, got ", scale);
+  // A human hand: a child's is about 0.7 of an adult's, no hand is 4x one.
+  if (!(scale >= 0.25 && scale <= 4.0)) {
+    return StrCat("scale must be in [0.25, 4], got ", scale);
+  }
   if (forearm_length * scale < 0.15 - 1e-9) {
     return StrCat("forearm.length must be at least 0.15 m after scaling, got ",
                   forearm_length * scale);

@@ -35,6 +35,9 @@ fs::path ResolveConfig(const std::string& name_or_path,
   std::sort(choices.begin(), choices.end());
   std::string list;
   for (const auto& c : choices) list += (list.empty() ? "" : ", ") + c;
+  if (!bare && fs::is_directory(name_or_path)) {
+    HT_THROW(what, " file ", name_or_path, " is a directory, not a file");
+  }
   if (!bare) HT_THROW(what, " file not found: ", name_or_path);
   HT_THROW("unknown ", what, " '", name_or_path, "' (known: ", list,
            "; or give a path to a .yaml file)");
@@ -42,6 +45,9 @@ fs::path ResolveConfig(const std::string& name_or_path,
 
 fs::path ResolveHandMesh(const std::string& name_or_path) {
   if (fs::is_regular_file(name_or_path)) return name_or_path;
+  if (fs::is_directory(name_or_path)) {
+    HT_THROW("hand mesh ", name_or_path, " is a directory, not a file");
+  }
   const bool bare = name_or_path.find('/') == std::string::npos &&
                     fs::path(name_or_path).extension().empty();
   if (bare) {

@@ -3,6 +3,7 @@
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
+#include <ImfIO.h>
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
 
@@ -19,24 +20,62 @@
 namespace handtrack {
 namespace fs = std::filesystem;
 
+namespace {
+
+// Encodes in memory, then writes with every write checked: imwrite does not
+// report a short write (a full disk gave a truncated PNG and success).
+void WritePng(const fs::path& path, const cv::Mat& image) {
+  std::vector<uchar> bytes;
+  if (!cv::imencode(".png", image, bytes)) {
+    HT_THROW("cannot encode PNG ", path.string());
+  }
+  WriteFileAtomically(path, [&](const fs::path& tmp) {
+    WriteWholeFile(tmp, std::string(bytes.begin(), bytes.end()),
+                   path.string());
+  });
+}
+
+// An EXR written into memory: OpenEXR writes its line-offset table when the
+// file object is destroyed, where a failed write cannot be reported.
+class MemoryOStream : public Imf::OStream {
+ public:
+  explicit MemoryOStream(const std::string& name) : Imf::OStream(name.c_str()) {}
+  void write(const char c[], int n) override {
+    if (pos_ + size_t(n) > bytes_.size()) bytes_.resize(pos_ + size_t(n));
+    std::copy(c, c + n, bytes_.begin() + long(pos_));
+    pos_ += size_t(n);
+  }
+  uint64_t tellp() override { return pos_; }
+  void seekp(uint64_t pos) override { pos_ = size_t(pos); }
+  const std::string& bytes() const { return bytes_; }
+
+ private:
+  std::string bytes_;
+  size_t pos_ = 0;
+};
+
+}  // namespace
+
 void WriteDepthExr(const fs::path& path, const DepthImage& depth) {
   HT_CHECK(!depth.empty(), "cannot write empty depth image to ", path.string());
+  MemoryOStream stream(path.string());
+  try {
+    Imf::Header header(depth.width(), depth.height());
+    header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
+    Imf::OutputFile file(stream, header);
+    Imf::FrameBuffer fb;
+    fb.insert(
+        "Z",
+        Imf::Slice(Imf::FLOAT,
+                   reinterpret_cast<char*>(const_cast<float*>(depth.data())),
+                   sizeof(float), sizeof(float) * depth.width()));
+    file.setFrameBuffer(fb);
+    file.writePixels(depth.height());
+  } catch (const std::exception& e) {
+    HT_THROW("cannot write EXR ", path.string(), ": ", e.what());
+  }
   WriteFileAtomically(path, [&](const fs::path& tmp) {
-    try {
-      Imf::Header header(depth.width(), depth.height());
-      header.channels().insert("Z", Imf::Channel(Imf::FLOAT));
-      Imf::OutputFile file(tmp.c_str(), header);
-      Imf::FrameBuffer fb;
-      fb.insert(
-          "Z",
-          Imf::Slice(Imf::FLOAT,
-                     reinterpret_cast<char*>(const_cast<float*>(depth.data())),
-                     sizeof(float), sizeof(float) * depth.width()));
-      file.setFrameBuffer(fb);
-      file.writePixels(depth.height());
-    } catch (const std::exception& e) {
-      HT_THROW("cannot write EXR ", path.string(), ": ", e.what());
-    }
+    WriteWholeFile(tmp, stream.bytes(), path.string());
   });
 }
 
@@ -82,11 +121,7 @@ void WriteDepthPng16(const fs::path& path, const DepthImage& depth,
           valid ? static_cast<uint16_t>(std::lround(z * 1000.0f)) : 0;
     }
   }
-  WriteFileAtomically(path, [&](const fs::path& tmp) {
-    if (!cv::imwrite(tmp.string(), mm)) {
-      HT_THROW("cannot write PNG ", path.string());
-    }
-  });
+  WritePng(path, mm);
 }
 
 DepthImage ReadDepthPng16(const fs::path& path, float z_bg) {
@@ -146,12 +181,6 @@ cv::Mat FalseColour(const DepthImage& depth, float z_bg) {
   return out;
 }
 
-void WritePng(const fs::path& path, const cv::Mat& image) {
-  WriteFileAtomically(path, [&](const fs::path& tmp) {
-    if (!cv::imwrite(tmp.string(), image))
-      HT_THROW("cannot write PNG ", path.string());
-  });
-}
 
 }  // namespace
 
@@ -184,50 +213,78 @@ void WriteContactSheet(const fs::path& path,
                        const std::vector<LabelImage>* labels, float z_bg,
                        int columns, int cell) {
   HT_CHECK(!depths.empty(), "contact sheet ", path.string(), ": no images");
-  HT_CHECK(columns > 0 && cell > 0,
-           "contact sheet: columns and cell size must be positive");
-  const int n = static_cast<int>(depths.size());
-  const int cols = std::min(columns, n);
-  const int rows = (n + cols - 1) / cols;
-  cv::Mat sheet(rows * cell, cols * cell, CV_8UC3, cv::Scalar::all(0));
-  for (int i = 0; i < n; ++i) {
-    const cv::Mat colour = FalseColour(depths[i], z_bg);
-    cv::Mat mask;
-    if (labels) {
-      const LabelImage& l = (*labels)[i];
-      cv::Mat(l.height(), l.width(), CV_8UC1, const_cast<uint8_t*>(l.data()))
-          .copyTo(mask);
-      mask = mask >= 2;  // hand parts, not the forearm
-    } else {
-      cv::cvtColor(colour, mask, cv::COLOR_BGR2GRAY);
-    }
-    std::vector<cv::Point> points;
-    cv::findNonZero(mask, points);
-    if (points.empty()) continue;
-    const cv::Rect box = cv::boundingRect(points);
-    const int side = int(1.4 * std::max(box.width, box.height)) + 2;
-    const int cx = box.x + box.width / 2, cy = box.y + box.height / 2;
-    cv::Mat square(side, side, CV_8UC3, cv::Scalar::all(0));
-    const cv::Rect src = cv::Rect(cx - side / 2, cy - side / 2, side, side) &
-                         cv::Rect(0, 0, colour.cols, colour.rows);
-    colour(src).copyTo(
-        square(cv::Rect(src.x - (cx - side / 2), src.y - (cy - side / 2),
-                        src.width, src.height)));
-    cv::Mat scaled;
-    cv::resize(square, scaled, cv::Size(cell, cell), 0, 0, cv::INTER_AREA);
-    scaled.copyTo(
-        sheet(cv::Rect((i % cols) * cell, (i / cols) * cell, cell, cell)));
+  ContactSheet sheet(int(depths.size()), columns, cell);
+  for (size_t i = 0; i < depths.size(); ++i) {
+    sheet.Add(int(i), depths[i], labels ? &(*labels)[i] : nullptr, z_bg);
   }
+  sheet.Write(path);
+}
+
+ContactSheet::ContactSheet(int count, int columns, int cell) {
+  HT_CHECK(count > 0, "contact sheet: no images");
+  if (columns < 1 || cell < 1) {
+    HT_THROW("contact sheet: columns and cell size must be positive, got ",
+             columns, " and ", cell);
+  }
+  count_ = count;
+  cols_ = std::min(columns, count);
+  rows_ = (count + cols_ - 1) / cols_;
+  cell_ = cell;
+  const double bytes = double(rows_) * cell * double(cols_) * cell * 3;
+  if (bytes > kMaxContactSheetBytes || double(rows_) * cell > 32767 ||
+      double(cols_) * cell > 32767) {
+    HT_THROW("a contact sheet of ", count, " images in ", cols_,
+             " columns of ", cell, " px cells would be ", rows_ * double(cell),
+             " x ", cols_ * double(cell),
+             " px; use fewer poses, more columns or a smaller cell (at most "
+             "32767 px a side and 512 MB)");
+  }
+  bgr_.assign(size_t(bytes), 0);
+}
+
+void ContactSheet::Add(int i, const DepthImage& depth,
+                       const LabelImage* labels, float z_bg) {
+  HT_CHECK(i >= 0 && i < count_, "contact sheet: image ", i,
+           " out of range [0, ", count_, ")");
+  cv::Mat sheet(rows_ * cell_, cols_ * cell_, CV_8UC3, bgr_.data());
+  const cv::Mat colour = FalseColour(depth, z_bg);
+  cv::Mat mask;
+  if (labels) {
+    const LabelImage& l = *labels;
+    cv::Mat(l.height(), l.width(), CV_8UC1, const_cast<uint8_t*>(l.data()))
+        .copyTo(mask);
+    mask = mask >= 2;  // hand parts, not the forearm
+  } else {
+    cv::cvtColor(colour, mask, cv::COLOR_BGR2GRAY);
+  }
+  std::vector<cv::Point> points;
+  cv::findNonZero(mask, points);
+  if (points.empty()) return;
+  const cv::Rect box = cv::boundingRect(points);
+  const int side = int(1.4 * std::max(box.width, box.height)) + 2;
+  const int cx = box.x + box.width / 2, cy = box.y + box.height / 2;
+  cv::Mat square(side, side, CV_8UC3, cv::Scalar::all(0));
+  const cv::Rect src = cv::Rect(cx - side / 2, cy - side / 2, side, side) &
+                       cv::Rect(0, 0, colour.cols, colour.rows);
+  colour(src).copyTo(
+      square(cv::Rect(src.x - (cx - side / 2), src.y - (cy - side / 2),
+                      src.width, src.height)));
+  cv::Mat scaled;
+  cv::resize(square, scaled, cv::Size(cell_, cell_), 0, 0, cv::INTER_AREA);
+  scaled.copyTo(
+      sheet(cv::Rect((i % cols_) * cell_, (i / cols_) * cell_, cell_, cell_)));
+}
+
+void ContactSheet::Write(const fs::path& path) const {
+  const cv::Mat sheet(rows_ * cell_, cols_ * cell_, CV_8UC3,
+                      const_cast<uint8_t*>(bgr_.data()));
   WritePng(path, sheet);
 }
 
 void WriteLabelPng(const fs::path& path, const LabelImage& labels) {
   cv::Mat m(labels.height(), labels.width(), CV_8UC1,
             const_cast<uint8_t*>(labels.data()));
-  WriteFileAtomically(path, [&](const fs::path& tmp) {
-    if (!cv::imwrite(tmp.string(), m))
-      HT_THROW("cannot write PNG ", path.string());
-  });
+  WritePng(path, m);
 }
 
 void WriteLabelColourPng(const fs::path& path, const LabelImage& labels) {
@@ -250,10 +307,7 @@ void WriteLabelColourPng(const fs::path& path, const LabelImage& labels) {
       out.at<cv::Vec3b>(y, x) = palette[labels(x, y)];
     }
   }
-  WriteFileAtomically(path, [&](const fs::path& tmp) {
-    if (!cv::imwrite(tmp.string(), out))
-      HT_THROW("cannot write PNG ", path.string());
-  });
+  WritePng(path, out);
 }
 
 LabelImage ReadLabelPng(const fs::path& path) {

@@ -47,6 +47,22 @@ void WriteContactSheet(const std::filesystem::path& path,
                        const std::vector<LabelImage>* labels, float z_bg,
                        int columns, int cell);
 
+// The same sheet built one image at a time, so that a tool need not keep
+// every image: memory is the sheet's alone. Throws when the sheet would
+// exceed kMaxContactSheetBytes.
+class ContactSheet {
+ public:
+  static constexpr double kMaxContactSheetBytes = 512.0 * 1024 * 1024;
+  ContactSheet(int count, int columns, int cell);
+  void Add(int index, const DepthImage& depth, const LabelImage* labels,
+           float z_bg);
+  void Write(const std::filesystem::path& path) const;
+
+ private:
+  int count_ = 0, cols_ = 0, rows_ = 0, cell_ = 0;
+  std::vector<uint8_t> bgr_;
+};
+
 // Part labels as an 8-bit single-channel PNG of label indices, and as a
 // colour PNG with a fixed palette (background black).
 void WriteLabelPng(const std::filesystem::path& path, const LabelImage& labels);

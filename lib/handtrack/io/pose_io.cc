@@ -114,4 +114,31 @@ void WritePoses(const fs::path& path,
   WriteTextFile(path, doc.dump(2) + "\n");
 }
 
+PoseFileWriter::PoseFileWriter(const fs::path& path)
+    : output_(std::make_unique<OutputFile>(path)),
+      out_(output_->temporary(), std::ios::binary) {
+  if (!out_) HT_THROW("cannot write ", path.string());
+  out_ << "{\n  \"angles\": \"radians\",\n  \"format\": \"handtrack.pose\",\n"
+       << "  \"version\": 1,\n  \"poses\": [";
+}
+
+PoseFileWriter::~PoseFileWriter() = default;
+
+void PoseFileWriter::Add(const Eigen::VectorXd& theta) {
+  const PoseLayout& layout = PoseLayout::Hand();
+  HT_CHECK(theta.size() == layout.Size(), "PoseFileWriter: pose has ",
+           theta.size(), " parameters, expected ", layout.Size());
+  json p = json::object();
+  for (int i = 0; i < layout.Size(); ++i) p[layout.Name(i)] = theta[i];
+  out_ << (count_++ ? ",\n    " : "\n    ") << p.dump();
+  if (!out_) HT_THROW("cannot write ", output_->target().string());
+}
+
+void PoseFileWriter::Close() {
+  out_ << (count_ ? "\n  ]\n}\n" : "]\n}\n");
+  out_.close();
+  if (!out_) HT_THROW("cannot write ", output_->target().string());
+  output_->Commit();
+}
+
 }  // namespace handtrack

@@ -2,9 +2,13 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <fstream>
+#include <memory>
 #include <vector>
 
 #include "handtrack/hand/pose_layout.h"
+
+#include "handtrack/util/output.h"
 
 namespace handtrack {
 
@@ -21,5 +25,21 @@ std::vector<Eigen::VectorXd> LoadPoses(const std::filesystem::path& path);
 // Writes poses with every parameter named (radians).
 void WritePoses(const std::filesystem::path& path,
                 const std::vector<Eigen::VectorXd>& poses);
+
+// Writes a pose file one pose at a time (memory does not grow with the
+// count): through an OutputFile, so `path` appears only after Close().
+class PoseFileWriter {
+ public:
+  explicit PoseFileWriter(const std::filesystem::path& path);
+  ~PoseFileWriter();
+  void Add(const Eigen::VectorXd& theta);
+  void Close();
+  long count() const { return count_; }
+
+ private:
+  std::unique_ptr<OutputFile> output_;
+  std::ofstream out_;
+  long count_ = 0;
+};
 
 }  // namespace handtrack

@@ -283,7 +283,10 @@ void Simplify(int target, HandMesh* mesh) {
 }  // namespace
 
 std::string MeshBuildOptions::Validate() const {
-  if (!(voxel_size > 0)) return "voxel_size must be positive";
+  // Finer than 0.1 mm only costs memory; coarser than 1 cm loses fingers.
+  if (!(voxel_size >= 1e-4 && voxel_size <= 0.01)) {
+    return StrCat("voxel_size must be in [0.0001, 0.01] m, got ", voxel_size);
+  }
   if (!(adaptivity >= 0 && adaptivity <= 1))
     return "adaptivity must be in [0, 1]";
   if (target_triangles < 0) return "target_triangles must be >= 0";

@@ -595,6 +595,54 @@ void OutputDirectory::Commit() {
   }
 }
 
+// ---- StagedOutputs ----------------------------------------------------------
+
+StagedOutputs::StagedOutputs(const fs::path& dir) : dir_(dir) {
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) {
+    HT_THROW("cannot write into ", dir.string(), ": it is a file, not a folder");
+  }
+  fs::path staging = dir.lexically_normal();
+  if (staging.filename().empty()) staging = staging.parent_path();
+  staging_ = std::make_unique<OutputDirectory>(
+      Parent(staging) / (".staged_" + staging.filename().string()), false);
+}
+
+StagedOutputs::~StagedOutputs() = default;
+
+fs::path StagedOutputs::Stage(const std::string& name) {
+  CheckOutputFile(dir_ / name);
+  names_.push_back(name);
+  return staging_->temporary() / name;
+}
+
+void StagedOutputs::Commit() {
+  const fs::path& tmp = staging_->temporary();
+  for (const auto& name : names_) {
+    std::error_code ec;
+    if (!fs::is_regular_file(tmp / name, ec)) {
+      HT_THROW("cannot write ", (dir_ / name).string(),
+               ": the writer produced no file");
+    }
+  }
+  SyncTree(tmp);
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  if (ec) {
+    HT_THROW("cannot create ", dir_.string(), ": ", ec.message());
+  }
+  for (const auto& name : names_) {
+    CheckOutputFile(dir_ / name);
+    fs::rename(tmp / name, dir_ / name, ec);
+    if (ec) {
+      HT_THROW("cannot write ", (dir_ / name).string(), ": rename failed (",
+               ec.message(), ")");
+    }
+  }
+  SyncPath(dir_, true);
+  staging_->Abort();  // removes the now empty staging folder
+}
+
 // ---- OutputSet --------------------------------------------------------------
 
 OutputFile& OutputSet::AddFile(const fs::path& target) {

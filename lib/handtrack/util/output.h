@@ -100,6 +100,28 @@ class OutputSet {
   std::vector<std::unique_ptr<OutputDirectory>> dirs_;
 };
 
+// Many files of one run into a folder that may hold other files (render's
+// --output-dir): each is written under Stage(name) in a staging folder
+// beside `dir`, and Commit() syncs them and moves them all into `dir`
+// (made if missing). Until then `dir` is untouched; on failure or a signal
+// the staging folder goes.
+class StagedOutputs {
+ public:
+  explicit StagedOutputs(const std::filesystem::path& dir);
+  ~StagedOutputs();
+  StagedOutputs(const StagedOutputs&) = delete;
+  StagedOutputs& operator=(const StagedOutputs&) = delete;
+
+  // Checks dir / name (CheckOutputFile) and returns where to write it.
+  std::filesystem::path Stage(const std::string& name);
+  void Commit();
+
+ private:
+  std::filesystem::path dir_;
+  std::unique_ptr<OutputDirectory> staging_;
+  std::vector<std::string> names_;
+};
+
 // Removes handtrack temporaries (".NAME.tmpPID@HOST_N...") that a process of
 // this host which no longer runs left in `dir`; returns their paths.
 std::vector<std::filesystem::path> RemoveStaleTemporaries(
