@@ -16,9 +16,16 @@ option(HANDTRACK_WERROR "Treat warnings as errors" OFF)
 # The CPU renderer is always built; without EGL the egl backend is an error
 # at run time and "auto" picks cpu.
 option(HANDTRACK_WITH_EGL "Build the EGL/OpenGL render backend" ON)
+# AddressSanitizer + UndefinedBehaviorSanitizer for everything built
+# (scripts/test.sh --sanitize; docs/reliability.md).
+option(HANDTRACK_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+# libFuzzer targets of every file loader in fuzz/ (clang only;
+# scripts/fuzz.sh). Instruments the libraries for coverage, ASan and UBSan.
+option(HANDTRACK_FUZZ "Build the libFuzzer targets in fuzz/ (clang)" OFF)
 
 include(cmake/Dependencies.cmake)
 include(cmake/HandtrackHelpers.cmake)
+include(cmake/Sanitizers.cmake)
 
 if(HANDTRACK_BUILD_TESTS)
   enable_testing()
@@ -32,4 +39,7 @@ if(HANDTRACK_BUILD_TESTS)
 endif()
 if(HANDTRACK_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
+endif()
+if(HANDTRACK_FUZZ)
+  add_subdirectory(fuzz)
 endif()

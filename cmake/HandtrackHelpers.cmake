@@ -20,6 +20,14 @@ function(handtrack_add_library)
   set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endfunction()
 
+# Per-test time limit of unit tests, seconds; sanitized builds run 2-5x
+# slower.
+if(HANDTRACK_SANITIZE)
+  set(HANDTRACK_TEST_TIMEOUT 900)
+else()
+  set(HANDTRACK_TEST_TIMEOUT 300)
+endif()
+
 # handtrack_add_test(NAME module/name SOURCES ... LIBS ...)
 # Tests are registered as module/name so `ctest -R render/` selects a module.
 function(handtrack_add_test)
@@ -35,7 +43,7 @@ function(handtrack_add_test)
     HANDTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_test(NAME ${ARG_NAME} COMMAND ${target})
   set_tests_properties(${ARG_NAME} PROPERTIES
-    WORKING_DIRECTORY ${PROJECT_BINARY_DIR} TIMEOUT 300)
+    WORKING_DIRECTORY ${PROJECT_BINARY_DIR} TIMEOUT ${HANDTRACK_TEST_TIMEOUT})
 endfunction()
 
 # handtrack_add_app(NAME handtrack-foo SOURCES ... LIBS ...)
