@@ -9,6 +9,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iterator>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -19,6 +22,18 @@
 
 namespace handtrack {
 namespace fs = std::filesystem;
+
+std::string CheckImageSize(long width, long height) {
+  if (width < 1 || height < 1) {
+    return StrCat("image size must be positive, got ", width, "x", height);
+  }
+  if (width > kMaxImageSide || height > kMaxImageSide ||
+      width * height > kMaxImagePixels) {
+    return StrCat("image size ", width, "x", height, " exceeds the limit (",
+                  kMaxImageSide, " per side, ", kMaxImagePixels, " pixels)");
+  }
+  return "";
+}
 
 namespace {
 
@@ -54,6 +69,39 @@ class MemoryOStream : public Imf::OStream {
   size_t pos_ = 0;
 };
 
+// Reads a PNG file whole after checking its signature and the size in its
+// IHDR chunk (OpenCV would otherwise allocate what any header claims, and
+// decodes other formats too whatever the file's extension).
+cv::Mat ReadPng(const fs::path& path, int flags, const char* what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) HT_THROW("cannot open ", what, " ", path.string());
+  const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                   std::istreambuf_iterator<char>());
+  static constexpr uint8_t kSignature[8] = {0x89, 'P',  'N',  'G',
+                                            '\r', '\n', 0x1a, '\n'};
+  if (bytes.size() < 33 ||
+      !std::equal(kSignature, kSignature + 8, bytes.begin()) ||
+      std::memcmp(bytes.data() + 12, "IHDR", 4) != 0) {
+    HT_THROW("cannot read PNG ", path.string(),
+             ": not a valid PNG file (no PNG signature and IHDR)");
+  }
+  auto be32 = [&](size_t at) {
+    return (uint32_t(bytes[at]) << 24) | (uint32_t(bytes[at + 1]) << 16) |
+           (uint32_t(bytes[at + 2]) << 8) | uint32_t(bytes[at + 3]);
+  };
+  const std::string problem = CheckImageSize(be32(16), be32(20));
+  if (!problem.empty()) HT_THROW("PNG ", path.string(), ": ", problem);
+  cv::Mat m;
+  try {
+    m = cv::imdecode(bytes, flags);
+  } catch (const cv::Exception& e) {
+    HT_THROW("cannot read PNG ", path.string(), ": ", e.what());
+  }
+  if (m.empty())
+    HT_THROW("cannot read PNG ", path.string(), ": not a valid image");
+  return m;
+}
+
 }  // namespace
 
 void WriteDepthExr(const fs::path& path, const DepthImage& depth) {
@@ -84,21 +132,23 @@ DepthImage ReadDepthExr(const fs::path& path) {
   try {
     Imf::InputFile file(path.c_str());
     const Imath::Box2i dw = file.header().dataWindow();
-    const int width = dw.max.x - dw.min.x + 1;
-    const int height = dw.max.y - dw.min.y + 1;
+    // In long: a hostile data window's corners may lie 2^32 apart.
+    const long width = long(dw.max.x) - dw.min.x + 1;
+    const long height = long(dw.max.y) - dw.min.y + 1;
+    const std::string problem = CheckImageSize(width, height);
+    if (!problem.empty()) HT_THROW(problem);
     const Imf::ChannelList& channels = file.header().channels();
     const char* name = channels.findChannel("Z")   ? "Z"
                        : channels.findChannel("R") ? "R"
                        : channels.findChannel("Y") ? "Y"
                                                    : nullptr;
     if (!name) HT_THROW("has no Z, R or Y channel");
-    DepthImage depth(width, height);
+    DepthImage depth(static_cast<int>(width), static_cast<int>(height));
     Imf::FrameBuffer fb;
-    char* base =
-        reinterpret_cast<char*>(depth.data()) -
-        (long(dw.min.x) + long(dw.min.y) * width) * long(sizeof(float));
-    fb.insert(name, Imf::Slice(Imf::FLOAT, base, sizeof(float),
-                               sizeof(float) * width));
+    // Slice::Make offsets the pointer by the data window's origin without
+    // forming an out-of-bounds pointer here.
+    fb.insert(name, Imf::Slice::Make(Imf::FLOAT, depth.data(), dw,
+                                     sizeof(float), sizeof(float) * width));
     file.setFrameBuffer(fb);
     file.readPixels(dw.min.y, dw.max.y);
     return depth;
@@ -126,9 +176,7 @@ void WriteDepthPng16(const fs::path& path, const DepthImage& depth,
 
 DepthImage ReadDepthPng16(const fs::path& path, float z_bg) {
   CheckFileExists(path, "depth image");
-  const cv::Mat mm = cv::imread(path.string(), cv::IMREAD_ANYDEPTH);
-  if (mm.empty())
-    HT_THROW("cannot read PNG ", path.string(), ": not a valid image");
+  const cv::Mat mm = ReadPng(path, cv::IMREAD_ANYDEPTH, "depth image");
   if (mm.type() != CV_16UC1) {
     HT_THROW("depth PNG ", path.string(),
              " must be 16-bit single-channel (millimetres)");
@@ -312,8 +360,8 @@ void WriteLabelColourPng(const fs::path& path, const LabelImage& labels) {
 
 LabelImage ReadLabelPng(const fs::path& path) {
   CheckFileExists(path, "label image");
-  const cv::Mat m = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
-  if (m.empty() || m.type() != CV_8UC1) {
+  const cv::Mat m = ReadPng(path, cv::IMREAD_UNCHANGED, "label image");
+  if (m.type() != CV_8UC1) {
     HT_THROW("label PNG ", path.string(), " must be 8-bit single-channel");
   }
   LabelImage labels(m.cols, m.rows);

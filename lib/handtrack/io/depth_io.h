@@ -2,11 +2,22 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "handtrack/image/image.h"
 
 namespace handtrack {
+
+// Largest images the readers accept (each side, and pixels in all), checked
+// against the file's header before anything is allocated: a damaged or
+// hostile header cannot make a small file allocate gigabytes. Depth
+// sensors and our renders are far below both.
+inline constexpr int kMaxImageSide = 16384;
+inline constexpr long kMaxImagePixels = 1L << 26;  // 64 Mpx: 256 MB as float
+
+// Empty when width x height is within the caps above, else the problem.
+std::string CheckImageSize(long width, long height);
 
 // All writers go through a temporary name and rename when complete; all
 // readers throw naming the file and the problem.

@@ -85,6 +85,53 @@ TEST_F(DepthIoTest, WrongInputsAreErrors) {
                     dir_ / "d.tiff", "unsupported");
 }
 
+// Overwrites 4 bytes at `at` with `value`, little- or big-endian.
+void Patch32(std::string* bytes, size_t at, uint32_t value, bool big_endian) {
+  for (int k = 0; k < 4; ++k) {
+    const int shift = big_endian ? 24 - 8 * k : 8 * k;
+    (*bytes)[at + k] = char((value >> shift) & 0xff);
+  }
+}
+
+TEST_F(DepthIoTest, HugeExrHeaderIsRejectedBeforeAllocating) {
+  // A small file whose data window claims 20000 x 20000 pixels (1.6 GB as
+  // float) must be an error, not an allocation.
+  const fs::path path = dir_ / "huge.exr";
+  WriteDepthExr(path, depth_);
+  std::string bytes = ReadTextFile(path);
+  const std::string key("dataWindow\0box2i\0", 17);
+  const size_t at = bytes.find(key);
+  ASSERT_NE(at, std::string::npos);
+  // Then the size (16) and xMin, yMin, xMax, yMax.
+  Patch32(&bytes, at + key.size() + 4 + 8, 19999, false);
+  Patch32(&bytes, at + key.size() + 4 + 12, 19999, false);
+  std::ofstream(path, std::ios::binary | std::ios::trunc)
+      .write(bytes.data(), bytes.size());
+  ExpectErrorNaming([&] { ReadDepthExr(path); }, path, "exceeds the limit");
+}
+
+TEST_F(DepthIoTest, HugePngHeaderIsRejectedBeforeAllocating) {
+  const fs::path path = dir_ / "huge.png";
+  WriteDepthPng16(path, depth_, 10.0f);
+  std::string bytes = ReadTextFile(path);
+  Patch32(&bytes, 16, 20000, true);  // IHDR width and height
+  Patch32(&bytes, 20, 20000, true);
+  std::ofstream(path, std::ios::binary | std::ios::trunc)
+      .write(bytes.data(), bytes.size());
+  ExpectErrorNaming([&] { ReadDepthPng16(path, 10.0f); }, path,
+                    "exceeds the limit");
+  ExpectErrorNaming([&] { ReadLabelPng(path); }, path, "exceeds the limit");
+}
+
+TEST_F(DepthIoTest, ImageSizeCaps) {
+  EXPECT_EQ(CheckImageSize(640, 480), "");
+  EXPECT_EQ(CheckImageSize(kMaxImageSide, kMaxImagePixels / kMaxImageSide), "");
+  EXPECT_NE(CheckImageSize(kMaxImageSide + 1, 1), "");
+  EXPECT_NE(CheckImageSize(kMaxImageSide, kMaxImageSide), "");
+  EXPECT_NE(CheckImageSize(0, 5), "");
+  EXPECT_NE(CheckImageSize(-3, 5), "");
+}
+
 TEST_F(DepthIoTest, LabelPngRoundTripsAndPreviewsWrite) {
   LabelImage labels(5, 3, 0);
   labels(1, 1) = 17;
