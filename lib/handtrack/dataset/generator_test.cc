@@ -1,10 +1,12 @@
 #include "handtrack/dataset/generator.h"
 
+#include <H5Cpp.h>
 #include <gtest/gtest.h>
 
 #include <fstream>
 
 #include "handtrack/dataset/test_data.h"
+#include "handtrack/hand/skeleton.h"
 #include "handtrack/io/config_io.h"
 #include "handtrack/io/data_path.h"
 #include "handtrack/util/error.h"
@@ -235,6 +237,136 @@ TEST_F(TrainingSetFileTest, DamagedFilesAreClearErrors) {
   WriteTextFile(text, "hello");
   e = ErrorOf([&] { TrainingSetReader r(text); });
   EXPECT_NE(e.find("not an HDF5 file"), std::string::npos) << e;
+}
+
+// Writes one element (coordinates `at`) of dataset `name` in place.
+template <typename T>
+void Overwrite(const fs::path& path, const std::string& name,
+               const std::vector<hsize_t>& at, const H5::PredType& type,
+               T value) {
+  H5::H5File file(path.string(), H5F_ACC_RDWR);
+  H5::DataSet dataset = file.openDataSet(name);
+  H5::DataSpace space = dataset.getSpace();
+  space.selectElements(H5S_SELECT_SET, 1, at.data());
+  const hsize_t one = 1;
+  dataset.write(&value, type, H5::DataSpace(1, &one), space);
+}
+
+// Labels and indices read from a file index tables downstream (layer 2's
+// proto-pose histograms, the rotation bins, part classes): out of range,
+// they must be errors naming the file and the sample, not wild reads.
+TEST_F(TrainingSetFileTest, OutOfRangeLabelsAreClearErrors) {
+  const GeneratorInputs in = Inputs(0);
+  GeneratorOptions o = SmallOptions();
+  o.count = 8;
+  const fs::path good = dir_ / "good.h5";
+  GenerateTrainingSet(in, o, "{}", good);
+  const int labels = NumPartLabels();
+  struct Case {
+    const char* dataset;
+    std::vector<hsize_t> at;
+    int32_t value;
+    std::string expected;
+  };
+  const std::vector<Case> cases = {
+      {"proto_pose",
+       {3},
+       1 << 30,
+       "sample 3: proto_pose 1073741824 out of range [0, 6)"},
+      {"proto_pose", {5}, -7, "sample 5: proto_pose -7 out of range [0, 6)"},
+      {"rotation_bin",
+       {0},
+       128,
+       "sample 0: rotation_bin 128 out of range [0, 128)"},
+      {"rotation_bin",
+       {7},
+       -1,
+       "sample 7: rotation_bin -1 out of range [0, 128)"},
+      {"labels",
+       {2, 5, 6},
+       200,
+       StrCat("sample 2: labels pixel ", 5 * o.roi_size + 6,
+              ": part label 200 out of range [0, ", labels, ")")},
+  };
+  for (const Case& c : cases) {
+    const fs::path bad = dir_ / "bad.h5";
+    fs::copy_file(good, bad, fs::copy_options::overwrite_existing);
+    if (std::string(c.dataset) == "labels") {
+      Overwrite(bad, c.dataset, c.at, H5::PredType::NATIVE_UINT8,
+                uint8_t(c.value));
+    } else {
+      Overwrite(bad, c.dataset, c.at, H5::PredType::NATIVE_INT32, c.value);
+    }
+    TrainingSetReader reader(bad);
+    const std::string e = ErrorOf([&] { reader.Read(0, o.count); });
+    EXPECT_NE(e.find(bad.string() + ": " + c.expected), std::string::npos)
+        << c.dataset << ": " << e;
+  }
+  // Reads that leave the bad sample out still work.
+  const fs::path bad = dir_ / "bad.h5";
+  fs::copy_file(good, bad, fs::copy_options::overwrite_existing);
+  Overwrite(bad, "proto_pose", {7}, H5::PredType::NATIVE_INT32, 99);
+  EXPECT_EQ(TrainingSetReader(bad).Read(0, 7).size(), 7u);
+}
+
+TEST_F(TrainingSetFileTest, OutOfRangeFrameLabelsAreClearErrors) {
+  const GeneratorInputs in = Inputs(0);
+  GeneratorOptions o = SmallOptions();
+  o.count = 2;
+  o.full_frames = true;
+  const fs::path path = dir_ / "frames.h5";
+  GenerateTrainingSet(in, o, "{}", path);
+  Overwrite(path, "frame_labels", {1, 0, 3}, H5::PredType::NATIVE_UINT8,
+            uint8_t(255));
+  const std::string e =
+      ErrorOf([&] { TrainingSetReader(path).Read(0, o.count); });
+  EXPECT_NE(e.find(path.string() + ": sample 1: frame_labels pixel 3: part "
+                                   "label 255 out of range"),
+            std::string::npos)
+      << e;
+}
+
+TEST_F(TrainingSetFileTest, BadHeadersAreClearErrors) {
+  const GeneratorInputs in = Inputs(0);
+  GeneratorOptions o = SmallOptions();
+  o.count = 4;
+  const fs::path good = dir_ / "good.h5";
+  GenerateTrainingSet(in, o, "{}", good);
+  auto with_attribute = [&](const char* name, int64_t value) {
+    const fs::path bad = dir_ / "bad.h5";
+    fs::copy_file(good, bad, fs::copy_options::overwrite_existing);
+    H5::H5File file(bad.string(), H5F_ACC_RDWR);
+    H5::Attribute a = file.openGroup("/").openAttribute(name);
+    a.write(H5::PredType::NATIVE_INT64, &value);
+    return bad;
+  };
+  fs::path bad = with_attribute("roi_size", -32);
+  std::string e = ErrorOf([&] { TrainingSetReader r(bad); });
+  EXPECT_NE(e.find(bad.string()), std::string::npos) << e;
+  EXPECT_NE(e.find("roi_size -32 out of range"), std::string::npos) << e;
+  bad = with_attribute("first_index", int64_t(1) << 62);
+  e = ErrorOf([&] { TrainingSetReader r(bad); });
+  EXPECT_NE(e.find("do not fit"), std::string::npos) << e;
+  // A header claiming 2^40 samples (extents are checked against what the
+  // file stores, not allocated).
+  bad = dir_ / "bad.h5";
+  fs::copy_file(good, bad, fs::copy_options::overwrite_existing);
+  {
+    H5::H5File file(bad.string(), H5F_ACC_RDWR);
+    const hsize_t dims[2] = {hsize_t(1) << 40, 4};
+    const hsize_t max_dims[2] = {H5S_UNLIMITED, 4};
+    const hsize_t chunk[2] = {64, 4};
+    H5::DSetCreatPropList props;
+    props.setChunk(2, chunk);
+    file.unlink("rotation_bins");
+    file.createDataSet("rotation_bins", H5::PredType::NATIVE_DOUBLE,
+                       H5::DataSpace(2, dims, max_dims), props);
+  }
+  e = ErrorOf([&] { TrainingSetReader r(bad); });
+  EXPECT_NE(e.find(bad.string()), std::string::npos) << e;
+  EXPECT_NE(e.find("rotation_bins' claims 4398046511104 elements"),
+            std::string::npos)
+      << e;
 }
 
 TEST_F(TrainingSetFileTest, BadOptionsLeaveNoFile) {

@@ -10,6 +10,9 @@
 #include <sstream>
 #include <utility>
 
+#include "handtrack/hand/skeleton.h"
+#include "handtrack/io/depth_io.h"
+#include "handtrack/io/h5_limits.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
 #include "handtrack/util/output.h"
@@ -20,6 +23,8 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr int kNumKeypoints = 21;
+// Largest RoI side a training set may declare.
+constexpr int kMaxRoiSize = 4096;
 
 std::string Join(const std::vector<std::string>& parts) {
   std::string out;
@@ -611,18 +616,46 @@ TrainingSetReader::TrainingSetReader(const fs::path& path)
         root, "camera_min_depth", H5::PredType::NATIVE_DOUBLE);
     info.camera.max_depth = ReadScalarAttribute<double>(
         root, "camera_max_depth", H5::PredType::NATIVE_DOUBLE);
+    if (info.roi_size < 1 || info.roi_size > kMaxRoiSize) {
+      HT_THROW("roi_size ", info.roi_size, " out of range [1, ", kMaxRoiSize,
+               "]");
+    }
+    if (info.count < 0 || info.first_index < 0 ||
+        info.total_count < info.count ||
+        info.first_index > info.total_count - info.count) {
+      HT_THROW("samples [", info.first_index, ", +", info.count,
+               ") do not fit the set's ", info.total_count, " samples");
+    }
+    if (!std::isfinite(info.background_depth) || !(info.background_depth > 0)) {
+      HT_THROW("background_depth must be positive, got ",
+               info.background_depth);
+    }
+    if (const std::string bad = info.camera.Validate(); !bad.empty())
+      HT_THROW("camera: ", bad);
+    if (info.full_frames) {
+      const std::string bad =
+          CheckImageSize(info.camera.width, info.camera.height);
+      if (!bad.empty()) HT_THROW("camera: ", bad);
+    }
+    if (!impl_->file.nameExists("rotation_bins"))
+      HT_THROW("missing dataset 'rotation_bins'");
     const H5::DataSet bins = impl_->file.openDataSet("rotation_bins");
     const auto bin_dims = Dims(bins);
     if (bin_dims.size() != 2 || bin_dims[1] != 4)
       HT_THROW("rotation_bins must be K x 4");
+    h5limits::CheckStored(bins, "rotation_bins", sizeof(double));
     std::vector<double> flat(bin_dims[0] * 4);
     if (!flat.empty()) bins.read(flat.data(), H5::PredType::NATIVE_DOUBLE);
     for (size_t k = 0; k < bin_dims[0]; ++k) {
       info.rotation_bins.emplace_back(flat[4 * k], flat[4 * k + 1],
                                       flat[4 * k + 2], flat[4 * k + 3]);
+      const Eigen::Vector4d& q = info.rotation_bins.back();
+      if (!q.allFinite() || std::abs(q.norm() - 1.0) > 1e-3) {
+        HT_THROW("rotation_bins row ", k, " is not a unit quaternion");
+      }
     }
     const hsize_t n = hsize_t(info.count), s = hsize_t(info.roi_size);
-    const std::vector<std::pair<const char*, std::vector<hsize_t>>> expected = {
+    std::vector<std::pair<const char*, std::vector<hsize_t>>> expected = {
         {"depth", {n, s, s}},
         {"labels", {n, s, s}},
         {"box", {n, 4}},
@@ -630,12 +663,22 @@ TrainingSetReader::TrainingSetReader(const fs::path& path)
         {"joints", {n, hsize_t(kNumKeypoints), 3}},
         {"rotation_bin", {n}},
         {"proto_pose", {n}}};
+    if (info.full_frames) {
+      const hsize_t h = hsize_t(info.camera.height),
+                    w = hsize_t(info.camera.width);
+      expected.push_back({"frame_depth", {n, h, w}});
+      expected.push_back({"frame_labels", {n, h, w}});
+    }
     for (const auto& [name, dims] : expected) {
       if (!impl_->file.nameExists(name))
         HT_THROW("missing dataset '", name, "'");
-      if (Dims(impl_->file.openDataSet(name)) != dims) {
+      const H5::DataSet dataset = impl_->file.openDataSet(name);
+      if (Dims(dataset) != dims) {
         HT_THROW("dataset '", name, "' has the wrong shape");
       }
+      // What Read() converts it to is at most 8 bytes an element; the
+      // stored type's size bounds what the file can back.
+      h5limits::CheckStored(dataset, name, dataset.getDataType().getSize());
     }
   } catch (const Error& e) {
     HT_THROW("cannot read training set ", path.string(), ": ", e.what());
@@ -647,12 +690,57 @@ TrainingSetReader::TrainingSetReader(const fs::path& path)
 
 TrainingSetReader::~TrainingSetReader() = default;
 
+namespace {
+
+// Throws naming the file and the sample unless every label and index of
+// `samples` (file indices first, first + 1, ...) is in range and every
+// pose, joint and box finite: they index tables downstream.
+void CheckSamples(const fs::path& path, const TrainingSetInfo& info, long first,
+                  const std::vector<TrainingSample>& samples) {
+  const int num_labels = NumPartLabels();
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const TrainingSample& t = samples[i];
+    auto fail = [&](const auto&... what) {
+      HT_THROW(path.string(), ": sample ", first + long(i), ": ", what...);
+    };
+    auto check_index = [&](const char* name, long value, long end) {
+      if (value < 0 || value >= end) {
+        fail(name, " ", value, " out of range [0, ", end, ")");
+      }
+    };
+    check_index("proto_pose", t.proto_pose, long(info.proto_pose_names.size()));
+    check_index("rotation_bin", t.rotation_bin,
+                long(info.rotation_bins.size()));
+    auto check_labels = [&](const char* name, const LabelImage& labels) {
+      for (size_t k = 0; k < labels.size(); ++k) {
+        if (labels.data()[k] >= num_labels) {
+          fail(name, " pixel ", k, ": part label ", int(labels.data()[k]),
+               " out of range [0, ", num_labels, ")");
+        }
+      }
+    };
+    check_labels("labels", t.roi_labels);
+    check_labels("frame_labels", t.frame_labels);
+    if (!t.theta.allFinite()) fail("pose is not finite");
+    if (!t.joints.allFinite()) fail("joints are not finite");
+    if (!std::isfinite(t.box.x_min) || !std::isfinite(t.box.x_max) ||
+        !std::isfinite(t.box.y_min) || !std::isfinite(t.box.y_max)) {
+      fail("box is not finite");
+    }
+    for (float z : t.roi_depth.pixels()) {
+      if (std::isnan(z)) fail("depth holds NaN");
+    }
+  }
+}
+
+}  // namespace
+
 const TrainingSetInfo& TrainingSetReader::info() const { return impl_->info; }
 
 std::vector<TrainingSample> TrainingSetReader::Read(long first,
                                                     long count) const {
   const TrainingSetInfo& info = impl_->info;
-  HT_CHECK(first >= 0 && count >= 0 && first + count <= info.count,
+  HT_CHECK(first >= 0 && count >= 0 && count <= info.count - first,
            "training set ", impl_->path.string(), ": samples [", first, ", ",
            first + count, ") out of range [0, ", info.count, ")");
   const int s = info.roi_size;
@@ -727,6 +815,7 @@ std::vector<TrainingSample> TrainingSetReader::Read(long first,
     t.rotation_bin = bin[i];
     t.proto_pose = proto[i];
   }
+  CheckSamples(impl_->path, info, first, out);
   return out;
 }
 

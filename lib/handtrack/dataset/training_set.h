@@ -93,7 +93,11 @@ class TrainingSetWriter {
 };
 
 // Reads a training set; throws naming the file on a wrong format or
-// version, missing datasets or inconsistent sizes.
+// version, missing datasets or inconsistent sizes, datasets claiming more
+// than the file stores, and (Read) samples whose labels or indices are out
+// of range: proto_pose in [0, proto_pose_names.size()), rotation_bin in
+// [0, rotation_bins.size()), part labels in [0, NumPartLabels()), and
+// non-finite poses, joints, boxes or NaN depths.
 class TrainingSetReader {
  public:
   explicit TrainingSetReader(const std::filesystem::path& path);
