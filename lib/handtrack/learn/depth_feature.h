@@ -49,9 +49,14 @@ class PixelData {
 
  private:
   float Probe(const DepthImage& d, float x, float y) const {
-    const int xi = int(std::floor(x + 0.5f)), yi = int(std::floor(y + 0.5f));
-    if (xi < 0 || yi < 0 || xi >= d.width() || yi >= d.height()) return z_bg_;
-    return d(xi, yi);
+    // Compared as floats first: a probe far outside (a near-zero depth
+    // scales offsets without bound) or NaN must not be converted to int.
+    const float xr = std::floor(x + 0.5f), yr = std::floor(y + 0.5f);
+    if (!(xr >= 0 && yr >= 0 && xr < float(d.width()) &&
+          yr < float(d.height()))) {
+      return z_bg_;
+    }
+    return d(int(xr), int(yr));
   }
   const std::vector<DepthImage>* images_;
   std::vector<float> focal_;

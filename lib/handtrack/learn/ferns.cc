@@ -167,6 +167,14 @@ FernEnsemble FernEnsemble::LoadFrom(const H5::Group& g) {
   if (!problem.empty() || e.num_classes_ < 2) {
     HT_THROW("invalid header: ", problem);
   }
+  // Bounds that keep the products below from overflowing; real models are
+  // far smaller (the tables' sizes are checked against the file's data).
+  if (e.options_.roi_size > 4096 || e.options_.num_ferns > (1 << 20) ||
+      e.num_classes_ > (1 << 20)) {
+    HT_THROW("invalid header: roi_size ", e.options_.roi_size, ", num_ferns ",
+             e.options_.num_ferns, " or num_classes ", e.num_classes_,
+             " too large");
+  }
   const long tests = long(e.options_.num_ferns) * e.options_.bits;
   const auto a =
       h5::ReadVector<int32_t>(g, "test_a", PredType::NATIVE_INT32, tests);
@@ -174,7 +182,7 @@ FernEnsemble FernEnsemble::LoadFrom(const H5::Group& g) {
       h5::ReadVector<int32_t>(g, "test_b", PredType::NATIVE_INT32, tests);
   const auto t =
       h5::ReadVector<float>(g, "test_threshold", PredType::NATIVE_FLOAT, tests);
-  const int pixels = e.options_.roi_size * e.options_.roi_size;
+  const long pixels = long(e.options_.roi_size) * e.options_.roi_size;
   for (long k = 0; k < tests; ++k) {
     if (a[k] < 0 || a[k] >= pixels || b[k] < 0 || b[k] >= pixels) {
       HT_THROW("test ", k, " probes a pixel outside the RoI");

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -99,6 +100,25 @@ void WriteForestTables(const std::filesystem::path& path,
 ForestTables ReadForestTables(const std::filesystem::path& path,
                               const std::string& format = "handtrack.forest");
 
+// A node table's child index as stored (a double): false unless it is an
+// integer that fits an int (NaN, infinities and 1e300 do not).
+inline bool StoredIndex(double stored, int* index) {
+  if (!(stored >= -2147483648.0 && stored <= 2147483647.0) ||
+      stored != std::floor(stored)) {
+    return false;
+  }
+  *index = int(stored);
+  return true;
+}
+
+// True when a stored row's feature values are finite.
+inline bool FiniteRow(const double* values, int count) {
+  for (int k = 0; k < count; ++k) {
+    if (!std::isfinite(values[k])) return false;
+  }
+  return true;
+}
+
 // How ToTables stores a model: `compact` drops the statistics of split
 // nodes (only leaves predict) and rounds everything to float32, the
 // precision it is then stored in.
@@ -156,14 +176,19 @@ Forest<Feature, Stats> ForestFromTables(const ForestTables& t,
     for (long n = 0; n < nodes; ++n) {
       const double* r = table.data() + n * row;
       auto& node = forest[k].nodes[n];
-      node.left = int(r[0]);
-      node.right = int(r[1]);
+      if (!StoredIndex(r[0], &node.left) || !StoredIndex(r[1], &node.right)) {
+        HT_THROW(where, ": tree ", k, " node ", n, " has invalid children");
+      }
       node.threshold = float(r[2]);
       const bool leaf = node.left < 0 && node.right < 0;
       const bool split = node.left > n && node.left < nodes && node.right > n &&
                          node.right < nodes;
       if (!leaf && !split) {
         HT_THROW(where, ": tree ", k, " node ", n, " has invalid children");
+      }
+      if (!FiniteRow(r + 2, 1 + t.feature_width)) {
+        HT_THROW(where, ": tree ", k, " node ", n,
+                 " has a non-finite threshold or feature");
       }
       node.feature = Packing<Feature>::Unpack(r + 3, t.feature_width);
       node.stats =
@@ -236,8 +261,15 @@ Jungle<Feature, Stats> JungleFromTables(const ForestTables& t,
     for (size_t n = 0; n < levels.back().size(); ++n) {
       const double* r = table.data() + n * row;
       auto& node = levels.back()[n];
-      node.left = int(r[0]);
-      node.right = int(r[1]);
+      if (!StoredIndex(r[0], &node.left) || !StoredIndex(r[1], &node.right)) {
+        HT_THROW(where, ": DAG ", jungle.size() - 1, " level ",
+                 levels.size() - 1, " node ", n, " has invalid children");
+      }
+      if (!FiniteRow(r + 2, 1 + t.feature_width)) {
+        HT_THROW(where, ": DAG ", jungle.size() - 1, " level ",
+                 levels.size() - 1, " node ", n,
+                 " has a non-finite threshold or feature");
+      }
       node.threshold = float(r[2]);
       node.feature = Packing<Feature>::Unpack(r + 3, t.feature_width);
       node.stats =

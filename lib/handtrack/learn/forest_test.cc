@@ -5,6 +5,7 @@
 
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 
 #include "handtrack/dataset/fingerpaint_benchmark.h"
@@ -12,8 +13,8 @@
 #include "handtrack/learn/depth_feature.h"
 #include "handtrack/learn/forest_io.h"
 #include "handtrack/learn/forest_train.h"
-#include "handtrack/learn/jungle_train.h"
 #include "handtrack/learn/jungle.h"
+#include "handtrack/learn/jungle_train.h"
 #include "handtrack/learn/regression_stats.h"
 #include "handtrack/util/file_util.h"
 
@@ -360,6 +361,64 @@ TEST(ForestIo, SaveLoadGivesIdenticalPredictionsAndBadFilesAreErrors) {
             }).find("not found"),
             std::string::npos);
   fs::remove_all(dir);
+}
+
+// Node tables are doubles: child indices of NaN or 1e300 must be errors,
+// not undefined conversions to int; non-finite features are errors too.
+TEST(ForestIo, NonIntegerChildrenAndNonFiniteFeaturesAreErrors) {
+  ForestTables t;
+  t.feature_type = "depth_pair";
+  t.stats_type = "class_histogram";
+  t.feature_width = 4;
+  t.stats_width = 2;
+  auto error_of = [&](const std::vector<double>& row) {
+    t.trees = {row};
+    try {
+      ForestFromTables<DepthPairFeature, ClassHistogram>(t, "f.h5");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(error_of({-1, -1, 0.5, 0, 0, 0, 0, 1, 2}), "");
+  for (double child : {nan, 1e300, -1e300, 0.5}) {
+    EXPECT_NE(error_of({child, -1, 0.5, 0, 0, 0, 0, 1, 2})
+                  .find("f.h5: tree 0 node 0 has invalid children"),
+              std::string::npos)
+        << child;
+  }
+  EXPECT_NE(error_of({-1, -1, 0.5, inf, 0, 0, 0, 1, 2}).find("non-finite"),
+            std::string::npos);
+  EXPECT_NE(error_of({-1, -1, nan, 0, 0, 0, 0, 1, 2}).find("non-finite"),
+            std::string::npos);
+  t.format = "handtrack.jungle";
+  t.groups = {0};
+  t.trees = {{nan, -1, 0.5, 0, 0, 0, 0, 1, 2}};
+  try {
+    JungleFromTables<DepthPairFeature, ClassHistogram>(t, "j.h5");
+    ADD_FAILURE() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("j.h5: DAG 0 level 0 node 0 has "
+                                         "invalid children"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+// Probes far outside the image (a near-zero depth scales the offsets
+// without bound) or at NaN read the background instead of converting an
+// out-of-range float to int.
+TEST(DepthFeature, ProbesFarOutsideReadTheBackground) {
+  std::vector<DepthImage> images = {DepthImage(4, 4, 1.0f)};
+  images[0](1, 1) = 1e-30f;
+  PixelData data(&images, {500.0f}, 10.0f);
+  data.Add({0, 1, 1});
+  const DepthPairFeature far{0.1f, 0.0f, 0.0f, 0.0f};
+  EXPECT_EQ(data.Response(far, 0), 10.0f - 1e-30f);
+  const DepthPairFeature nan{std::numeric_limits<float>::quiet_NaN(), 0, 0, 0};
+  EXPECT_EQ(data.Response(nan, 0), 10.0f - 1e-30f);
 }
 
 }  // namespace

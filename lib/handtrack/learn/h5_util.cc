@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cstdint>
 
+#include "handtrack/io/h5_limits.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
 #include "handtrack/util/version.h"
@@ -103,6 +104,7 @@ std::vector<T> ReadVector(const H5::Group& g, const std::string& name,
   if (expected >= 0 && n != hsize_t(expected)) {
     HT_THROW(name, " has ", n, " entries, expected ", expected);
   }
+  h5limits::CheckStored(d, name, sizeof(T));
   std::vector<T> v(n);
   if (n > 0) d.read(v.data(), memory_type);
   return v;
@@ -182,7 +184,11 @@ ForestTables ReadForestTables(const H5::Group& g, const std::string& format) {
   t.single_precision =
       g.attrExists("precision") && ReadString(g, "precision") == "float32";
   const int trees = ReadInt(g, "num_trees");
-  if (trees < 1 || t.feature_width < 0 || t.stats_width < 0) {
+  // Widths beyond kMaxRowWidth are no model of ours (a histogram of that
+  // many classes); the bound keeps 3 + widths from overflowing.
+  constexpr int kMaxRowWidth = 1 << 20;
+  if (trees < 1 || t.feature_width < 0 || t.stats_width < 0 ||
+      t.feature_width > kMaxRowWidth || t.stats_width > kMaxRowWidth) {
     HT_THROW("invalid forest header");
   }
   const hsize_t row = hsize_t(3 + t.feature_width + t.stats_width);
@@ -204,6 +210,7 @@ ForestTables ReadForestTables(const H5::Group& g, const std::string& format) {
     HT_THROW("nodes is ", dims[0], "x", dims[1], ", expected ", total, "x",
              row);
   }
+  h5limits::CheckStored(d, "nodes", sizeof(double));
   std::vector<double> nodes(dims[0] * dims[1]);
   d.read(nodes.data(), PredType::NATIVE_DOUBLE);
   size_t at = 0;

@@ -3,6 +3,7 @@
 
 #include <H5Cpp.h>
 
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "handtrack/learn/forest_io.h"
@@ -255,11 +256,12 @@ ReinitModel ReinitModel::Load(const fs::path& path) {
     m.rotation_frame =
         ParseRotationFrame(h5::ReadString(root, "rotation_frame"));
     const int num_bins = h5::ReadInt(root, "num_bins");
-    if (num_bins < 1 || m.roi_size_ < 2 || !(m.z_bg_ > 0)) {
+    if (num_bins < 1 || m.roi_size_ < 2 || m.roi_size_ > 4096 ||
+        !(m.z_bg_ > 0) || !std::isfinite(m.z_bg_)) {
       HT_THROW("invalid header");
     }
     const auto q = h5::ReadVector<double>(
-        root, "rotation_bins", PredType::NATIVE_DOUBLE, num_bins * 4);
+        root, "rotation_bins", PredType::NATIVE_DOUBLE, long(num_bins) * 4);
     std::vector<Eigen::Quaterniond> bins;
     for (int b = 0; b < num_bins; ++b) {
       bins.emplace_back(q[b * 4], q[b * 4 + 1], q[b * 4 + 2], q[b * 4 + 3]);
