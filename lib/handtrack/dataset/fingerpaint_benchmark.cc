@@ -265,16 +265,21 @@ FingerpaintManifest ReadFingerpaintManifest(const fs::path& dir) {
   m.dir = dir;
   m.manifest = dir / "manifest.json";
   const nlohmann::json j = ReadJson(m.manifest);
-  if (j.value("format", "") != "handtrack.benchmark" ||
-      j.value("kind", "") != "fingerpaint") {
-    HT_THROW(m.manifest.string(),
-             ": not a FINGERPAINT benchmark (format handtrack.benchmark, kind "
-             "fingerpaint)");
+  try {
+    if (!j.is_object() || j.value("format", "") != "handtrack.benchmark" ||
+        j.value("kind", "") != "fingerpaint") {
+      HT_THROW(
+          "not a FINGERPAINT benchmark (format handtrack.benchmark, kind "
+          "fingerpaint)");
+    }
+    m.camera = CameraFromJson(j.at("camera"), m.manifest);
+    m.subjects = j.at("subjects").get<std::vector<std::string>>();
+    m.frames_per_sequence = int(IntegerFromJson(
+        j.at("frames_per_sequence"), "frames_per_sequence", 0, 1 << 30));
+    m.sequences = j.at("sequences").get<std::vector<std::string>>();
+  } catch (const std::exception& e) {
+    HT_THROW(m.manifest.string(), ": ", e.what());
   }
-  m.camera = CameraFromJson(j.at("camera"), m.manifest);
-  m.subjects = j.at("subjects").get<std::vector<std::string>>();
-  m.frames_per_sequence = j.at("frames_per_sequence").get<int>();
-  m.sequences = j.at("sequences").get<std::vector<std::string>>();
   return m;
 }
 

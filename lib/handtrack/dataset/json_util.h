@@ -6,11 +6,13 @@
 #include <Eigen/Core>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "handtrack/geometry/camera.h"
 #include "handtrack/hand/pose_layout.h"
+#include "handtrack/io/depth_io.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/version.h"
 
@@ -65,11 +67,28 @@ inline nlohmann::json ReadJson(const std::filesystem::path& path) {
   }
 }
 
+// An integer field: throws naming `what` unless `j` is an integer in
+// [lo, hi] (get<int>() of 1e300 would be undefined behaviour).
+inline long IntegerFromJson(const nlohmann::json& j, const std::string& what,
+                            long lo, long hi) {
+  if (!j.is_number_integer()) HT_THROW(what, " is not an integer");
+  const bool fits =
+      !j.is_number_unsigned() ||
+      j.get<uint64_t>() <= uint64_t(std::numeric_limits<long>::max());
+  if (!fits || j.get<long>() < lo || j.get<long>() > hi) {
+    HT_THROW(what, " must be in [", lo, ", ", hi, "], got ", j.dump());
+  }
+  return j.get<long>();
+}
+
 inline Eigen::VectorXd VectorFromJson(const nlohmann::json& j,
                                       const std::string& what) {
   if (!j.is_array()) HT_THROW(what, " is not an array");
   Eigen::VectorXd v(j.size());
-  for (size_t i = 0; i < j.size(); ++i) v[i] = j[i].get<double>();
+  for (size_t i = 0; i < j.size(); ++i) {
+    if (!j[i].is_number()) HT_THROW(what, "[", i, "] is not a number");
+    v[i] = j[i].get<double>();
+  }
   return v;
 }
 
@@ -80,8 +99,8 @@ inline CameraIntrinsics CameraFromJson(const nlohmann::json& j,
   CameraIntrinsics c;
   try {
     c.name = j.at("name").get<std::string>();
-    c.width = j.at("width").get<int>();
-    c.height = j.at("height").get<int>();
+    c.width = int(IntegerFromJson(j.at("width"), "width", 1, kMaxImageSide));
+    c.height = int(IntegerFromJson(j.at("height"), "height", 1, kMaxImageSide));
     c.fx = j.at("fx").get<double>();
     c.fy = j.at("fy").get<double>();
     c.cx = j.at("cx").get<double>();

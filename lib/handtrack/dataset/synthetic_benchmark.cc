@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "handtrack/dataset/json_util.h"
@@ -184,8 +185,9 @@ SyntheticBenchmark ReadSyntheticBenchmark(const fs::path& dir) {
   if (!fs::is_directory(dir)) HT_THROW(dir.string(), ": no such folder");
   const fs::path manifest_path = dir / "manifest.json";
   const json manifest = ReadJson(manifest_path);
-  if (manifest.value("format", "") != "handtrack.benchmark" ||
-      manifest.value("kind", "") != "synthetic") {
+  if (!manifest.is_object() ||
+      manifest.value("format", json()) != "handtrack.benchmark" ||
+      manifest.value("kind", json()) != "synthetic") {
     HT_THROW(manifest_path.string(),
              ": not a SYNTHETIC benchmark (format handtrack.benchmark, kind "
              "synthetic)");
@@ -202,14 +204,23 @@ SyntheticBenchmark ReadSyntheticBenchmark(const fs::path& dir) {
     try {
       const json j = json::parse(line);
       SyntheticFrame f;
-      f.index = j.at("frame").get<long>();
+      f.index = IntegerFromJson(j.at("frame"), "frame", 0,
+                                std::numeric_limits<long>::max());
       f.depth = dir / j.at("depth").get<std::string>();
       f.start = j.at("start").get<std::string>();
       f.start_pose = VectorFromJson(j.at("start_pose"), "start_pose");
       const json& joints = j.at("joints");
+      if (!joints.is_array()) HT_THROW("joints is not an array");
       f.joints.resize(3, joints.size());
       for (size_t k = 0; k < joints.size(); ++k) {
-        for (int a = 0; a < 3; ++a) f.joints(a, k) = joints[k][a].get<double>();
+        const json& point = joints[k];
+        if (!point.is_array() || point.size() != 3)
+          HT_THROW("joints[", k, "] is not [x, y, z]");
+        for (int a = 0; a < 3; ++a) {
+          if (!point[a].is_number())
+            HT_THROW("joints[", k, "][", a, "] is not a number");
+          f.joints(a, k) = point[a].get<double>();
+        }
       }
       if (!fs::exists(f.depth)) {
         HT_THROW("frame file ", f.depth.string(), " is missing");
@@ -220,13 +231,20 @@ SyntheticBenchmark ReadSyntheticBenchmark(const fs::path& dir) {
     }
   }
   if (out.frames.empty()) HT_THROW(truth_path.string(), ": no frames");
-  const long count = manifest.value("count", long(out.frames.size()));
+  const long count = manifest.contains("count")
+                         ? IntegerFromJson(manifest["count"],
+                                           manifest_path.string() + ": count",
+                                           0, std::numeric_limits<long>::max())
+                         : long(out.frames.size());
   if (count != long(out.frames.size())) {
     HT_THROW(truth_path.string(), ": ", out.frames.size(),
              " frames, the manifest says ", count);
   }
   out.camera = CameraFromJson(manifest.at("camera"), manifest_path);
-  out.hand = manifest.value("hand", std::string("adult_medium"));
+  const json hand = manifest.value("hand", json("adult_medium"));
+  if (!hand.is_string())
+    HT_THROW(manifest_path.string(), ": hand is not a string");
+  out.hand = hand.get<std::string>();
   return out;
 }
 

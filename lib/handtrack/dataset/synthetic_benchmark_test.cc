@@ -100,6 +100,41 @@ TEST_F(SyntheticBenchmarkTest, SeededBySplit) {
             ReadTextFile(dir_ / "v/ground_truth.jsonl"));
 }
 
+// Malformed ground truth (found by review for the fuzz target
+// synthetic_benchmark): const JSON operator[] does not check its index, and
+// get<long>() of 1e300 is undefined behaviour.
+TEST_F(SyntheticBenchmarkTest, MalformedGroundTruthIsAnErrorNamingTheLine) {
+  const fs::path out = dir_ / "bad";
+  fs::create_directories(out / "frames");
+  WriteTextFile(out / "frames/000000.png", "");
+  WriteTextFile(out / "manifest.json",
+                R"({"format": "handtrack.benchmark", "kind": "synthetic"})");
+  auto error_for = [&](const std::string& line) {
+    WriteTextFile(out / "ground_truth.jsonl", line + "\n");
+    try {
+      ReadSyntheticBenchmark(out);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string good_start =
+      R"({"depth": "frames/000000.png", "start": "random", "start_pose": [0], )";
+  const std::string where = (out / "ground_truth.jsonl").string() + ":1: ";
+  EXPECT_NE(error_for(good_start + R"("frame": 0, "joints": [[1]]})")
+                .find(where + "joints[0] is not [x, y, z]"),
+            std::string::npos);
+  EXPECT_NE(error_for(good_start + R"("frame": 0, "joints": 5})")
+                .find(where + "joints is not an array"),
+            std::string::npos);
+  EXPECT_NE(error_for(good_start + R"("frame": 1e300, "joints": []})")
+                .find(where + "frame is not an integer"),
+            std::string::npos);
+  EXPECT_NE(error_for(good_start + R"("frame": 0, "joints": [["a", 1, 2]]})")
+                .find(where + "joints[0][0] is not a number"),
+            std::string::npos);
+}
+
 TEST_F(SyntheticBenchmarkTest, BadOptionsLeaveNothing) {
   options_.count = 0;
   EXPECT_THROW(BuildSyntheticBenchmark(in_, options_, dir_ / "x"), Error);

@@ -607,6 +607,11 @@ void ReadMeshInstance(const aiScene* scene, const MeshInstance& instance,
   for (unsigned int f = 0; f < mesh->mNumFaces; ++f) {
     const aiFace& face = mesh->mFaces[f];
     if (face.mNumIndices != 3) continue;
+    for (int k = 0; k < 3; ++k) {
+      HT_CHECK(face.mIndices[k] < mesh->mNumVertices, source, ": mesh '",
+               mesh_name, "' face ", f, " refers to vertex ", face.mIndices[k],
+               " of ", mesh->mNumVertices);
+    }
     out->triangles.emplace_back(offset + static_cast<int>(face.mIndices[0]),
                                 offset + static_cast<int>(face.mIndices[1]),
                                 offset + static_cast<int>(face.mIndices[2]));

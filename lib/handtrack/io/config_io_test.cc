@@ -154,6 +154,20 @@ TEST_F(ConfigIoTest, PosesRoundTripAndRejectUnknownParameters) {
   const auto trunc = Write("x.json", R"({"format": "handtrack.pose", "vers)");
   EXPECT_NE(ErrorOf([&] { LoadPoses(trunc); }).find("invalid JSON"),
             std::string::npos);
+  // Converting 1e300 to int would be undefined behaviour.
+  const auto huge = Write("h.json",
+                          R"({"format": "handtrack.pose", "version": 1e300,
+                              "pose": {}})");
+  EXPECT_NE(ErrorOf([&] {
+              LoadPoses(huge);
+            }).find("h.json: unsupported handtrack.pose version 1e+300"),
+            std::string::npos)
+      << ErrorOf([&] { LoadPoses(huge); });
+  const auto angles = Write("a.json",
+                            R"({"format": "handtrack.pose", "version": 1,
+                                "angles": 3, "pose": {}})");
+  EXPECT_NE(ErrorOf([&] { LoadPoses(angles); }).find("a.json: angles must be"),
+            std::string::npos);
 }
 
 }  // namespace

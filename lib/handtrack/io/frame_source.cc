@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "handtrack/io/depth_io.h"
+#include "handtrack/io/h5_limits.h"
 #include "handtrack/util/error.h"
 
 namespace handtrack {
@@ -147,10 +148,20 @@ FrameSource FrameSource::Open(const fs::path& path, float z_bg) {
     }
     hsize_t dims[3] = {0, 0, 0};
     space.getSimpleExtentDims(dims);
+    const std::string bad =
+        CheckImageSize(long(std::min<hsize_t>(dims[2], kMaxImagePixels + 1)),
+                       long(std::min<hsize_t>(dims[1], kMaxImagePixels + 1)));
+    if (!bad.empty()) HT_THROW("frame_depth: ", bad);
+    h5limits::CheckStored(impl->frame_depth, "frame_depth",
+                          impl->frame_depth.getDataType().getSize());
     impl->count = long(dims[0]);
     impl->height = int(dims[1]);
     impl->width = int(dims[2]);
     impl->camera = ReadCameraAttributes(impl->file.openGroup("/"));
+    if (impl->camera) {
+      const std::string problem = impl->camera->Validate();
+      if (!problem.empty()) HT_THROW("camera attributes: ", problem);
+    }
     if (impl->camera && (impl->camera->width != impl->width ||
                          impl->camera->height != impl->height)) {
       HT_THROW("frame_depth holds ", impl->width, "x", impl->height,

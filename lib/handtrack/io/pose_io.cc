@@ -63,15 +63,18 @@ std::vector<Eigen::VectorXd> LoadPoses(const fs::path& path) {
   }
   const std::string file = path.string();
   if (!doc.is_object()) HT_THROW(file, ": expected a JSON object");
-  if (doc.value("format", "") != "handtrack.pose") {
+  if (doc.value("format", json()) != "handtrack.pose") {
     HT_THROW(file, ": format must be \"handtrack.pose\"");
   }
-  const int version = doc.value("version", -1);
+  // Compared as JSON: get<int>() of a version of 1e300 is undefined.
+  const json version = doc.value("version", json());
   if (version != 1) {
-    HT_THROW(file, ": unsupported handtrack.pose version ", version,
+    HT_THROW(file, ": unsupported handtrack.pose version ", version.dump(),
              " (this build reads version 1)");
   }
-  const std::string angles = doc.value("angles", "radians");
+  const json angles_json = doc.value("angles", json("radians"));
+  const std::string angles =
+      angles_json.is_string() ? angles_json.get<std::string>() : "";
   if (angles != "radians" && angles != "degrees") {
     HT_THROW(file, ": angles must be \"radians\" or \"degrees\"");
   }
