@@ -663,11 +663,66 @@ void ReadMeshInstance(const aiScene* scene, const MeshInstance& instance,
   }
 }
 
+namespace {
+
+// The glTF JSON of a .glb (its first chunk) or .gltf file, or null when the
+// file is neither (assimp then reports what is wrong).
+nlohmann::json GltfJson(const fs::path& path, const std::string& extension) {
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)),
+                          std::istreambuf_iterator<char>());
+  if (extension == ".gltf") return nlohmann::json::parse(bytes, nullptr, false);
+  auto u32 = [&](size_t at) {
+    uint32_t v = 0;
+    if (at + 4 <= bytes.size()) std::memcpy(&v, bytes.data() + at, 4);
+    return v;
+  };
+  // Header (magic, version, length), then the JSON chunk (length, type).
+  if (bytes.size() < 20 || u32(0) != 0x46546C67u || u32(16) != 0x4E4F534Au ||
+      u32(12) > bytes.size() - 20) {
+    return nullptr;
+  }
+  return nlohmann::json::parse(bytes.begin() + 20, bytes.begin() + 20 + u32(12),
+                               nullptr, false);
+}
+
+// assimp 5.2's glTF2 importer dereferences a null pointer on skins without
+// inverseBindMatrices (optional in glTF 2.0; ExportGlb always writes them),
+// found by fuzz/glb_mesh_fuzzer.cc. Such files are rejected before assimp
+// reads them.
+void CheckGltfForAssimp(const fs::path& path, const std::string& extension) {
+  if (extension != ".glb" && extension != ".gltf") return;
+  const nlohmann::json gltf = GltfJson(path, extension);
+  if (!gltf.is_object()) return;
+  const auto skins = gltf.find("skins");
+  if (skins == gltf.end() || !skins->is_array()) return;
+  const auto accessors = gltf.find("accessors");
+  const size_t num_accessors =
+      accessors != gltf.end() && accessors->is_array() ? accessors->size() : 0;
+  for (size_t k = 0; k < skins->size(); ++k) {
+    const nlohmann::json& skin = (*skins)[k];
+    const auto ibm =
+        skin.is_object() ? skin.find("inverseBindMatrices") : skin.end();
+    if (!skin.is_object() || ibm == skin.end() || !ibm->is_number_unsigned() ||
+        ibm->get<uint64_t>() >= num_accessors) {
+      HT_THROW("cannot read rigged mesh ", path.string(), ": skin ", k,
+               " has no valid inverseBindMatrices accessor (assimp 5.2 "
+               "cannot import such skins)");
+    }
+  }
+}
+
+}  // namespace
+
 HandModel ImportRiggedMesh(const fs::path& path, const RigMap& rig) {
   const std::string source = path.string();
   const std::string problem = rig.Validate();
   HT_CHECK(problem.empty(), source, ": invalid rig map: ", problem);
   CheckFileExists(path, "rigged mesh");
+  std::string extension = path.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
+  CheckGltfForAssimp(path, extension);
 
   Assimp::Importer importer;
   const aiScene* scene =
@@ -680,9 +735,6 @@ HandModel ImportRiggedMesh(const fs::path& path, const RigMap& rig) {
   for (unsigned int i = 0; i < scene->mNumMeshes; ++i) {
     own_file |= IsOwnMesh(scene, scene->mMeshes[i], source);
   }
-  std::string extension = path.extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(),
-                 [](unsigned char c) { return std::tolower(c); });
   if (extension != ".glb" && extension != ".gltf") {
     // Readers of other formats (Collada, FBX) give every face corner its own
     // vertex; glTF is indexed, and joining could merge distinct vertices.

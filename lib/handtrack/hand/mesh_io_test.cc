@@ -21,6 +21,7 @@
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/mesh/mesh_builder.h"
 #include "handtrack/util/error.h"
+#include "handtrack/util/file_util.h"
 #include "handtrack/util/random.h"
 
 namespace handtrack {
@@ -444,6 +445,23 @@ TEST_F(MeshIoTest, MissingAndUnreadableFilesThrowNamingThePath) {
   // Then assimp's reason.
   EXPECT_GT(message.size(),
             StrCat("cannot read rigged mesh ", garbage.string(), ": ").size())
+      << message;
+}
+
+// Found by fuzz/glb_mesh_fuzzer.cc: a skin without inverseBindMatrices
+// (here the key misspelt, keeping the chunk lengths) made assimp 5.2's
+// glTF2 importer dereference a null pointer.
+TEST_F(MeshIoTest, SkinWithoutInverseBindMatricesIsAnError) {
+  std::string bytes = ReadTextFile(Exported());
+  const size_t at = bytes.find("inverseBindMatrices");
+  ASSERT_NE(at, std::string::npos);
+  bytes[at + 1] = 'r';
+  const fs::path bad = Path("no_ibm.glb");
+  std::ofstream(bad, std::ios::binary).write(bytes.data(), bytes.size());
+  const std::string message = ErrorOf([&] { LoadHandMesh(bad); });
+  EXPECT_NE(message.find(bad.string() + ": skin 0 has no valid "
+                                        "inverseBindMatrices accessor"),
+            std::string::npos)
       << message;
 }
 
