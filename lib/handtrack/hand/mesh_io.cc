@@ -665,8 +665,9 @@ void ReadMeshInstance(const aiScene* scene, const MeshInstance& instance,
 
 namespace {
 
-// The glTF JSON of a .glb (its first chunk) or .gltf file, or null when the
-// file is neither (assimp then reports what is wrong).
+// The glTF JSON of a .glb (its first chunk) or .gltf file: null when a .glb
+// has no GLB header and JSON chunk (assimp then reports what is wrong),
+// discarded when the JSON does not parse.
 nlohmann::json GltfJson(const fs::path& path, const std::string& extension) {
   std::ifstream in(path, std::ios::binary);
   const std::string bytes((std::istreambuf_iterator<char>(in)),
@@ -693,7 +694,13 @@ nlohmann::json GltfJson(const fs::path& path, const std::string& extension) {
 void CheckGltfForAssimp(const fs::path& path, const std::string& extension) {
   if (extension != ".glb" && extension != ".gltf") return;
   const nlohmann::json gltf = GltfJson(path, extension);
-  if (!gltf.is_object()) return;
+  if (gltf.is_null()) return;  // no GLB container: assimp says what is wrong
+  if (!gltf.is_object()) {
+    // rapidjson in assimp accepts what is no JSON (invalid UTF-8, say) and
+    // then trips over the damage.
+    HT_THROW("cannot read rigged mesh ", path.string(),
+             ": the glTF JSON does not parse (glTF requires UTF-8 JSON)");
+  }
   const auto skins = gltf.find("skins");
   if (skins == gltf.end() || !skins->is_array()) return;
   const auto accessors = gltf.find("accessors");

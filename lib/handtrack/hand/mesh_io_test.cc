@@ -463,6 +463,16 @@ TEST_F(MeshIoTest, SkinWithoutInverseBindMatricesIsAnError) {
                                         "inverseBindMatrices accessor"),
             std::string::npos)
       << message;
+  // The same key with a byte that is no UTF-8: assimp's lenient parser read
+  // it and crashed likewise.
+  bytes[at + 1] = 'n';
+  bytes[at + 13] = char(0xb5);
+  std::ofstream(bad, std::ios::binary | std::ios::trunc)
+      .write(bytes.data(), bytes.size());
+  const std::string latin1 = ErrorOf([&] { LoadHandMesh(bad); });
+  EXPECT_NE(latin1.find(bad.string() + ": the glTF JSON does not parse"),
+            std::string::npos)
+      << latin1;
 }
 
 TEST_F(MeshIoTest, PositionFramesKeepJointPositionsOfFileFrames) {
