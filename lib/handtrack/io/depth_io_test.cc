@@ -105,6 +105,9 @@ TEST_F(DepthIoTest, HugeExrHeaderIsRejectedBeforeAllocating) {
   // Then the size (16) and xMin, yMin, xMax, yMax.
   Patch32(&bytes, at + key.size() + 4 + 8, 19999, false);
   Patch32(&bytes, at + key.size() + 4 + 12, 19999, false);
+  // Room for the line offset table the header now implies (1250 blocks of
+  // 16 lines), so that OpenEXR opens the file and our check decides.
+  bytes.append(20000 * 8, '\0');
   std::ofstream(path, std::ios::binary | std::ios::trunc)
       .write(bytes.data(), bytes.size());
   ExpectErrorNaming([&] { ReadDepthExr(path); }, path, "exceeds the limit");
