@@ -13,6 +13,7 @@
 #include "handtrack/io/data_path.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
+#include "handtrack/util/output.h"
 
 namespace fs = std::filesystem;
 using namespace handtrack;
@@ -44,8 +45,10 @@ void Merge(int argc, char** argv) {
   if (!ParseOrHelp(cli, argc, argv, &args, {"output"})) return;
   if (!args.count("shards")) HT_THROW("no shard files given");
   std::vector<fs::path> shards;
-  for (const auto& s : args["shards"].as<std::vector<std::string>>())
+  for (const auto& s : args["shards"].as<std::vector<std::string>>()) {
     shards.push_back(s);
+    RegisterInput(s);
+  }
   MergeTrainingSets(shards, args["output"].as<std::string>());
   std::cout << "merged " << shards.size() << " shards into "
             << args["output"].as<std::string>() << std::endl;
@@ -98,9 +101,17 @@ void Generate(int argc, char** argv) {
                           ? ParseShard(args["shard"].as<std::string>())
                           : Shard();
 
+  // Both outputs are checked before hours of rendering.
+  const fs::path output = args["output"].as<std::string>();
+  fs::path config_path = output;
+  config_path.replace_extension(".json");
+  if (config_path == output) HT_THROW("--output must not end in .json");
+  CheckOutputFile(output);
+  CheckOutputFile(config_path);
   GeneratorInputs in;
   const fs::path camera_path = ResolveConfig(args["camera"].as<std::string>(),
                                              "configs/cameras", "camera");
+  RegisterInput(camera_path);
   in.camera = LoadCamera(camera_path);
   const std::string noise = args["noise"].as<std::string>();
   in.noise = ResolveSensorNoise(camera_path, noise);
@@ -108,6 +119,7 @@ void Generate(int argc, char** argv) {
   in.proto_poses = DefaultProtoPoses();
   const std::string hand = args["hand"].as<std::string>();
   const fs::path hand_path = ResolveHandMesh(hand);
+  RegisterInput(hand_path);
   in.model = LoadHandModel(hand_path);
   in.render.backend = ParseRenderBackend(args["backend"].as<std::string>());
   in.render.num_threads = args["threads"].as<int>();
@@ -129,14 +141,11 @@ void Generate(int argc, char** argv) {
       {"hand", hand_path.filename().string()},
       {"background_depth", in.render.background_depth},
       {"full_frames", options.full_frames}};
-  const fs::path output = args["output"].as<std::string>();
   const ProgressFn progress =
       args.count("quiet") ? ProgressFn() : MakeConsoleProgress("generate");
   const GeneratorSummary summary =
       GenerateTrainingSet(in, options, config.dump(), output, progress, shard,
                           args.count("resume") > 0);
-  fs::path config_path = output;
-  config_path.replace_extension(".json");
   nlohmann::json with_shard = config;
   with_shard["shard"] = {shard.index, shard.count};
   WriteTextFile(config_path, with_shard.dump(2) + "\n");
