@@ -351,7 +351,8 @@ foreach(case bad_proto_pose_layer2 bad_rotation_bin_bench
     disk_full_train_layer1 disk_full_train_bundle disk_full_track_hdf5
     disk_full_render disk_full_make_benchmark disk_full_generate_resume
     damaged_partial_kept make_benchmark_existing_dir track_overlay_over_file
-    input_is_output render_bad_sheet_columns track_out_is_directory
+    input_is_output read_only_targets render_bad_sheet_columns
+    track_out_is_directory kill_track_train_render
     kill_leaves_nothing_for_good kill_generate_resumes render_memory_bounded
     huge_counts_refused messages)
   add_test(NAME fault/${case} COMMAND ${FAULTS} ${case})

@@ -242,6 +242,45 @@ print("resumed after kill -9 == uninterrupted")
 EOF
     ;;
 
+  read_only_targets)
+    # A folder that takes no files: chmod 555 (root ignores that, so as
+    # root /proc, which refuses new files to everyone).
+    if [ "$(id -u)" = 0 ]; then ro=/proc/handtrack_ro; else
+      mkdir ro && chmod 555 ro && ro=ro; fi
+    run_fail "cannot (write|create)" "$BIN/handtrack-generate" --count 4 \
+      --roi-size 16 --quiet -o "$ro/t.h5"
+    run_fail "cannot (write|create)" "$BIN/handtrack-train" --stage layer1 \
+      --ferns 2 --bits 4 -d "$RI/train.h5" --quiet -o "$ro/m.h5"
+    run_fail "cannot (write|create)" "$BIN/handtrack-track" \
+      --input "$RI/frames.h5" --quiet -o "$ro/p.jsonl"
+    run_fail "cannot (write|create)" "$BIN/handtrack-render" \
+      --pose "$HANDTRACK_DATA_DIR/configs/poses/demo.json" --output-dir "$ro/r"
+    run_fail "cannot (write|create)" "$BIN/handtrack-make-benchmark" \
+      synthetic --count 4 --quiet -o "$ro/b"
+    [ "$ro" = ro ] && chmod 755 ro
+    no_temporaries ;;
+  kill_track_train_render)
+    # kill -9 mid-run leaves no output; the next run removes the temporaries.
+    poses="$($PY -c "import json; print(json.dumps({'format': 'handtrack.pose', 'version': 1, 'poses': [{'translation_z': 0.5 + 0.001 * i} for i in range(400)]}))")"
+    echo "$poses" > many.json
+    start_kill() {  # start_kill SECONDS CMD...: run, kill -9 after SECONDS
+      local t="$1"; shift
+      "$@" > /dev/null 2>&1 & local pid=$!
+      sleep "$t"; kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+    }
+    start_kill 2 "$BIN/handtrack-render" --pose many.json --backend cpu \
+      --quiet --output-dir r
+    start_kill 2 "$BIN/handtrack-track" --input "$RI/frames.h5" --quiet \
+      --backend cpu -o p.jsonl --overlay ov
+    start_kill 1 "$BIN/handtrack-train" --stage layer2 --bins 0-127 \
+      --width 16 --depth 8 -d "$RI/train.h5" --quiet -o m.h5
+    absent r p.jsonl p.config.json ov m.h5
+    run_ok "$BIN/handtrack-train" --stage layer1 --ferns 2 --bits 4 \
+      -d "$RI/train.h5" --quiet -o m.h5
+    run_ok "$BIN/handtrack-render" --pose "$HANDTRACK_DATA_DIR/configs/poses/demo.json" \
+      --backend cpu --output-dir r
+    no_temporaries ;;
+
   # 5. Bounded memory and time.
   render_memory_bounded)
     # Peak memory of 32 and of 320 full-frame poses: the same chunked work.
