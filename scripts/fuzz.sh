@@ -71,6 +71,7 @@ run_target() {
   nice -n 19 "$build/bin/fuzz/${t}_fuzzer" -max_total_time="$seconds" \
     -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 \
     -fork=1 -ignore_crashes=1 -ignore_ooms=1 -ignore_timeouts=1 \
+    -print_funcs=0 \
     -artifact_prefix="$findings/" ${FUZZ_ARGS:-} "$corpus" "$seeds" \
     >"$build/logs/$t.log" 2>&1 || true
   echo $((SECONDS - start)) >"$build/logs/$t.seconds"
