@@ -102,7 +102,9 @@ for t in "${targets[@]}"; do
   cov="$(sed -n 's/.* cov: \([0-9]*\).*/\1/p' <<<"$last")"
   ft="$(sed -n 's/.* ft: \([0-9]*\).*/\1/p' <<<"$last")"
   corp="$(sed -n 's/.* corp: \([0-9]*\).*/\1/p' <<<"$last")"
-  found="$(ls "$root/fuzz/findings/$t" 2>/dev/null | tr '\n' ' ' || true)"
+  # Findings by kind, e.g. "2 crash 1 leak".
+  found="$(ls "$root/fuzz/findings/$t" 2>/dev/null | sed 's/-.*//' | sort |
+    uniq -c | awk '{printf "%s %s ", $1, $2}' || true)"
   [[ -z "$found" ]] || status=1
   printf '%-22s %8s %12s %7s %7s %7s  %s\n' "$t" "${secs:-?}" "${execs:-?}" \
     "${cov:-?}" "${ft:-?}" "${corp:-?}" "${found:-none}"
