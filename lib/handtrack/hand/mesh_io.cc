@@ -665,9 +665,10 @@ void ReadMeshInstance(const aiScene* scene, const MeshInstance& instance,
 
 namespace {
 
-// The glTF JSON of a .glb (its first chunk) or .gltf file: null when a .glb
-// has no GLB header and JSON chunk (assimp then reports what is wrong),
-// discarded when the JSON does not parse.
+// The glTF JSON of a .glb (its first chunk) or .gltf file; discarded when
+// it does not parse. Throws on a .glb whose header or chunk lengths claim
+// more bytes than the file holds: assimp 5.2 allocates what they claim
+// (4 GB, found by fuzz/glb_mesh_fuzzer.cc).
 nlohmann::json GltfJson(const fs::path& path, const std::string& extension) {
   std::ifstream in(path, std::ios::binary);
   const std::string bytes((std::istreambuf_iterator<char>(in)),
@@ -676,15 +677,29 @@ nlohmann::json GltfJson(const fs::path& path, const std::string& extension) {
   auto u32 = [&](size_t at) {
     uint32_t v = 0;
     if (at + 4 <= bytes.size()) std::memcpy(&v, bytes.data() + at, 4);
-    return v;
+    return size_t(v);
   };
-  // Header (magic, version, length), then the JSON chunk (length, type).
-  if (bytes.size() < 20 || u32(0) != 0x46546C67u || u32(16) != 0x4E4F534Au ||
-      u32(12) > bytes.size() - 20) {
-    return nullptr;
+  auto fail = [&](const auto&... what) {
+    HT_THROW("cannot read rigged mesh ", path.string(), ": ", what...);
+  };
+  // Header (magic, version, length), then chunks (length, type, data).
+  if (bytes.size() < 20 || u32(0) != 0x46546C67u) {
+    fail("not a GLB file (no glTF binary header)");
   }
-  return nlohmann::json::parse(bytes.begin() + 20, bytes.begin() + 20 + u32(12),
-                               nullptr, false);
+  if (u32(8) > bytes.size()) {
+    fail("GLB header claims ", u32(8), " bytes, the file has ", bytes.size());
+  }
+  const size_t total = u32(8), json_length = u32(12);
+  if (u32(16) != 0x4E4F534Au || json_length > total - 20) {
+    fail("GLB's first chunk is not a JSON chunk within the file");
+  }
+  const size_t bin_header = 20 + json_length;
+  if (bin_header + 8 <= total && u32(bin_header) > total - bin_header - 8) {
+    fail("GLB's second chunk claims ", u32(bin_header),
+         " bytes, more than the file holds");
+  }
+  return nlohmann::json::parse(
+      bytes.begin() + 20, bytes.begin() + 20 + json_length, nullptr, false);
 }
 
 // assimp 5.2's glTF2 importer dereferences a null pointer on skins without
@@ -694,7 +709,6 @@ nlohmann::json GltfJson(const fs::path& path, const std::string& extension) {
 void CheckGltfForAssimp(const fs::path& path, const std::string& extension) {
   if (extension != ".glb" && extension != ".gltf") return;
   const nlohmann::json gltf = GltfJson(path, extension);
-  if (gltf.is_null()) return;  // no GLB container: assimp says what is wrong
   if (!gltf.is_object()) {
     // rapidjson in assimp accepts what is no JSON (invalid UTF-8, say) and
     // then trips over the damage.

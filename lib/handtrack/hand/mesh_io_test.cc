@@ -475,6 +475,30 @@ TEST_F(MeshIoTest, SkinWithoutInverseBindMatricesIsAnError) {
       << latin1;
 }
 
+// Found by fuzz/glb_mesh_fuzzer.cc: assimp 5.2 allocates what a GLB
+// header's lengths claim (4 GB for a 6 KB file).
+TEST_F(MeshIoTest, GlbLengthsBeyondTheFileAreErrors) {
+  const std::string good = ReadTextFile(Exported());
+  auto error_with = [&](size_t at, uint32_t value) {
+    std::string bytes = good;
+    std::memcpy(bytes.data() + at, &value, 4);
+    const fs::path bad = Path("lengths.glb");
+    std::ofstream(bad, std::ios::binary | std::ios::trunc)
+        .write(bytes.data(), bytes.size());
+    return ErrorOf([&] { LoadHandMesh(bad); });
+  };
+  const std::string where = Path("lengths.glb").string() + ": ";
+  EXPECT_NE(error_with(8, 0xfffe8c19u).find(where + "GLB header claims"),
+            std::string::npos);
+  EXPECT_NE(error_with(12, 0xffffe8abu).find(where + "GLB's first chunk"),
+            std::string::npos);
+  uint32_t json_length = 0;
+  std::memcpy(&json_length, good.data() + 12, 4);
+  EXPECT_NE(error_with(20 + json_length, 0xfffffff0u)
+                .find(where + "GLB's second chunk claims"),
+            std::string::npos);
+}
+
 TEST_F(MeshIoTest, PositionFramesKeepJointPositionsOfFileFrames) {
   const HandModel file_frames = LoadHandMesh(Exported());
   RigMap rig = IdentityRigMap();
