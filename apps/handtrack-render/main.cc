@@ -167,8 +167,7 @@ int main(int argc, char** argv) {
                        labels || sheet ? &label_images : nullptr);
       for (size_t k = 0; k < n; ++k) {
         const size_t i = first + k;
-        ApplySensorNoise(noise, view.OutputCamera(), z_bg, seed, i,
-                         &depths[k]);
+        ApplySensorNoise(noise, view.OutputCamera(), z_bg, seed, i, &depths[k]);
         char index[32];
         std::snprintf(index, sizeof(index), "_%04zu", i);
         const std::string stem = name + index;

@@ -84,9 +84,8 @@ int main(int argc, char** argv) {
       if (progress && (i + 1) % 10000 == 0) progress(i + 1, count);
       Rng rng(seed, uint64_t(i));
       if (!only) {
-        writer.Add(
-            SamplePosePrior(prior, camera, skeleton, limits, protos, rng)
-                .theta);
+        writer.Add(SamplePosePrior(prior, camera, skeleton, limits, protos, rng)
+                       .theta);
         continue;
       }
       // Palm toward the camera, fingers up, tilted at random.

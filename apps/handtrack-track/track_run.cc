@@ -149,8 +149,7 @@ void PlanOutputs(const TrackJob& job, Outputs* o) {
       if (fs::weakly_canonical(paths[a]) == fs::weakly_canonical(paths[b])) {
         HT_THROW("output ", paths[a].string(),
                  " is given twice (--out, its configuration ",
-                 config_path.string(),
-                 ", --overlay and --video must differ)");
+                 config_path.string(), ", --overlay and --video must differ)");
       }
     }
   }
@@ -163,7 +162,8 @@ void PlanOutputs(const TrackJob& job, Outputs* o) {
   }
   o->out = &o->set.AddFile(job.out);
   o->config = &o->set.AddFile(config_path);
-  if (job.overlay) o->overlay = &o->set.AddDirectory(*job.overlay, job.overwrite);
+  if (job.overlay)
+    o->overlay = &o->set.AddDirectory(*job.overlay, job.overwrite);
   if (job.video) o->video = &o->set.AddFile(*job.video);
 }
 
@@ -254,13 +254,13 @@ void RunTrackJob(const TrackJob& job) {
       job.quiet ? ProgressFn() : MakeConsoleProgress("track");
   RunStats stats;
   const auto start = std::chrono::steady_clock::now();
-  const auto writer = TrackWriter::Create(
-      job.format, outputs.out->temporary(), job.out.string(), config.dump());
+  const auto writer = TrackWriter::Create(job.format, outputs.out->temporary(),
+                                          job.out.string(), config.dump());
   std::unique_ptr<VideoSink> video;
   if (outputs.video) {
-    video = std::make_unique<VideoSink>(outputs.video->temporary(),
-                                        in.camera.width, in.camera.height,
-                                        job.video_fps);
+    video =
+        std::make_unique<VideoSink>(outputs.video->temporary(), in.camera.width,
+                                    in.camera.height, job.video_fps);
   }
   for (long i = job.first; i < in.end; ++i) {
     const DepthImage frame = in.source->Read(i);

@@ -17,9 +17,9 @@
 #include "handtrack/train/train_layer2.h"
 #include "handtrack/train/train_segmenter.h"
 #include "handtrack/util/error.h"
-#include "handtrack/util/output.h"
 #include "handtrack/util/logging.h"
 #include "handtrack/util/memory.h"
+#include "handtrack/util/output.h"
 
 namespace fs = std::filesystem;
 using namespace handtrack;

@@ -201,8 +201,9 @@ TEST_F(TrainingSetFileTest, ResumedRunEqualsAnUninterruptedOne) {
   ASSERT_TRUE(fs::is_directory(dir_ / "resumed.h5.partial"));
   EXPECT_FALSE(fs::exists(path));
   // A fresh run does not start over the interrupted one's samples.
-  EXPECT_NE(ErrorOf([&] { GenerateTrainingSet(in, o, "{\"a\": 1}", path); })
-                .find("pass --resume"),
+  EXPECT_NE(ErrorOf([&] {
+              GenerateTrainingSet(in, o, "{\"a\": 1}", path);
+            }).find("pass --resume"),
             std::string::npos);
   // A different configuration does not resume it.
   EXPECT_NE(ErrorOf([&] {

@@ -157,9 +157,8 @@ struct TrainingSetWriter::Impl {
   void OpenSegments();
   // Closes every dataset, then the file; throws when HDF5 cannot.
   void CloseFile() {
-    for (H5::DataSet* d : {&depth, &labels, &box, &pose, &joints,
-                           &rotation_bin, &proto_pose, &frame_depth,
-                           &frame_labels}) {
+    for (H5::DataSet* d : {&depth, &labels, &box, &pose, &joints, &rotation_bin,
+                           &proto_pose, &frame_depth, &frame_labels}) {
       if (d->getId() > 0) d->close();
     }
     file.close();
@@ -211,8 +210,9 @@ void TrainingSetWriter::Impl::OpenSegments() {
   }
   std::vector<size_t> order(found.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(),
-            [&](size_t a, size_t b) { return found[a].first < found[b].first; });
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return found[a].first < found[b].first;
+  });
   for (size_t i : order) {
     if (found[i].first != completed) {
       HT_THROW("cannot resume ", name, ": segments do not cover samples [",
@@ -377,9 +377,10 @@ void TrainingSetWriter::Write(long first,
   HT_CHECK(first >= 0 && first + n <= info.count, "training set: samples [",
            first, ", ", first + n, ") out of range [0, ", info.count, ")");
   if (impl_->segmented) {
-    HT_CHECK(first == impl_->completed, "training set: a resumable writer "
-             "takes samples in order; got ", first, ", expected ",
-             impl_->completed);
+    HT_CHECK(first == impl_->completed,
+             "training set: a resumable writer "
+             "takes samples in order; got ",
+             first, ", expected ", impl_->completed);
     TrainingSetInfo segment = info;
     segment.first_index = info.first_index + first;
     segment.count = n;

@@ -45,8 +45,7 @@ void WritePng(const fs::path& path, const cv::Mat& image) {
     HT_THROW("cannot encode PNG ", path.string());
   }
   WriteFileAtomically(path, [&](const fs::path& tmp) {
-    WriteWholeFile(tmp, std::string(bytes.begin(), bytes.end()),
-                   path.string());
+    WriteWholeFile(tmp, std::string(bytes.begin(), bytes.end()), path.string());
   });
 }
 
@@ -54,7 +53,8 @@ void WritePng(const fs::path& path, const cv::Mat& image) {
 // file object is destroyed, where a failed write cannot be reported.
 class MemoryOStream : public Imf::OStream {
  public:
-  explicit MemoryOStream(const std::string& name) : Imf::OStream(name.c_str()) {}
+  explicit MemoryOStream(const std::string& name)
+      : Imf::OStream(name.c_str()) {}
   void write(const char c[], int n) override {
     if (pos_ + size_t(n) > bytes_.size()) bytes_.resize(pos_ + size_t(n));
     std::copy(c, c + n, bytes_.begin() + long(pos_));
@@ -229,7 +229,6 @@ cv::Mat FalseColour(const DepthImage& depth, float z_bg) {
   return out;
 }
 
-
 }  // namespace
 
 void WriteDepthFalseColour(const fs::path& path, const DepthImage& depth,
@@ -281,17 +280,17 @@ ContactSheet::ContactSheet(int count, int columns, int cell) {
   const double bytes = double(rows_) * cell * double(cols_) * cell * 3;
   if (bytes > kMaxContactSheetBytes || double(rows_) * cell > 32767 ||
       double(cols_) * cell > 32767) {
-    HT_THROW("a contact sheet of ", count, " images in ", cols_,
-             " columns of ", cell, " px cells would be ", rows_ * double(cell),
-             " x ", cols_ * double(cell),
+    HT_THROW("a contact sheet of ", count, " images in ", cols_, " columns of ",
+             cell, " px cells would be ", rows_ * double(cell), " x ",
+             cols_ * double(cell),
              " px; use fewer poses, more columns or a smaller cell (at most "
              "32767 px a side and 512 MB)");
   }
   bgr_.assign(size_t(bytes), 0);
 }
 
-void ContactSheet::Add(int i, const DepthImage& depth,
-                       const LabelImage* labels, float z_bg) {
+void ContactSheet::Add(int i, const DepthImage& depth, const LabelImage* labels,
+                       float z_bg) {
   HT_CHECK(i >= 0 && i < count_, "contact sheet: image ", i,
            " out of range [0, ", count_, ")");
   cv::Mat sheet(rows_ * cell_, cols_ * cell_, CV_8UC3, bgr_.data());

@@ -7,7 +7,6 @@
 #include <vector>
 
 #include "handtrack/hand/pose_layout.h"
-
 #include "handtrack/util/output.h"
 
 namespace handtrack {

@@ -21,8 +21,8 @@ void WriteMemoryFile(const std::filesystem::path& path, const std::string& what,
     H5::FileAccPropList access;
     access.setCore(1 << 20, false);
     // A name of its own: the core driver never opens it.
-    H5::H5File file(StrCat(path.string(), ".memory", counter++),
-                    H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, access);
+    H5::H5File file(StrCat(path.string(), ".memory", counter++), H5F_ACC_TRUNC,
+                    H5::FileCreatPropList::DEFAULT, access);
     fill(file);
     file.flush(H5F_SCOPE_GLOBAL);
     const ssize_t size = H5Fget_file_image(file.getId(), nullptr, 0);

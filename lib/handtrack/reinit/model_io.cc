@@ -157,78 +157,77 @@ json ParseConfig(const std::string& text) {
 
 void ReinitModel::Save(const fs::path& path) const {
   H5::Exception::dontPrint();
+  const auto fill = [&](H5::H5File& file) {
+    H5::Group root = file.openGroup("/");
+    h5::WriteString(root, "format", kReinitFormat);
+    h5::WriteInt(root, "version", kReinitVersion);
+    h5::WriteString(root, "handtrack_version", Version());
+    h5::WriteInt(root, "roi_size", roi_size_);
+    h5::WriteDouble(root, "background_depth", z_bg_);
+    h5::WriteString(root, "config", config_json_);
+    h5::WriteInt(root, "num_bins", bins_.size());
+    h5::WriteInt(root, "complete", Complete() ? 1 : 0);
+    h5::WriteString(root, "rotation_frame", RotationFrameName(rotation_frame));
+    std::vector<double> q;
+    for (const auto& b : bins_.bins()) {
+      q.insert(q.end(), {b.w(), b.x(), b.y(), b.z()});
+    }
+    h5::WriteVector(root, "rotation_bins", PredType::NATIVE_DOUBLE, q,
+                    PredType::IEEE_F64LE);
+    H5::Group protos = root.createGroup("proto_poses");
+    h5::WriteInt(protos, "count", int(proto_poses_.size()));
+    for (const ProtoPose& p : proto_poses_) {
+      H5::Group g = protos.createGroup("proto_" + std::to_string(p.id));
+      WriteProtoPose(g, p);
+    }
+    if (segmenter) {
+      H5::Group g = root.createGroup("segmenter");
+      h5::WriteForestTables(g, ForestToTables(*segmenter, true));
+      h5::WriteInt(g, "pixels_per_frame", segmenter_options.pixels_per_frame);
+      h5::WriteDouble(g, "feature_radius", segmenter_options.feature_radius);
+    }
+    if (layer1) {
+      H5::Group g = root.createGroup("layer1");
+      h5::WriteString(g, "model", Layer1KindName(layer1->kind()));
+      h5::WriteInt(g, "num_bins", layer1->num_bins());
+      WritePixels(g, layer1->pixels());
+      const Layer1Classifier::Model& model = layer1->model();
+      if (const auto* ferns = std::get_if<FernEnsemble>(&model)) {
+        H5::Group m = g.createGroup("ferns");
+        ferns->SaveTo(m);
+      } else if (const auto* forest = std::get_if<PixelClassForest>(&model)) {
+        H5::Group m = g.createGroup("forest");
+        h5::WriteForestTables(m, ForestToTables(*forest, true));
+      } else {
+        WriteJungle(g, "jungle", std::get<PixelClassJungle>(model));
+      }
+    }
+    H5::Group l2 = root.createGroup("layer2");
+    WritePixels(l2, layer2_pixels);
+    h5::WriteInt(l2, "top_bins", sampling.top_bins);
+    h5::WriteDouble(l2, "rotation_noise_deg", sampling.rotation_noise_deg);
+    h5::WriteDouble(l2, "translation_noise", sampling.translation_noise);
+    h5::WriteDouble(l2, "rotation_bandwidth", sampling.rotation_bandwidth);
+    h5::WriteDouble(l2, "translation_bandwidth",
+                    sampling.translation_bandwidth);
+    // Per bin: 0 = not in this file, 1 = trained, 2 = covered but the bin
+    // had no training images.
+    std::vector<int32_t> covered(bins_.size(), 0);
+    for (int b = 0; b < bins_.size(); ++b) {
+      if (!layer2_done[b]) continue;
+      covered[b] = layer2[b] ? 1 : 2;
+      if (!layer2[b]) continue;
+      H5::Group g = l2.createGroup(BinName(b));
+      h5::WriteInt(g, "num_examples", int(layer2[b]->num_examples));
+      WriteJungle(g, "rotation", layer2[b]->rotation);
+      WriteJungle(g, "offset", layer2[b]->offset);
+      WriteJungle(g, "proto_pose", layer2[b]->proto);
+    }
+    h5::WriteVector(l2, "covered", PredType::NATIVE_INT32, covered,
+                    PredType::STD_I32LE);
+  };
   WriteFileAtomically(path, [&](const fs::path& tmp) {
-    h5::WriteMemoryFile(tmp, "reinitializer " + path.string(),
-                        [&](H5::H5File& file) {
-      H5::Group root = file.openGroup("/");
-      h5::WriteString(root, "format", kReinitFormat);
-      h5::WriteInt(root, "version", kReinitVersion);
-      h5::WriteString(root, "handtrack_version", Version());
-      h5::WriteInt(root, "roi_size", roi_size_);
-      h5::WriteDouble(root, "background_depth", z_bg_);
-      h5::WriteString(root, "config", config_json_);
-      h5::WriteInt(root, "num_bins", bins_.size());
-      h5::WriteInt(root, "complete", Complete() ? 1 : 0);
-      h5::WriteString(root, "rotation_frame",
-                      RotationFrameName(rotation_frame));
-      std::vector<double> q;
-      for (const auto& b : bins_.bins()) {
-        q.insert(q.end(), {b.w(), b.x(), b.y(), b.z()});
-      }
-      h5::WriteVector(root, "rotation_bins", PredType::NATIVE_DOUBLE, q,
-                      PredType::IEEE_F64LE);
-      H5::Group protos = root.createGroup("proto_poses");
-      h5::WriteInt(protos, "count", int(proto_poses_.size()));
-      for (const ProtoPose& p : proto_poses_) {
-        H5::Group g = protos.createGroup("proto_" + std::to_string(p.id));
-        WriteProtoPose(g, p);
-      }
-      if (segmenter) {
-        H5::Group g = root.createGroup("segmenter");
-        h5::WriteForestTables(g, ForestToTables(*segmenter, true));
-        h5::WriteInt(g, "pixels_per_frame", segmenter_options.pixels_per_frame);
-        h5::WriteDouble(g, "feature_radius", segmenter_options.feature_radius);
-      }
-      if (layer1) {
-        H5::Group g = root.createGroup("layer1");
-        h5::WriteString(g, "model", Layer1KindName(layer1->kind()));
-        h5::WriteInt(g, "num_bins", layer1->num_bins());
-        WritePixels(g, layer1->pixels());
-        const Layer1Classifier::Model& model = layer1->model();
-        if (const auto* ferns = std::get_if<FernEnsemble>(&model)) {
-          H5::Group m = g.createGroup("ferns");
-          ferns->SaveTo(m);
-        } else if (const auto* forest = std::get_if<PixelClassForest>(&model)) {
-          H5::Group m = g.createGroup("forest");
-          h5::WriteForestTables(m, ForestToTables(*forest, true));
-        } else {
-          WriteJungle(g, "jungle", std::get<PixelClassJungle>(model));
-        }
-      }
-      H5::Group l2 = root.createGroup("layer2");
-      WritePixels(l2, layer2_pixels);
-      h5::WriteInt(l2, "top_bins", sampling.top_bins);
-      h5::WriteDouble(l2, "rotation_noise_deg", sampling.rotation_noise_deg);
-      h5::WriteDouble(l2, "translation_noise", sampling.translation_noise);
-      h5::WriteDouble(l2, "rotation_bandwidth", sampling.rotation_bandwidth);
-      h5::WriteDouble(l2, "translation_bandwidth",
-                      sampling.translation_bandwidth);
-      // Per bin: 0 = not in this file, 1 = trained, 2 = covered but the bin
-      // had no training images.
-      std::vector<int32_t> covered(bins_.size(), 0);
-      for (int b = 0; b < bins_.size(); ++b) {
-        if (!layer2_done[b]) continue;
-        covered[b] = layer2[b] ? 1 : 2;
-        if (!layer2[b]) continue;
-        H5::Group g = l2.createGroup(BinName(b));
-        h5::WriteInt(g, "num_examples", int(layer2[b]->num_examples));
-        WriteJungle(g, "rotation", layer2[b]->rotation);
-        WriteJungle(g, "offset", layer2[b]->offset);
-        WriteJungle(g, "proto_pose", layer2[b]->proto);
-      }
-      h5::WriteVector(l2, "covered", PredType::NATIVE_INT32, covered,
-                      PredType::STD_I32LE);
-    });
+    h5::WriteMemoryFile(tmp, "reinitializer " + path.string(), fill);
   });
 }
 

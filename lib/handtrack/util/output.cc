@@ -7,8 +7,8 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cctype>
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <csignal>
 #include <cstring>
@@ -87,8 +87,8 @@ void CheckNotInput(const fs::path& target, bool directory) {
   for (const auto& input : Inputs()) {
     if (SameFile(target, input) || (directory && Within(input, target))) {
       HT_THROW("refusing to write ", target.string(),
-               ": it is an input of this run (",
-               input.string(), "); choose another output");
+               ": it is an input of this run (", input.string(),
+               "); choose another output");
     }
   }
 }
@@ -214,12 +214,10 @@ void RemoveStaleTemporariesOnce(const fs::path& dir) {
 
 std::string TemporaryName(const fs::path& target, bool directory) {
   static std::atomic<long> counter{0};
-  const std::string tag =
-      StrCat(".tmp", getpid(), "@", Host(), "_", counter++);
+  const std::string tag = StrCat(".tmp", getpid(), "@", Host(), "_", counter++);
   if (directory) return StrCat(".", target.filename().string(), tag);
   // Keep the extension last: some writers (OpenCV) pick the format from it.
-  return StrCat(".", target.stem().string(), tag,
-                target.extension().string());
+  return StrCat(".", target.stem().string(), tag, target.extension().string());
 }
 
 fs::path Parent(const fs::path& target) {
@@ -227,8 +225,8 @@ fs::path Parent(const fs::path& target) {
 }
 
 void SyncPath(const fs::path& path, bool directory) {
-  const int fd = open(path.c_str(), directory ? (O_RDONLY | O_DIRECTORY)
-                                              : O_RDONLY);
+  const int fd =
+      open(path.c_str(), directory ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
   if (fd < 0) HT_THROW("cannot open ", path.string(), ": ", strerror(errno));
   const int rc = fsync(fd);
   const int err = errno;
@@ -282,9 +280,9 @@ std::string JsonString(const std::string& s) {
 
 void WriteManifest(const fs::path& dir) {
   const std::vector<std::string> files = ListTree(dir);
-  std::string text = StrCat("{\n  \"format\": \"handtrack.output\",\n",
-                            "  \"tool\": ", JsonString(ToolName()), ",\n",
-                            "  \"files\": [");
+  std::string text =
+      StrCat("{\n  \"format\": \"handtrack.output\",\n",
+             "  \"tool\": ", JsonString(ToolName()), ",\n", "  \"files\": [");
   for (size_t i = 0; i < files.size(); ++i) {
     text += StrCat(i ? ",\n    " : "\n    ", JsonString(files[i]));
   }
@@ -381,8 +379,7 @@ void CheckOutputDirectory(const fs::path& target, bool overwrite) {
   }
   for (const auto& entry : ListTree(target)) {
     if (!listed.count(entry)) {
-      HT_THROW("refusing to replace ", target.string(), ": it holds ",
-               entry,
+      HT_THROW("refusing to replace ", target.string(), ": it holds ", entry,
                ", which the tool did not write; move it away or choose "
                "another output");
     }
@@ -394,7 +391,8 @@ std::vector<fs::path> RemoveStaleTemporaries(const fs::path& dir) {
   std::error_code ec;
   fs::directory_iterator it(dir, ec), end;
   if (ec) return removed;
-  static const std::regex pattern(R"(^\..*\.(tmp|old)([0-9]+)@([A-Za-z0-9-]+)_[0-9]+(\..*)?$)");
+  static const std::regex pattern(
+      R"(^\..*\.(tmp|old)([0-9]+)@([A-Za-z0-9-]+)_[0-9]+(\..*)?$)");
   for (; it != end; it.increment(ec)) {
     if (ec) break;
     const std::string name = it->path().filename().string();
@@ -424,8 +422,8 @@ void CheckWritable(const fs::path& target, const std::string& what) {
     dir = dir.parent_path();
   }
   if (!fs::is_directory(dir, ec)) {
-    HT_THROW(what, " ", target.string(), ": cannot create it, ",
-             dir.string(), " is not a directory");
+    HT_THROW(what, " ", target.string(), ": cannot create it, ", dir.string(),
+             " is not a directory");
   }
   // Try it: permissions alone do not tell (root, read-only mounts, /proc).
   const fs::path probe = dir / TemporaryName(target, false);
@@ -568,13 +566,12 @@ void OutputDirectory::Commit() {
     std::error_code ec;
     fs::path old;
     if (fs::exists(impl_->target, ec)) {
-      old = Parent(impl_->target) /
-            StrCat(".", impl_->target.filename().string(), ".old", getpid(),
-                   "@", Host(), "_0");
+      old =
+          Parent(impl_->target) / StrCat(".", impl_->target.filename().string(),
+                                         ".old", getpid(), "@", Host(), "_0");
       fs::rename(impl_->target, old, ec);
       if (ec) {
-        HT_THROW("cannot replace ", impl_->target.string(), ": ",
-                 ec.message());
+        HT_THROW("cannot replace ", impl_->target.string(), ": ", ec.message());
       }
     }
     fs::rename(impl_->tmp, impl_->target, ec);
@@ -600,7 +597,8 @@ void OutputDirectory::Commit() {
 StagedOutputs::StagedOutputs(const fs::path& dir) : dir_(dir) {
   std::error_code ec;
   if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) {
-    HT_THROW("cannot write into ", dir.string(), ": it is a file, not a folder");
+    HT_THROW("cannot write into ", dir.string(),
+             ": it is a file, not a folder");
   }
   fs::path staging = dir.lexically_normal();
   if (staging.filename().empty()) staging = staging.parent_path();

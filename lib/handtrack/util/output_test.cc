@@ -74,22 +74,24 @@ TEST_F(OutputTest, CommitWithoutWrittenFileFails) {
 
 TEST_F(OutputTest, RefusesDirectoryAndInputTargets) {
   fs::create_directories(dir_ / "sub");
-  EXPECT_NE(ErrorOf([&] { OutputFile out(dir_ / "sub"); })
-                .find("is a directory"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf([&] { OutputFile out(dir_ / "sub"); }).find("is a directory"),
+      std::string::npos);
   WriteTextFile(dir_ / "in.txt", "input");
   RegisterInput(dir_ / "in.txt");
-  EXPECT_NE(ErrorOf([&] { OutputFile out(dir_ / "in.txt"); })
-                .find("is an input of this run"),
+  EXPECT_NE(ErrorOf([&] {
+              OutputFile out(dir_ / "in.txt");
+            }).find("is an input of this run"),
             std::string::npos);
   // The same file by another spelling.
-  EXPECT_NE(ErrorOf([&] { OutputFile out(dir_ / "sub" / ".." / "in.txt"); })
-                .find("is an input"),
+  EXPECT_NE(ErrorOf([&] {
+              OutputFile out(dir_ / "sub" / ".." / "in.txt");
+            }).find("is an input"),
             std::string::npos);
   // A folder output that would swallow an input.
-  EXPECT_NE(ErrorOf([&] { CheckOutputDirectory(dir_, true); })
-                .find("is an input"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf([&] { CheckOutputDirectory(dir_, true); }).find("is an input"),
+      std::string::npos);
   EXPECT_EQ(ReadTextFile(dir_ / "in.txt"), "input");
 }
 
@@ -98,17 +100,19 @@ TEST_F(OutputTest, DirectoryNeverReplacesAFolderItDidNotWrite) {
   fs::create_directories(target);
   WriteTextFile(target / "mine.txt", "user data");
   // Exists: refused without --overwrite, and with it (no manifest).
-  EXPECT_NE(ErrorOf([&] { OutputDirectory out(target, false); })
-                .find("--overwrite"),
-            std::string::npos);
-  EXPECT_NE(ErrorOf([&] { OutputDirectory out(target, true); })
-                .find("not written by a handtrack tool"),
+  EXPECT_NE(
+      ErrorOf([&] { OutputDirectory out(target, false); }).find("--overwrite"),
+      std::string::npos);
+  EXPECT_NE(ErrorOf([&] {
+              OutputDirectory out(target, true);
+            }).find("not written by a handtrack tool"),
             std::string::npos);
   EXPECT_EQ(ReadTextFile(target / "mine.txt"), "user data");
   // A file where a folder is expected.
   WriteTextFile(dir_ / "file", "x");
-  EXPECT_NE(ErrorOf([&] { OutputDirectory out(dir_ / "file", true); })
-                .find("a file of that name exists"),
+  EXPECT_NE(ErrorOf([&] {
+              OutputDirectory out(dir_ / "file", true);
+            }).find("a file of that name exists"),
             std::string::npos);
   EXPECT_EQ(ReadTextFile(dir_ / "file"), "x");
 }
@@ -127,9 +131,9 @@ TEST_F(OutputTest, OverwriteReplacesOnlyWhatTheToolWrote) {
   EXPECT_EQ(ReadTextFile(target / "b.txt"), "b");
   // The user adds a file: now the folder is not the tool's alone.
   WriteTextFile(target / "notes.txt", "mine");
-  EXPECT_NE(ErrorOf([&] { OutputDirectory out(target, true); })
-                .find("notes.txt"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf([&] { OutputDirectory out(target, true); }).find("notes.txt"),
+      std::string::npos);
   EXPECT_EQ(ReadTextFile(target / "notes.txt"), "mine");
   EXPECT_EQ(Entries(dir_), std::vector<std::string>{"bench"});
 }
@@ -164,8 +168,7 @@ TEST_F(OutputTest, StaleTemporariesOfDeadProcessesAreRemoved) {
     if (std::isalnum(static_cast<unsigned char>(*c)) || *c == '-') tag += *c;
   }
   const std::string dead = std::to_string(child);
-  const fs::path stale_file =
-      dir_ / (".x.tmp" + dead + "@" + tag + "_0.h5");
+  const fs::path stale_file = dir_ / (".x.tmp" + dead + "@" + tag + "_0.h5");
   const fs::path stale_dir = dir_ / (".bench.tmp" + dead + "@" + tag + "_3");
   const fs::path live =
       dir_ / (".y.tmp" + std::to_string(getppid()) + "@" + tag + "_0.h5");
@@ -204,15 +207,17 @@ TEST_F(OutputTest, CheckWritableNamesTheProblem) {
   EXPECT_NO_THROW(CheckWritable(dir_ / "new" / "deeper" / "a.csv", "--csv"));
   EXPECT_FALSE(fs::exists(dir_ / "new"));  // nothing made
   WriteTextFile(dir_ / "plain", "x");
-  EXPECT_NE(ErrorOf([&] { CheckWritable(dir_ / "plain" / "a.csv", "--csv"); })
-                .find("is not a directory"),
+  EXPECT_NE(ErrorOf([&] {
+              CheckWritable(dir_ / "plain" / "a.csv", "--csv");
+            }).find("is not a directory"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([&] { CheckWritable(dir_, "--csv"); })
-                .find("is a directory"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf([&] { CheckWritable(dir_, "--csv"); }).find("is a directory"),
+      std::string::npos);
   // /proc takes no new files, even from root.
-  EXPECT_NE(ErrorOf([&] { CheckWritable("/proc/handtrack_x/v.mp4", "--video"); })
-                .find("cannot write in /proc"),
+  EXPECT_NE(ErrorOf([&] {
+              CheckWritable("/proc/handtrack_x/v.mp4", "--video");
+            }).find("cannot write in /proc"),
             std::string::npos);
 }
 
