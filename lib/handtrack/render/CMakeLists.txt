@@ -20,4 +20,12 @@ if(HANDTRACK_WITH_EGL)
   endif()
   # Compares the EGL backend with the CPU one: only a build with EGL has it.
   handtrack_add_test(NAME render/backend_agreement SOURCES backend_agreement_test.cc LIBS handtrack_render handtrack_mesh)
+  if(HANDTRACK_SANITIZE)
+    # Mesa leaks 112 bytes of per-thread state in a driver module it has
+    # unloaded by exit, so the stack has no module name that
+    # scripts/lsan.supp could match (docs/reliability.md): leak checking is
+    # off for this test alone; ASan and UBSan stay on.
+    set_tests_properties(render/backend_agreement PROPERTIES ENVIRONMENT
+      "ASAN_OPTIONS=halt_on_error=1:detect_leaks=0:print_stacktrace=1")
+  endif()
 endif()
