@@ -290,6 +290,8 @@ print(json.dumps({"format": "handtrack.pose", "version": 1,
   "poses": [{"translation_z": 0.5 + 0.001 * i} for i in range(320)]}))
 EOF
     $PY -c "import json; d=json.load(open('many.json')); d['poses']=d['poses'][:32]; json.dump(d, open('few.json','w'))"
+    # Under ASan, freed memory waits in a quarantine: keep it out of the sum.
+    [ -n "${ASAN_OPTIONS:-}" ] && export ASAN_OPTIONS="$ASAN_OPTIONS:quarantine_size_mb=0"
     /usr/bin/time -f "%M" -o few.rss "$BIN/handtrack-render" --pose few.json \
       --backend cpu --quiet --output-dir few > /dev/null || fail "few failed"
     /usr/bin/time -f "%M" -o many.rss "$BIN/handtrack-render" --pose many.json \
