@@ -204,7 +204,7 @@ EOF
     absent adir.config.json; no_temporaries ;;
   kill_leaves_nothing_for_good)
     # A killed run's temporaries are removed by the next run beside them.
-    "$BIN/handtrack-make-benchmark" synthetic --count 400 --quiet -o bench &
+    "$BIN/handtrack-make-benchmark" synthetic --count 20000 --quiet -o bench &
     pid=$!
     for _ in $(seq 100); do
       ls -A | grep -q '^\.bench\.tmp' && break
@@ -216,10 +216,18 @@ EOF
     run_ok "$BIN/handtrack-make-benchmark" synthetic --count 4 --quiet -o other
     no_temporaries
     # SIGTERM: the process removes its own temporaries.
-    "$BIN/handtrack-make-benchmark" synthetic --count 400 --quiet -o bench2 &
+    "$BIN/handtrack-make-benchmark" synthetic --count 20000 --quiet -o bench2 &
     pid=$!
-    sleep 2; kill -TERM $pid; wait $pid 2>/dev/null
-    absent bench2; no_temporaries ;;
+    for _ in $(seq 100); do
+      ls -A | grep -q '^\.bench2\.tmp' && break
+      sleep 0.1
+    done
+    sleep 0.5; kill -TERM $pid; wait $pid 2>/dev/null
+    absent bench2
+    # Worker threads may still write while the handler removes; whatever
+    # they add is a dead process's temporary to the next run.
+    run_ok "$BIN/handtrack-make-benchmark" synthetic --count 4 --quiet -o third
+    no_temporaries ;;
   kill_generate_resumes)
     gen=("$BIN/handtrack-generate" --count 256 --batch 16 --roi-size 32 --quiet)
     "${gen[@]}" -o g.h5 & pid=$!

@@ -105,32 +105,38 @@ struct Slot {
 };
 Slot g_slots[kSlots];
 
-// Removes a tree with system calls only (async-signal-safe).
+// Removes a tree with system calls only (async-signal-safe). Entries
+// removed while a directory is read can make the read skip others, and the
+// process's other threads may still be writing into it: each folder is read
+// again until it can be removed (a few passes at most).
 void RemoveTreeRaw(int parent, const char* name, int depth) {
   if (unlinkat(parent, name, 0) == 0 || depth > 32) return;
   const int fd = openat(parent, name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW);
   if (fd < 0) return;
   alignas(8) char buffer[4096];
-  for (;;) {
-    const long n = syscall(SYS_getdents64, fd, buffer, sizeof(buffer));
-    if (n <= 0) break;
-    for (long off = 0; off < n;) {
-      struct Entry {
-        uint64_t ino;
-        int64_t off;
-        unsigned short reclen;
-        unsigned char type;
-        char name[1];
-      };
-      const Entry* e = reinterpret_cast<const Entry*>(buffer + off);
-      off += e->reclen;
-      if (std::strcmp(e->name, ".") == 0 || std::strcmp(e->name, "..") == 0)
-        continue;
-      RemoveTreeRaw(fd, e->name, depth + 1);
+  for (int pass = 0; pass < 16; ++pass) {
+    lseek(fd, 0, SEEK_SET);
+    for (;;) {
+      const long n = syscall(SYS_getdents64, fd, buffer, sizeof(buffer));
+      if (n <= 0) break;
+      for (long off = 0; off < n;) {
+        struct Entry {
+          uint64_t ino;
+          int64_t off;
+          unsigned short reclen;
+          unsigned char type;
+          char name[1];
+        };
+        const Entry* e = reinterpret_cast<const Entry*>(buffer + off);
+        off += e->reclen;
+        if (std::strcmp(e->name, ".") == 0 || std::strcmp(e->name, "..") == 0)
+          continue;
+        RemoveTreeRaw(fd, e->name, depth + 1);
+      }
     }
+    if (unlinkat(parent, name, AT_REMOVEDIR) == 0) break;
   }
   close(fd);
-  unlinkat(parent, name, AT_REMOVEDIR);
 }
 
 extern "C" void RemoveTemporariesOnSignal(int sig) {
