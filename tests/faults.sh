@@ -271,18 +271,24 @@ EOF
     # kill -9 mid-run leaves no output; the next run removes the temporaries.
     poses="$($PY -c "import json; print(json.dumps({'format': 'handtrack.pose', 'version': 1, 'poses': [{'translation_z': 0.5 + 0.001 * i} for i in range(400)]}))")"
     echo "$poses" > many.json
-    start_kill() {  # start_kill SECONDS CMD...: run, kill -9 after SECONDS
+    # start_kill SECONDS OUTPUT... -- CMD...: run, kill -9 after SECONDS;
+    # a run the kill ended (status 137) must have left no OUTPUT.
+    start_kill() {
       local t="$1"; shift
+      local outs=()
+      while [ "$1" != -- ]; do outs+=("$1"); shift; done; shift
       "$@" > /dev/null 2>&1 & local pid=$!
       sleep "$t"; kill -9 $pid 2>/dev/null; wait $pid 2>/dev/null
+      if [ $? -eq 137 ]; then absent "${outs[@]}"; else
+        echo "note: $1 finished before the kill"; fi
     }
-    start_kill 2 "$BIN/handtrack-render" --pose many.json --backend cpu \
+    start_kill 2 r -- "$BIN/handtrack-render" --pose many.json --backend cpu \
       --quiet --output-dir r
-    start_kill 2 "$BIN/handtrack-track" --input "$RI/frames.h5" --quiet \
-      --backend cpu -o p.jsonl --overlay ov
-    start_kill 1 "$BIN/handtrack-train" --stage layer2 --bins 0-127 \
+    start_kill 2 p.jsonl p.config.json ov -- "$BIN/handtrack-track" \
+      --input "$RI/frames.h5" --quiet --backend cpu -o p.jsonl --overlay ov
+    start_kill 1 m.h5 -- "$BIN/handtrack-train" --stage layer2 --bins 0-127 \
       --width 16 --depth 8 -d "$RI/train.h5" --quiet -o m.h5
-    absent r p.jsonl p.config.json ov m.h5
+    rm -f m.h5
     run_ok "$BIN/handtrack-train" --stage layer1 --ferns 2 --bits 4 \
       -d "$RI/train.h5" --quiet -o m.h5
     run_ok "$BIN/handtrack-render" --pose "$HANDTRACK_DATA_DIR/configs/poses/demo.json" \
