@@ -217,6 +217,28 @@ TEST_F(TrainingSetFileTest, ResumedRunEqualsAnUninterruptedOne) {
   ExpectSame(resumed.Read(0, o.count), whole.Read(0, o.count));
 }
 
+TEST_F(TrainingSetFileTest, JoiningKeepsFilesTheWriterDidNotMake) {
+  const GeneratorInputs in = Inputs(0);
+  const GeneratorOptions o = SmallOptions();
+  const fs::path path = dir_ / "set.h5";
+  const fs::path partial = dir_ / "set.h5.partial";
+  GenerateTrainingSet(in, o, "{}", dir_ / "whole.h5");
+  {
+    TrainingSetInfo info = TrainingSetReader(dir_ / "whole.h5").info();
+    TrainingSetWriter writer(path, info, WriteMode::kResumable);
+    writer.Write(0, Generate(in, o, 0, 5));
+    writer.SetCompleted(5);
+  }
+  // Someone keeps notes in the folder; joining removes only the segments.
+  WriteTextFile(partial / "notes.txt", "mine");
+  GenerateTrainingSet(in, o, "{}", path, nullptr, Shard(), true);
+  EXPECT_EQ(TrainingSetReader(path).info().count, o.count);
+  EXPECT_EQ(ReadTextFile(partial / "notes.txt"), "mine");
+  for (const auto& e : fs::directory_iterator(partial)) {
+    EXPECT_EQ(e.path().filename(), "notes.txt");
+  }
+}
+
 TEST_F(TrainingSetFileTest, DamagedFilesAreClearErrors) {
   const GeneratorInputs in = Inputs(0);
   GeneratorOptions o = SmallOptions();

@@ -15,6 +15,7 @@
 #include "handtrack/io/h5_limits.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
+#include "handtrack/util/logging.h"
 #include "handtrack/util/output.h"
 #include "handtrack/util/version.h"
 
@@ -490,8 +491,16 @@ void TrainingSetWriter::Close() {
     }
     whole.Close();
     m.closed = true;
+    // Remove only what this writer made: the segments, then the folder if
+    // that left it empty (a file someone else put there is kept).
     std::error_code ec;
-    fs::remove_all(m.tmp, ec);
+    for (const auto& file : m.segments) fs::remove(file, ec);
+    if (!fs::remove(m.tmp, ec)) {
+      Log(LogLevel::kWarning,
+          StrCat(m.path.string(), " is complete; ", m.tmp.string(),
+                 " was kept: it holds files handtrack did not write (",
+                 ec ? ec.message() : "not empty", ")"));
+    }
     return;
   }
   SetCompleted(impl_->info.count);
