@@ -2,6 +2,14 @@
 // file.
 #include "fuzz/fuzz_util.h"
 #include "handtrack/io/frame_source.h"
+#include "handtrack/util/hdf5_check.h"
+
+// The HDF5 check's child (util/hdf5_check.h) gets 4 s, within libFuzzer's
+// -timeout=10 for the whole input.
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  handtrack::SetHdf5CheckTimeout(4);
+  return 0;
+}
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace handtrack;

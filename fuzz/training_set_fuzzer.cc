@@ -3,6 +3,14 @@
 
 #include "fuzz/fuzz_util.h"
 #include "handtrack/dataset/training_set.h"
+#include "handtrack/util/hdf5_check.h"
+
+// The HDF5 check's child (util/hdf5_check.h) gets 4 s, within libFuzzer's
+// -timeout=10 for the whole input.
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  handtrack::SetHdf5CheckTimeout(4);
+  return 0;
+}
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace handtrack;

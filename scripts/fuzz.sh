@@ -64,6 +64,15 @@ run_target() {
   local findings="$root/fuzz/findings/$1"
   mkdir -p "$corpus" "$findings" "$seeds"
   local start=$SECONDS
+  # The HDF5 loaders read each file in a child process first
+  # (util/hdf5_check.h); libFuzzer's malloc limit would count an allocation
+  # there (HDF5 taking a damaged string length, 4 GB) as a finding of the
+  # fuzzer's process, while the child's allocations are the check's to
+  # judge. The RSS limit still holds for the fuzzer's process.
+  local extra=""
+  case "$t" in
+    training_set | frame_source_h5 | reinit_model) extra="-malloc_limit_mb=16384" ;;
+  esac
   # shellcheck disable=SC2086
   # -fork=1 -ignore_crashes=1: a finding is saved and fuzzing goes on, so
   # one run reports every finding of its time (a crash inside a Debian
@@ -72,7 +81,7 @@ run_target() {
     -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 \
     -fork=1 -ignore_crashes=1 -ignore_ooms=1 -ignore_timeouts=1 \
     -print_funcs=0 \
-    -artifact_prefix="$findings/" ${FUZZ_ARGS:-} "$corpus" "$seeds" \
+    -artifact_prefix="$findings/" $extra ${FUZZ_ARGS:-} "$corpus" "$seeds" \
     >"$build/logs/$t.log" 2>&1 || true
   echo $((SECONDS - start)) >"$build/logs/$t.seconds"
   rmdir "$findings" 2>/dev/null || true

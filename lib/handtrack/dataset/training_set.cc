@@ -12,9 +12,10 @@
 
 #include "handtrack/hand/skeleton.h"
 #include "handtrack/io/depth_io.h"
-#include "handtrack/io/h5_limits.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
+#include "handtrack/util/h5_limits.h"
+#include "handtrack/util/hdf5_check.h"
 #include "handtrack/util/logging.h"
 #include "handtrack/util/output.h"
 #include "handtrack/util/version.h"
@@ -573,7 +574,7 @@ TrainingSetReader::TrainingSetReader(const fs::path& path)
   CheckFileExists(path, "training set");
   TrainingSetInfo& info = impl_->info;
   try {
-    if (!H5::H5File::isHdf5(path.string())) HT_THROW("not an HDF5 file");
+    CheckHdf5File(path);
     impl_->file = H5::H5File(path.string(), H5F_ACC_RDONLY);
     H5::Group root = impl_->file.openGroup("/");
     if (!root.attrExists("format") ||

@@ -6,8 +6,9 @@
 #include <cstdint>
 
 #include "handtrack/io/depth_io.h"
-#include "handtrack/io/h5_limits.h"
 #include "handtrack/util/error.h"
+#include "handtrack/util/h5_limits.h"
+#include "handtrack/util/hdf5_check.h"
 
 namespace handtrack {
 namespace fs = std::filesystem;
@@ -132,7 +133,7 @@ FrameSource FrameSource::Open(const fs::path& path, float z_bg) {
   impl->kind = Kind::kHdf5;
   H5::Exception::dontPrint();
   try {
-    if (!H5::H5File::isHdf5(path.string())) HT_THROW("not an HDF5 file");
+    CheckHdf5File(path);
     impl->file = H5::H5File(path.string(), H5F_ACC_RDONLY);
     if (!impl->file.nameExists("frame_depth")) {
       HT_THROW(

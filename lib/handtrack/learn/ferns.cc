@@ -9,6 +9,7 @@
 #include "handtrack/learn/h5_util.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
+#include "handtrack/util/hdf5_check.h"
 #include "handtrack/util/parallel.h"
 #include "handtrack/util/random.h"
 #include "handtrack/util/version.h"
@@ -218,7 +219,7 @@ FernEnsemble FernEnsemble::Load(const std::filesystem::path& path) {
   H5::Exception::dontPrint();
   CheckFileExists(path, "ferns file");
   try {
-    if (!H5::H5File::isHdf5(path.string())) HT_THROW("not an HDF5 file");
+    CheckHdf5File(path);
     H5::H5File f(path.string(), H5F_ACC_RDONLY);
     return LoadFrom(f.openGroup("/"));
   } catch (const Error& err) {

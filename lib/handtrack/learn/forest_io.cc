@@ -5,6 +5,7 @@
 #include "handtrack/learn/h5_util.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
+#include "handtrack/util/hdf5_check.h"
 
 namespace handtrack {
 namespace fs = std::filesystem;
@@ -23,7 +24,7 @@ ForestTables ReadForestTables(const fs::path& path, const std::string& format) {
   H5::Exception::dontPrint();
   CheckFileExists(path, "forest file");
   try {
-    if (!H5::H5File::isHdf5(path.string())) HT_THROW("not an HDF5 file");
+    CheckHdf5File(path);
     H5::H5File file(path.string(), H5F_ACC_RDONLY);
     return h5::ReadForestTables(file.openGroup("/"), format);
   } catch (const Error& e) {

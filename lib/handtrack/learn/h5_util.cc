@@ -4,9 +4,9 @@
 #include <atomic>
 #include <cstdint>
 
-#include "handtrack/io/h5_limits.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
+#include "handtrack/util/h5_limits.h"
 #include "handtrack/util/version.h"
 
 namespace handtrack::h5 {

@@ -11,6 +11,7 @@
 #include "handtrack/reinit/reinit_model.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
+#include "handtrack/util/hdf5_check.h"
 #include "handtrack/util/version.h"
 
 namespace handtrack {
@@ -236,7 +237,7 @@ ReinitModel ReinitModel::Load(const fs::path& path) {
   CheckFileExists(path, "reinitializer model");
   ReinitModel m;
   try {
-    if (!H5::H5File::isHdf5(path.string())) HT_THROW("not an HDF5 file");
+    CheckHdf5File(path);
     H5::H5File file(path.string(), H5F_ACC_RDONLY);
     H5::Group root = file.openGroup("/");
     const std::string format =
