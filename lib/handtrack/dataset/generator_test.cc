@@ -254,6 +254,15 @@ TEST_F(TrainingSetFileTest, DamagedFilesAreClearErrors) {
     r.Read(0, 8);
   });
   EXPECT_NE(e.find(truncated.string()), std::string::npos) << e;
+  // Files on which HDF5 1.10.8 itself crashes or allocates gigabytes
+  // (fuzz/known/, docs/reliability.md): errors naming the file.
+  for (const auto& k : fs::directory_iterator(DataDir() / "fuzz/known")) {
+    if (k.path().extension() != ".h5") continue;
+    e = ErrorOf([&] { TrainingSetReader r(k.path()); });
+    EXPECT_NE(e.find("cannot read training set " + k.path().string()),
+              std::string::npos)
+        << e;
+  }
   e = ErrorOf([&] { TrainingSetReader r(dir_ / "missing.h5"); });
   EXPECT_NE(e.find("not found"), std::string::npos) << e;
   const fs::path text = dir_ / "text.h5";

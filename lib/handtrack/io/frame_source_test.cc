@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <fstream>
 
+#include "handtrack/io/data_path.h"
 #include "handtrack/io/depth_io.h"
 #include "handtrack/util/error.h"
 
@@ -174,6 +175,13 @@ TEST_F(FrameSourceTest, ErrorsNameThePath) {
             "depth");
   ExpectError([&] { FrameSource::Open(dir_ / "other.h5", kZBg); },
               {"other.h5", "frame_depth"});
+  // Files on which HDF5 1.10.8 itself crashes or allocates gigabytes
+  // (fuzz/known/, docs/reliability.md).
+  for (const auto& e : fs::directory_iterator(DataDir() / "fuzz/known")) {
+    if (e.path().extension() != ".h5") continue;
+    ExpectError([&] { FrameSource::Open(e.path(), kZBg); },
+                {e.path().string()});
+  }
 }
 
 TEST_F(FrameSourceTest, UnreadableFramesFailOnReadNamingTheFile) {

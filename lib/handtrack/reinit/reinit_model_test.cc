@@ -407,6 +407,14 @@ TEST(Reinitializer, RejectsDamagedAndForeignFiles) {
                      {{DepthPairFeature{}, 0.0f, -1, -1, ClassHistogram(2)}}}}),
              dir / "forest.h5");
   expect_error(dir / "forest.h5", "expected handtrack.reinitializer");
+  // Files on which HDF5 1.10.8 itself crashes or allocates gigabytes
+  // (fuzz/known/, docs/reliability.md): errors, not the end of the test.
+  for (const auto& e :
+       std::filesystem::directory_iterator(DataDir() / "fuzz/known")) {
+    if (e.path().extension() == ".h5") {
+      expect_error(e.path(), "cannot read reinitializer");
+    }
+  }
   std::filesystem::remove_all(dir);
 }
 
