@@ -13,5 +13,7 @@ handtrack_add_test(NAME util/output SOURCES output_test.cc LIBS handtrack_util)
 handtrack_add_test(NAME util/isolate SOURCES isolate_test.cc LIBS handtrack_util)
 handtrack_add_test(NAME util/hdf5_check SOURCES hdf5_check_test.cc
   LIBS handtrack_util hdf5::hdf5)
-target_compile_definitions(test_util_hdf5_check PRIVATE
-  HANDTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(TARGET test_util_hdf5_check)
+  target_compile_definitions(test_util_hdf5_check PRIVATE
+    HANDTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
