@@ -5,3 +5,7 @@ set_target_properties(render_benchmark PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PRO
 if(HANDTRACK_WITH_EGL)
   target_compile_definitions(render_benchmark PRIVATE HANDTRACK_WITH_EGL)
 endif()
+add_executable(hdf5_check_benchmark hdf5_check_benchmark.cc)
+target_link_libraries(hdf5_check_benchmark PRIVATE handtrack_util hdf5::hdf5 benchmark::benchmark)
+target_compile_options(hdf5_check_benchmark PRIVATE ${HANDTRACK_WARNINGS})
+set_target_properties(hdf5_check_benchmark PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

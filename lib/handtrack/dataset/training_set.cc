@@ -547,6 +547,7 @@ std::string DescribePartial(const fs::path& partial) {
     return StrCat(samples, " samples done in ", segments, " segments");
   }
   try {
+    CheckHdf5File(partial);
     H5::H5File file(partial.string(), H5F_ACC_RDONLY);
     H5::Group root = file.openGroup("/");
     const long completed = ReadScalarAttribute<int64_t>(

@@ -182,9 +182,10 @@ void ReadDataset(hid_t d, const std::string& name) {
   const Id file_space(H5Scopy(space.get()), H5Sclose);
   for (;;) {
     count[k] = std::min<hsize_t>(block, dims[k] - start[k]);
-    hsize_t elements = 1;
-    for (hsize_t c : count) elements *= c;
-    const Id memory_space(H5Screate_simple(1, &elements, nullptr), H5Sclose);
+    // The memory space has the slab's shape: HDF5's fast path for equal
+    // shapes, not its element-wise one.
+    const Id memory_space(H5Screate_simple(int(rank), count.data(), nullptr),
+                          H5Sclose);
     if (H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start.data(),
                             nullptr, count.data(), nullptr) < 0 ||
         !memory_space.ok()) {
