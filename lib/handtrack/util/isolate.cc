@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -36,7 +37,11 @@ void WriteAll(int fd, const std::string& s) {
   }
 }
 
-[[noreturn]] void RunChild(const std::function<void()>& work, int fd) {
+[[noreturn]] void RunChild(const std::function<void()>& work, int fd,
+                           pid_t parent) {
+  // The child ends with its parent (a killed tool leaves no reader behind).
+  prctl(PR_SET_PDEATHSIG, SIGKILL);
+  if (getppid() != parent) _exit(kFailedExit);
   // A sanitizer report here is the child's end, not the caller's (and not
   // a fuzzer's finding: libFuzzer's own death callback is replaced).
   if (__sanitizer_set_death_callback) {
@@ -69,6 +74,7 @@ IsolatedResult RunIsolated(const std::function<void()>& work,
     HT_THROW("cannot start a checking process: pipe failed (",
              std::strerror(errno), ")");
   }
+  const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid < 0) {
     const int err = errno;
@@ -79,7 +85,7 @@ IsolatedResult RunIsolated(const std::function<void()>& work,
   }
   if (pid == 0) {
     close(fds[0]);
-    RunChild(work, fds[1]);
+    RunChild(work, fds[1], parent);
   }
   close(fds[1]);
 

@@ -24,7 +24,8 @@ struct IsolatedResult {
 // Forks; the child runs `work` with stdout and stderr on /dev/null and the
 // default handlers for SIGINT / SIGTERM / SIGHUP (the parent's clean-up
 // handlers are the parent's), then leaves with _exit (no atexit handlers,
-// no flushing of the parent's buffers). The parent waits at most
+// no flushing of the parent's buffers); it is killed if the parent dies
+// first. The parent waits at most
 // `timeout_s` seconds (<= 0: no limit), then kills it. What the child
 // changes in memory is lost: `work` can only check, not compute results.
 // The child must not use locks another thread may hold at the fork (it
