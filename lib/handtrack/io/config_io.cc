@@ -1,6 +1,7 @@
 #include "handtrack/io/config_io.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 
 #include "handtrack/io/data_path.h"
@@ -175,6 +176,75 @@ HandShape LoadHandShape(const fs::path& path) {
   const std::string problem = s.Validate();
   if (!problem.empty()) HT_THROW(path.string(), ": ", problem);
   return s;
+}
+
+namespace {
+
+// The shortest decimal that reads back as `x` (std::to_chars).
+std::string Decimal(double x) {
+  char buffer[64];
+  const auto r = std::to_chars(buffer, buffer + sizeof buffer, x);
+  return std::string(buffer, r.ptr);
+}
+
+template <typename Values>
+std::string List(const Values& v) {
+  std::string s = "[";
+  for (size_t i = 0; i < size_t(v.size()); ++i) {
+    s += (i ? ", " : "") + Decimal(v[i]);
+  }
+  return s + "]";
+}
+
+// A YAML double-quoted scalar.
+std::string Quoted(const std::string& text) {
+  std::string s = "\"";
+  for (char c : text) {
+    if (c == '"' || c == '\\') s += '\\';
+    if (c == '\n') {
+      s += "\\n";
+      continue;
+    }
+    s += c;
+  }
+  return s + "\"";
+}
+
+}  // namespace
+
+void SaveHandShape(const HandShape& shape, const fs::path& path,
+                   const std::string& description) {
+  const std::string problem = shape.Validate();
+  HT_CHECK(problem.empty(), "hand shape ", shape.name, ": ", problem);
+  std::string y =
+      "# Procedural hand shape. Lengths in metres (multiplied by scale); "
+      "model frame:\n# origin at the wrist centre, +y toward the middle "
+      "finger, +z out of the palm,\n# +x toward the thumb (right hand). See "
+      "docs/hand_model.md.\nformat: handtrack.hand_shape\nversion: 1\n";
+  if (!description.empty()) y += "description: " + Quoted(description) + "\n";
+  y += "name: " + Quoted(shape.name) + "\n";
+  y += "scale: " + Decimal(shape.scale) + "\n";
+  y += "palm: {thickness_wrist: " + Decimal(shape.palm_thickness_wrist) +
+       ", thickness_knuckles: " + Decimal(shape.palm_thickness_knuckles) +
+       ", wrist_width: " + Decimal(shape.wrist_width) + "}\n";
+  y += "forearm: {length: " + Decimal(shape.forearm_length) +
+       ", width_wrist: " + Decimal(shape.forearm_width_wrist) +
+       ", thickness_wrist: " + Decimal(shape.forearm_thickness_wrist) +
+       ", width_far: " + Decimal(shape.forearm_width_far) +
+       ", thickness_far: " + Decimal(shape.forearm_thickness_far) + "}\n";
+  y += "blend: {palm: " + Decimal(shape.blend_palm) +
+       ", digit: " + Decimal(shape.blend_digit) +
+       ", forearm: " + Decimal(shape.blend_forearm) + "}\n";
+  y += "digits:\n";
+  for (size_t d = 0; d < shape.digits.size(); ++d) {
+    const DigitShape& digit = shape.digits[d];
+    y += "  " + DigitNames()[d] + ":\n";
+    y += "    base: " + List(digit.base) + "\n";
+    y += "    rest_rotation_deg: " + List(digit.rest_rotation_deg) + "\n";
+    y += "    lengths: " + List(digit.lengths) + "\n";
+    y += "    radii: " + List(digit.radii) + "\n";
+  }
+  WriteTextFile(path, y);
 }
 
 bool JointKeyMatches(const std::string& key, const std::string& joint) {

@@ -31,6 +31,10 @@ CameraIntrinsics ResolveCamera(const std::string& name_or_path);
 // configs/hands/*.yaml (format handtrack.hand_shape); fields not given keep
 // DefaultHandShape()'s values.
 HandShape LoadHandShape(const std::filesystem::path& path);
+// Writes `shape` as a hand-shape YAML that LoadHandShape reads back exactly
+// (shortest round-trip decimals), atomically; `description` may be empty.
+void SaveHandShape(const HandShape& shape, const std::filesystem::path& path,
+                   const std::string& description);
 
 // configs/joint_limits.yaml (format handtrack.joint_limits): per joint
 // [min, max] of flexion, abduction, twist (degrees) and scale (ratio). A key

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "handtrack/hand/shape_sampler.h"
 #include "handtrack/io/data_path.h"
 #include "handtrack/io/pose_io.h"
 #include "handtrack/util/error.h"
@@ -84,6 +85,37 @@ TEST_F(ConfigIoTest, ShippedHandShapesLoadAndAdultMediumIsTheDefault) {
   }
   const HandShape child = LoadHandShape(DataDir() / "configs/hands/child.yaml");
   EXPECT_NEAR(child.scale, 0.7, 1e-12);
+}
+
+TEST_F(ConfigIoTest, SavedHandShapesLoadBackExactly) {
+  for (uint64_t seed : {1u, 2u, 3u}) {
+    const HandShape s =
+        SampleHandShape(DefaultHandShape(), ShapeDistribution{}, seed);
+    const fs::path path = dir_ / (s.name + ".yaml");
+    SaveHandShape(s, path, "drawn \"at random\"");
+    const HandShape t = LoadHandShape(path);
+    EXPECT_EQ(t.name, s.name);
+    EXPECT_EQ(t.scale, s.scale);
+    EXPECT_EQ(t.wrist_width, s.wrist_width);
+    EXPECT_EQ(t.palm_thickness_wrist, s.palm_thickness_wrist);
+    EXPECT_EQ(t.palm_thickness_knuckles, s.palm_thickness_knuckles);
+    EXPECT_EQ(t.forearm_length, s.forearm_length);
+    EXPECT_EQ(t.forearm_width_wrist, s.forearm_width_wrist);
+    EXPECT_EQ(t.forearm_thickness_far, s.forearm_thickness_far);
+    EXPECT_EQ(t.blend_digit, s.blend_digit);
+    for (int d = 0; d < 5; ++d) {
+      EXPECT_EQ(t.digits[d].base, s.digits[d].base);
+      EXPECT_EQ(t.digits[d].rest_rotation_deg, s.digits[d].rest_rotation_deg);
+      EXPECT_EQ(t.digits[d].lengths, s.digits[d].lengths);
+      EXPECT_EQ(t.digits[d].radii, s.digits[d].radii);
+    }
+  }
+  HandShape bad = DefaultHandShape();
+  bad.digits[2].radii[1] = -1;
+  EXPECT_NE(
+      ErrorOf([&] { SaveHandShape(bad, dir_ / "bad.yaml", ""); }).find("radii"),
+      std::string::npos);
+  EXPECT_FALSE(fs::exists(dir_ / "bad.yaml"));
 }
 
 TEST_F(ConfigIoTest, JointLimitsExpandWildcards) {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "handtrack/hand/kinematics.h"
+#include "handtrack/hand/shape_sampler.h"
 #include "handtrack/mesh/test_hand.h"
 
 namespace handtrack {
@@ -64,6 +65,32 @@ TEST(MeshBuilder, FlexedFingertipVerticesFollowTheirBone) {
     ++checked;
   }
   EXPECT_GT(checked, 10);
+}
+
+// Random hands (hand/shape_sampler.h) build closed, outward meshes with
+// every part: the smallest and the largest scale of 40 draws, 2 mm voxels.
+TEST(MeshBuilder, RandomShapesBuildClosedHands) {
+  HandShape smallest, largest;
+  smallest.scale = 10;
+  largest.scale = 0;
+  for (uint64_t seed = 0; seed < 40; ++seed) {
+    const HandShape s =
+        SampleHandShape(DefaultHandShape(), ShapeDistribution{}, seed);
+    if (s.scale < smallest.scale) smallest = s;
+    if (s.scale > largest.scale) largest = s;
+  }
+  MeshBuildOptions options;
+  options.voxel_size = 0.002;
+  for (const HandShape& shape : {smallest, largest}) {
+    const HandModel model = BuildHandModel(shape, options);
+    EXPECT_EQ(CountNonManifoldEdges(model.mesh), 0) << shape.name;
+    EXPECT_GT(SignedVolume(model.mesh), 0.0) << shape.name;
+    std::vector<int> counts(NumPartLabels(), 0);
+    for (uint8_t l : model.mesh.triangle_labels) counts[l]++;
+    for (int l = 1; l < NumPartLabels(); ++l) {
+      EXPECT_GT(counts[l], 5) << shape.name << " " << PartLabelName(l);
+    }
+  }
 }
 
 }  // namespace
