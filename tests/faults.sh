@@ -49,6 +49,14 @@ no_temporaries() {
   [ -z "$left" ] || fail "temporaries left: $left"
 }
 checksum() { md5sum "$1" | cut -d' ' -f1; }
+# Waits up to 10 s for a hidden temporary .NAME.tmp* of output NAME.
+wait_for_temporary() {
+  for _ in $(seq 100); do
+    ls -A | grep -q "^\.$1\.tmp" && return 0
+    sleep 0.1
+  done
+  return 0
+}
 
 # A copy of the fixture's training set with one label set to VALUE.
 bad_label_set() {
@@ -206,10 +214,7 @@ EOF
     # A killed run's temporaries are removed by the next run beside them.
     "$BIN/handtrack-make-benchmark" synthetic --count 20000 --quiet -o bench &
     pid=$!
-    for _ in $(seq 100); do
-      ls -A | grep -q '^\.bench\.tmp' && break
-      sleep 0.1
-    done
+    wait_for_temporary bench
     sleep 1; kill -9 $pid; wait $pid 2>/dev/null
     ls -A | grep -q '^\.bench\.tmp' || fail "no temporary to clean (run too fast?)"
     absent bench
@@ -218,10 +223,7 @@ EOF
     # SIGTERM: the process removes its own temporaries.
     "$BIN/handtrack-make-benchmark" synthetic --count 20000 --quiet -o bench2 &
     pid=$!
-    for _ in $(seq 100); do
-      ls -A | grep -q '^\.bench2\.tmp' && break
-      sleep 0.1
-    done
+    wait_for_temporary bench2
     sleep 0.5; kill -TERM $pid; wait $pid 2>/dev/null
     absent bench2
     # Worker threads may still write while the handler removes; whatever

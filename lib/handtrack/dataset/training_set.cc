@@ -483,7 +483,8 @@ void TrainingSetWriter::Close() {
     long next = 0;
     constexpr long kChunk = 1024;
     for (const auto& file : m.segments) {
-      const TrainingSetReader reader(file);
+      // Each segment was written by this process or checked on resume.
+      const TrainingSetReader reader(file, /*check_file=*/false);
       for (long i = 0; i < reader.info().count; i += kChunk) {
         const long n = std::min(kChunk, reader.info().count - i);
         whole.Write(next, reader.Read(i, n));
@@ -568,14 +569,18 @@ struct TrainingSetReader::Impl {
   H5::H5File file;
 };
 
-TrainingSetReader::TrainingSetReader(const fs::path& path)
+TrainingSetReader::TrainingSetReader(const fs::path& path, bool check_file)
     : impl_(std::make_unique<Impl>()) {
   H5::Exception::dontPrint();
   impl_->path = path;
   CheckFileExists(path, "training set");
   TrainingSetInfo& info = impl_->info;
   try {
-    CheckHdf5File(path);
+    if (check_file) {
+      CheckHdf5File(path);
+    } else if (!H5::H5File::isHdf5(path.string())) {
+      HT_THROW("not an HDF5 file");
+    }
     impl_->file = H5::H5File(path.string(), H5F_ACC_RDONLY);
     H5::Group root = impl_->file.openGroup("/");
     if (!root.attrExists("format") ||

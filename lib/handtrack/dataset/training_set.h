@@ -100,7 +100,11 @@ class TrainingSetWriter {
 // non-finite poses, joints, boxes or NaN depths.
 class TrainingSetReader {
  public:
-  explicit TrainingSetReader(const std::filesystem::path& path);
+  // `check_file`: first read the whole file in a child process
+  // (CheckHdf5File, util/hdf5_check.h). Only the writer's join turns it
+  // off, for segments this process wrote or has already checked.
+  explicit TrainingSetReader(const std::filesystem::path& path,
+                             bool check_file = true);
   ~TrainingSetReader();
   const TrainingSetInfo& info() const;
   std::vector<TrainingSample> Read(long first, long count) const;
