@@ -17,15 +17,16 @@ handtrack_add_app(NAME handtrack-sample-poses SOURCES handtrack-sample-poses/mai
 handtrack_add_app(NAME handtrack-generate SOURCES handtrack-generate/main.cc
   LIBS handtrack_app_common handtrack_dataset handtrack_io nlohmann_json::nlohmann_json)
 handtrack_add_app(NAME handtrack-make-benchmark SOURCES handtrack-make-benchmark/main.cc
-  LIBS handtrack_app_common handtrack_dataset handtrack_io)
+  LIBS handtrack_app_common handtrack_dataset handtrack_io handtrack_mesh)
 handtrack_add_app(NAME handtrack-train SOURCES handtrack-train/main.cc
   LIBS handtrack_app_common handtrack_train handtrack_reinit handtrack_dataset handtrack_io nlohmann_json::nlohmann_json)
 handtrack_add_app(NAME handtrack-bench
   SOURCES handtrack-bench/main.cc handtrack-bench/reinit.cc
           handtrack-bench/segmenter.cc handtrack-bench/track.cc
           handtrack-bench/speed.cc handtrack-bench/synthetic.cc
-          handtrack-bench/fingerpaint.cc handtrack-bench/sequence_input.cc
-  LIBS handtrack_app_tracker handtrack_eval nlohmann_json::nlohmann_json)
+          handtrack-bench/fingerpaint.cc handtrack-bench/foreign.cc
+          handtrack-bench/sequence_input.cc
+  LIBS handtrack_app_tracker handtrack_eval handtrack_dataset nlohmann_json::nlohmann_json)
 # With OpenCV's videoio (when the OpenCV of cmake/Dependencies.cmake has it)
 # for --video; without it, --video is an error.
 handtrack_add_app(NAME handtrack-track

@@ -27,6 +27,8 @@ constexpr Subcommand kSubcommands[] = {
      handtrack::bench::Fingerpaint},
     {"speed", "per-stage times per setting and backend",
      handtrack::bench::Speed},
+    {"foreign", "track hands the tracker is not given (issue 15)",
+     handtrack::bench::Foreign},
 };
 
 // "reinit|segmenter|...".

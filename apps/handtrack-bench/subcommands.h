@@ -12,6 +12,7 @@ void Track(int argc, char** argv);        // track.cc
 void Synthetic(int argc, char** argv);    // synthetic.cc
 void Fingerpaint(int argc, char** argv);  // fingerpaint.cc
 void Speed(int argc, char** argv);        // speed.cc
+void Foreign(int argc, char** argv);      // foreign.cc
 
 }  // namespace bench
 }  // namespace handtrack

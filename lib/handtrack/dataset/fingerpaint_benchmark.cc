@@ -232,6 +232,9 @@ void BuildFingerpaintBenchmark(const GeneratorInputs& in,
         if (!truth)
           HT_THROW("cannot write ", (dir / "ground_truth.jsonl").string());
       }
+      if (subjects[s].write_files) {
+        subjects[s].write_files(tmp / subjects[s].name);
+      }
     }
     json subject_names = json::array();
     for (const auto& s : subjects) subject_names.push_back(s.name);
@@ -301,6 +304,38 @@ std::vector<FingerpaintSequence> FingerpaintSequences(
       }
       out.push_back(s);
     }
+  }
+  return out;
+}
+
+std::vector<Eigen::Matrix3Xd> ReadFingerpaintTruth(
+    const FingerpaintSequence& seq) {
+  const fs::path path = seq.dir / "ground_truth.jsonl";
+  std::ifstream in(path);
+  if (!in) HT_THROW(path.string(), ": cannot open");
+  std::vector<Eigen::Matrix3Xd> out;
+  std::string line;
+  long line_number = 0;
+  const size_t keypoints = KeypointJoints().size();
+  while (int(out.size()) < seq.frames && std::getline(in, line)) {
+    ++line_number;
+    if (line.empty()) continue;
+    try {
+      const nlohmann::json j = nlohmann::json::parse(line);
+      const long frame = IntegerFromJson(j.at("frame"), "frame", 0, 1L << 40);
+      if (frame != long(out.size())) {
+        HT_THROW("frame ", frame, " where frame ", out.size(), " was due");
+      }
+      out.push_back(PointsFromJson(j.at("joints"), "joints"));
+      if (size_t(out.back().cols()) != keypoints) {
+        HT_THROW(out.back().cols(), " joints, expected ", keypoints);
+      }
+    } catch (const std::exception& e) {
+      HT_THROW(path.string(), ":", line_number, ": ", e.what());
+    }
+  }
+  if (int(out.size()) < seq.frames) {
+    HT_THROW(path.string(), ": ", out.size(), " frames, expected ", seq.frames);
   }
   return out;
 }

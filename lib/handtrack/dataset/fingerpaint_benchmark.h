@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -33,6 +34,10 @@ struct FingerpaintOptions {
 struct FingerpaintSubject {
   std::string name;  // e.g. "adult_medium"
   HandModel model;
+  // When set, called with <temporary benchmark>/<name> after the subject's
+  // sequences are written, to add files of its own (the foreign-hand
+  // benchmark's true shapes); throws to abandon the benchmark.
+  std::function<void(const std::filesystem::path& subject_dir)> write_files;
 };
 
 // Writes `out` (built under a temporary name and renamed when complete):
@@ -81,6 +86,12 @@ struct FingerpaintSequence {
   // <dir>/<kind>/NNNNNN.png, kind "depth" or "labels".
   std::filesystem::path FramePath(const std::string& kind, int frame) const;
 };
+
+// The ground-truth keypoints (camera frame, metres; KeypointJoints() order)
+// of frames 0 .. seq.frames - 1, from <dir>/ground_truth.jsonl; throws
+// naming the file and line when it is missing, short or malformed.
+std::vector<Eigen::Matrix3Xd> ReadFingerpaintTruth(
+    const FingerpaintSequence& seq);
 
 // Reads the manifest BuildFingerpaintBenchmark wrote into `dir`; throws
 // naming the file when it is missing or not a FINGERPAINT manifest.

@@ -41,8 +41,8 @@ TEST(Fingerpaint, WritesSmoothLabelledSequences) {
   const GeneratorInputs in = TestGeneratorInputs(0, true);
   FingerpaintOptions o;
   o.frames = 12;
-  std::vector<FingerpaintSubject> subjects = {{"a", CoarseTestHand()},
-                                              {"b", CoarseTestHand()}};
+  std::vector<FingerpaintSubject> subjects = {{"a", CoarseTestHand(), nullptr},
+                                              {"b", CoarseTestHand(), nullptr}};
   BuildFingerpaintBenchmark(in, subjects, o, out);
   const json manifest = json::parse(ReadTextFile(out / "manifest.json"));
   EXPECT_EQ(manifest["kind"], "fingerpaint");

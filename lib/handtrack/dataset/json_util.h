@@ -39,6 +39,24 @@ inline nlohmann::json PointsJson(const Eigen::Matrix3Xd& points) {
   return out;
 }
 
+// [[x, y, z], ...] back as 3 x N points; throws naming the problem.
+inline Eigen::Matrix3Xd PointsFromJson(const nlohmann::json& j,
+                                       const std::string& what) {
+  if (!j.is_array()) HT_THROW(what, " is not an array");
+  Eigen::Matrix3Xd out(3, j.size());
+  for (size_t k = 0; k < j.size(); ++k) {
+    const nlohmann::json& point = j[k];
+    if (!point.is_array() || point.size() != 3)
+      HT_THROW(what, "[", k, "] is not [x, y, z]");
+    for (int a = 0; a < 3; ++a) {
+      if (!point[a].is_number())
+        HT_THROW(what, "[", k, "][", a, "] is not a number");
+      out(a, k) = point[a].get<double>();
+    }
+  }
+  return out;
+}
+
 inline nlohmann::json VectorJson(const Eigen::VectorXd& v) {
   return nlohmann::json(std::vector<double>(v.data(), v.data() + v.size()));
 }

@@ -209,19 +209,7 @@ SyntheticBenchmark ReadSyntheticBenchmark(const fs::path& dir) {
       f.depth = dir / j.at("depth").get<std::string>();
       f.start = j.at("start").get<std::string>();
       f.start_pose = VectorFromJson(j.at("start_pose"), "start_pose");
-      const json& joints = j.at("joints");
-      if (!joints.is_array()) HT_THROW("joints is not an array");
-      f.joints.resize(3, joints.size());
-      for (size_t k = 0; k < joints.size(); ++k) {
-        const json& point = joints[k];
-        if (!point.is_array() || point.size() != 3)
-          HT_THROW("joints[", k, "] is not [x, y, z]");
-        for (int a = 0; a < 3; ++a) {
-          if (!point[a].is_number())
-            HT_THROW("joints[", k, "][", a, "] is not a number");
-          f.joints(a, k) = point[a].get<double>();
-        }
-      }
+      f.joints = PointsFromJson(j.at("joints"), "joints");
       if (!fs::exists(f.depth)) {
         HT_THROW("frame file ", f.depth.string(), " is missing");
       }

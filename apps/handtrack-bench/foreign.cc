@@ -1,0 +1,265 @@
+// handtrack-bench foreign: the foreign-hand benchmark (issue 15). Tracks
+// every sequence of a set built by `handtrack-make-benchmark foreign` with
+// the hand a new user would have (--hand, default adult_medium) and, for
+// comparison, with the subject's true model (<subject>/hand.glb), and
+// reports mean joint error, frames under --good and frames with a hand
+// found, per subject and sequence and summed per sequence kind.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "common/app_main.h"
+#include "common/tracker_flags.h"
+#include "handtrack/dataset/fingerpaint_benchmark.h"
+#include "handtrack/eval/results_folder.h"
+#include "handtrack/eval/sequence_eval.h"
+#include "handtrack/hand/mesh_io.h"
+#include "handtrack/io/config_io.h"
+#include "handtrack/io/data_path.h"
+#include "handtrack/io/depth_io.h"
+#include "handtrack/util/error.h"
+#include "handtrack/util/file_util.h"
+#include "run_config.h"
+#include "subcommands.h"
+
+namespace handtrack {
+namespace bench {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::vector<std::string> SplitList(const std::string& list) {
+  std::vector<std::string> out;
+  std::stringstream in(list);
+  for (std::string s; std::getline(in, s, ',');) {
+    if (!s.empty()) out.push_back(s);
+  }
+  return out;
+}
+
+// Sums of one group of runs (a subject, a sequence kind, all).
+struct Tally {
+  double error_sum = 0;  // metres, over frames with a hand
+  long with_hand = 0, good = 0, frames = 0;
+  void Add(const SequenceEvalResult& r) {
+    for (double e : r.errors) {
+      ++frames;
+      if (!std::isfinite(e)) continue;
+      error_sum += e;
+      ++with_hand;
+    }
+    good += r.good;
+  }
+  std::string Cells() const {
+    char s[128];
+    std::snprintf(s, sizeof(s), "%.1f mm | %.1f %% | %.1f %%",
+                  with_hand ? 1e3 * error_sum / double(with_hand) : NAN,
+                  100.0 * double(good) / double(std::max(frames, 1L)),
+                  100.0 * double(with_hand) / double(std::max(frames, 1L)));
+    return s;
+  }
+};
+
+}  // namespace
+
+void Foreign(int argc, char** argv) {
+  cxxopts::Options cli(
+      "handtrack-bench foreign",
+      "The foreign-hand benchmark: track every sequence of a set built by "
+      "`handtrack-make-benchmark foreign` from automatic initialization, "
+      "once with --hand (the hand a new user starts with) and once with the "
+      "subject's true model (<subject>/hand.glb); report mean joint error "
+      "against the subject's own skeleton, frames under --good and frames "
+      "with a hand found. Writes results.json, results.csv and summary.md.");
+  // clang-format off
+  cli.add_options()
+      ("hand", "Hand the tracker is given: a .glb path or a name in models/hands/",
+       cxxopts::value<std::string>()->default_value("adult_medium"))
+      ("no-true-shape", "Skip the runs with the subjects' true models")
+      ("subjects", "Only these subjects (comma-separated)",
+       cxxopts::value<std::string>())
+      ("sequences", "Only these sequences (comma-separated)",
+       cxxopts::value<std::string>())
+      ("frames", "Track only the first N frames of each sequence",
+       cxxopts::value<int>())
+      ("good", "A frame is good when its mean joint error is below this, metres",
+       cxxopts::value<double>()->default_value("0.03"));
+  // clang-format on
+  AddResultsFolderFlags(cli, "foreign-hand");
+  AddTrackerFlags(cli);
+  cxxopts::ParseResult args;
+  if (!ParseOrHelp(cli, argc, argv, &args, {"input", "out"})) return;
+  const fs::path input = args["input"].as<std::string>();
+  const FingerpaintManifest manifest = ReadFingerpaintManifest(input);
+  std::vector<std::string> subjects = manifest.subjects;
+  if (args.count("subjects")) {
+    subjects = SplitList(args["subjects"].as<std::string>());
+    for (const auto& s : subjects) {
+      if (std::find(manifest.subjects.begin(), manifest.subjects.end(), s) ==
+          manifest.subjects.end()) {
+        HT_THROW("--subjects: '", s, "' is not in ",
+                 manifest.manifest.string());
+      }
+    }
+  }
+  std::vector<std::string> kinds = manifest.sequences;
+  if (args.count("sequences")) {
+    kinds = SplitList(args["sequences"].as<std::string>());
+    for (const auto& k : kinds) {
+      if (std::find(manifest.sequences.begin(), manifest.sequences.end(), k) ==
+          manifest.sequences.end()) {
+        HT_THROW("--sequences: '", k, "' is not in ",
+                 manifest.manifest.string());
+      }
+    }
+  }
+  int frames = manifest.frames_per_sequence;
+  if (args.count("frames")) {
+    const int n = args["frames"].as<int>();
+    if (n < 1) HT_THROW("--frames must be >= 1, got ", n);
+    frames = std::min(frames, n);
+  }
+  const double good = args["good"].as<double>();
+  if (!(good > 0)) HT_THROW("--good must be positive, got ", good);
+  const bool true_shape = !args.count("no-true-shape");
+  std::vector<FingerpaintSequence> sequences;
+  for (const FingerpaintSequence& seq :
+       FingerpaintSequences(manifest, subjects, frames)) {
+    if (std::find(kinds.begin(), kinds.end(), seq.name) != kinds.end()) {
+      sequences.push_back(seq);
+    }
+  }
+  // Every input is checked before the long run starts.
+  const fs::path given_path = ResolveHandMesh(args["hand"].as<std::string>());
+  HandModel given = LoadHandModel(given_path);
+  given.limits = DefaultJointLimits();
+  std::map<std::string, HandModel> truth_models;
+  if (true_shape) {
+    for (const auto& s : subjects) {
+      const fs::path glb = manifest.dir / s / "hand.glb";
+      CheckFileExists(glb, "true model of subject '" + s + "'");
+      truth_models[s] = LoadHandModel(glb);
+      truth_models[s].limits = DefaultJointLimits();
+    }
+  }
+  const fs::path model_path = args.count("model")
+                                  ? fs::path(args["model"].as<std::string>())
+                                  : DataDir() / "models/reinit/default.h5";
+  const auto model =
+      std::make_shared<const ReinitModel>(ReinitModel::Load(model_path));
+  TrackerOptions options = TrackerOptionsFromFlags(args);
+  options.render.background_depth = model->background_depth();
+  const float z_bg = model->background_depth();
+  const ResultsFolder folder(args["out"].as<std::string>(), false);
+
+  double seconds = 0;
+  std::string summary;
+  folder.Write([&] {
+    const json config = {{"tool", "handtrack-bench foreign"},
+                         {"input", input.string()},
+                         {"model", model_path.string()},
+                         {"hand", given_path.string()},
+                         {"true_shape", true_shape},
+                         {"subjects", subjects},
+                         {"sequences", kinds},
+                         {"frames_per_sequence", frames},
+                         {"good", good},
+                         {"tracker", TrackerJson(options)}};
+    folder.WriteConfig(config);
+    std::vector<std::string> modes = {"given"};
+    if (true_shape) modes.push_back("true");
+    const ProgressFn progress =
+        args.count("quiet") ? ProgressFn() : MakeConsoleProgress("foreign");
+    const long total = long(sequences.size() * modes.size()) * frames;
+    long done = 0;
+    json results = json::array();
+    std::string csv =
+        "subject,sequence,hand,frames,mean_mm,median_mm,good_pct,found_pct,"
+        "lost,ms_per_frame\n";
+    // (mode, group) -> tally; groups: each kind, "all", each subject.
+    std::map<std::pair<std::string, std::string>, Tally> tallies;
+    const auto start = std::chrono::steady_clock::now();
+    for (const FingerpaintSequence& seq : sequences) {
+      std::vector<DepthImage> depth;
+      for (int f = 0; f < seq.frames; ++f) {
+        depth.push_back(ReadDepthPng16(seq.FramePath("depth", f), z_bg));
+      }
+      const std::vector<Eigen::Matrix3Xd> truth = ReadFingerpaintTruth(seq);
+      for (const std::string& mode : modes) {
+        const HandModel& hand =
+            mode == "given" ? given : truth_models.at(seq.subject);
+        Tracker tracker(model, hand, manifest.camera, options);
+        SequenceEvalOptions eval;
+        eval.good = good;
+        const SequenceEvalResult r = EvaluateSequence(
+            &tracker, depth, truth, eval, [&](int, const TrackResult&, double) {
+              if (progress) progress(++done, total);
+            });
+        const std::string hand_name = mode == "given" ? hand.name : "true";
+        const double n = double(seq.frames);
+        const double found = 100.0 * double(r.FramesWithHand()) / n;
+        const double ms = r.sum.total_ms / n;
+        results.push_back({{"subject", seq.subject},
+                           {"sequence", seq.name},
+                           {"hand", hand_name},
+                           {"frames", seq.frames},
+                           {"mean_mm", r.MeanError() * 1e3},
+                           {"median_mm", r.MedianError() * 1e3},
+                           {"good_pct", 100.0 * double(r.good) / n},
+                           {"found_pct", found},
+                           {"lost", r.lost},
+                           {"ms_per_frame", ms}});
+        csv += StrCat(seq.subject, ",", seq.name, ",", hand_name, ",",
+                      seq.frames, ",", r.MeanError() * 1e3, ",",
+                      r.MedianError() * 1e3, ",", 100.0 * double(r.good) / n,
+                      ",", found, ",", r.lost, ",", ms, "\n");
+        for (const std::string& group :
+             {seq.name, std::string("all"), "subject " + seq.subject}) {
+          tallies[{mode, group}].Add(r);
+        }
+        if (args.count("quiet") == 0) std::fprintf(stderr, "\n");
+        std::printf(
+            "%-14s %-9s %-13s mean joint error %6.1f mm, %5.1f%% of frames "
+            "under %.0f mm, hand found in %5.1f%%, %.1f ms per frame\n",
+            seq.subject.c_str(), seq.name.c_str(), hand_name.c_str(),
+            r.MeanError() * 1e3, 100.0 * double(r.good) / n, good * 1e3, found,
+            ms);
+        std::fflush(stdout);
+      }
+    }
+    // summary.md: per group, the given hand's cells and the true model's.
+    summary =
+        StrCat("| sequences | ", given.name, ": mean joint error | under ",
+               good * 1e3, " mm | hand found |");
+    if (true_shape) {
+      summary += " true model: mean joint error | under | found |";
+    }
+    summary += true_shape ? "\n|---|---|---|---|---|---|---|\n"
+                          : "\n|---|---|---|---|\n";
+    std::vector<std::string> groups = kinds;
+    groups.push_back("all");
+    for (const auto& s : subjects) groups.push_back("subject " + s);
+    for (const std::string& g : groups) {
+      summary += "| " + g + " | " + tallies[{"given", g}].Cells() + " |";
+      if (true_shape) summary += " " + tallies[{"true", g}].Cells() + " |";
+      summary += "\n";
+    }
+    WriteTextFile(folder.work() / "results.csv", csv);
+    WriteTextFile(folder.work() / "summary.md", summary);
+    seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+            .count();
+    folder.WriteResults("foreign", config, "runs", results, seconds);
+  });
+  std::printf("\n%s\nresults in %s (%.0f s)\n", summary.c_str(),
+              folder.out().c_str(), seconds);
+}
+
+}  // namespace bench
+}  // namespace handtrack
