@@ -18,10 +18,12 @@
 #include "handtrack/dataset/fingerpaint_benchmark.h"
 #include "handtrack/eval/results_folder.h"
 #include "handtrack/eval/sequence_eval.h"
+#include "handtrack/hand/kinematics.h"
 #include "handtrack/hand/mesh_io.h"
 #include "handtrack/io/config_io.h"
 #include "handtrack/io/data_path.h"
 #include "handtrack/io/depth_io.h"
+#include "handtrack/track/calibration.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
 #include "run_config.h"
@@ -39,6 +41,19 @@ std::vector<std::string> SplitList(const std::string& list) {
   std::stringstream in(list);
   for (std::string s; std::getline(in, s, ',');) {
     if (!s.empty()) out.push_back(s);
+  }
+  return out;
+}
+
+// Lengths of the 15 digit bones between consecutive keypoints, rest pose.
+std::vector<double> BoneLengths(const HandModel& hand) {
+  const Eigen::Matrix3Xd k = KeypointPositions(ForwardKinematics(
+      hand.skeleton, hand.layout(), hand.layout().RestPose()));
+  std::vector<double> out;
+  for (int d = 0; d < 5; ++d) {
+    for (int b = 0; b < 3; ++b) {
+      out.push_back((k.col(2 + 4 * d + b) - k.col(1 + 4 * d + b)).norm());
+    }
   }
   return out;
 }
@@ -73,15 +88,24 @@ void Foreign(int argc, char** argv) {
       "handtrack-bench foreign",
       "The foreign-hand benchmark: track every sequence of a set built by "
       "`handtrack-make-benchmark foreign` from automatic initialization, "
-      "once with --hand (the hand a new user starts with) and once with the "
-      "subject's true model (<subject>/hand.glb); report mean joint error "
+      "with --hand (the hand a new user starts with), with the subject's "
+      "true model (<subject>/hand.glb) and with --hand calibrated on the "
+      "sequence's first frames (docs/calibration.md); report mean joint "
+      "error "
       "against the subject's own skeleton, frames under --good and frames "
       "with a hand found. Writes results.json, results.csv and summary.md.");
   // clang-format off
   cli.add_options()
       ("hand", "Hand the tracker is given: a .glb path or a name in models/hands/",
        cxxopts::value<std::string>()->default_value("adult_medium"))
-      ("no-true-shape", "Skip the runs with the subjects' true models")
+      ("modes", "Runs per sequence, comma-separated: given (--hand as it is), "
+       "true (the subject's true model), calibrated (--hand calibrated on the "
+       "sequence's first --calibrate-frames frames, then tracked)",
+       cxxopts::value<std::string>()->default_value("given,true,calibrated"))
+      ("calibrate-frames", "Calibrated runs: calibrate on the first N frames",
+       cxxopts::value<int>()->default_value("100"))
+      ("calibration-samples", "Calibrated runs: frames the shape is fitted to",
+       cxxopts::value<int>()->default_value("16"))
       ("subjects", "Only these subjects (comma-separated)",
        cxxopts::value<std::string>())
       ("sequences", "Only these sequences (comma-separated)",
@@ -127,7 +151,30 @@ void Foreign(int argc, char** argv) {
   }
   const double good = args["good"].as<double>();
   if (!(good > 0)) HT_THROW("--good must be positive, got ", good);
-  const bool true_shape = !args.count("no-true-shape");
+  const std::vector<std::string> modes =
+      SplitList(args["modes"].as<std::string>());
+  for (const auto& m : modes) {
+    if (m != "given" && m != "true" && m != "calibrated") {
+      HT_THROW("--modes: '", m, "' is not given, true or calibrated");
+    }
+  }
+  if (modes.empty()) HT_THROW("--modes names no run");
+  auto has_mode = [&](const char* m) {
+    return std::find(modes.begin(), modes.end(), m) != modes.end();
+  };
+  // Truth models are needed for the true runs and for the calibrated
+  // runs' shape errors.
+  const bool true_shape = has_mode("true") || has_mode("calibrated");
+  CalibrationOptions calibration;
+  calibration.frames = args["calibration-samples"].as<int>();
+  const int calibrate_frames = args["calibrate-frames"].as<int>();
+  if (calibrate_frames < 3) {
+    HT_THROW("--calibrate-frames must be >= 3, got ", calibrate_frames);
+  }
+  {
+    const std::string bad = calibration.Validate();
+    if (!bad.empty()) HT_THROW("--calibration-samples: ", bad);
+  }
   std::vector<FingerpaintSequence> sequences;
   for (const FingerpaintSequence& seq :
        FingerpaintSequences(manifest, subjects, frames)) {
@@ -165,15 +212,15 @@ void Foreign(int argc, char** argv) {
                          {"input", input.string()},
                          {"model", model_path.string()},
                          {"hand", given_path.string()},
-                         {"true_shape", true_shape},
+                         {"modes", modes},
+                         {"calibrate_frames", calibrate_frames},
+                         {"calibration_samples", calibration.frames},
                          {"subjects", subjects},
                          {"sequences", kinds},
                          {"frames_per_sequence", frames},
                          {"good", good},
                          {"tracker", TrackerJson(options)}};
     folder.WriteConfig(config);
-    std::vector<std::string> modes = {"given"};
-    if (true_shape) modes.push_back("true");
     const ProgressFn progress =
         args.count("quiet") ? ProgressFn() : MakeConsoleProgress("foreign");
     const long total = long(sequences.size() * modes.size()) * frames;
@@ -181,7 +228,7 @@ void Foreign(int argc, char** argv) {
     json results = json::array();
     std::string csv =
         "subject,sequence,hand,frames,mean_mm,median_mm,good_pct,found_pct,"
-        "lost,ms_per_frame\n";
+        "lost,ms_per_frame,size_error_pct,bone_error_mm,max_bone_error_mm\n";
     // (mode, group) -> tally; groups: each kind, "all", each subject.
     std::map<std::pair<std::string, std::string>, Tally> tallies;
     const auto start = std::chrono::steady_clock::now();
@@ -192,16 +239,34 @@ void Foreign(int argc, char** argv) {
       }
       const std::vector<Eigen::Matrix3Xd> truth = ReadFingerpaintTruth(seq);
       for (const std::string& mode : modes) {
-        const HandModel& hand =
-            mode == "given" ? given : truth_models.at(seq.subject);
+        const HandModel& hand = mode == "true" ? truth_models.at(seq.subject)
+                                               : given;
         Tracker tracker(model, hand, manifest.camera, options);
+        double size_error = NAN, bone_error = NAN, max_bone_error = NAN;
+        if (mode == "calibrated") {
+          const long n = std::min<long>(calibrate_frames, long(depth.size()));
+          const CalibrationResult c = CalibrateShape(
+              &tracker, [&](long i) { return depth[i]; }, n, calibration);
+          const HandModel& truth_model = truth_models.at(seq.subject);
+          size_error = 100.0 * (c.size_ratio / HandSizeRatio(truth_model) - 1);
+          const std::vector<double> want = BoneLengths(truth_model);
+          const std::vector<double> got = BoneLengths(BakeShape(hand, c.shape));
+          bone_error = max_bone_error = 0;
+          for (size_t b = 0; b < want.size(); ++b) {
+            const double e = std::abs(want[b] - got[b]) * 1e3;
+            bone_error += e / double(want.size());
+            max_bone_error = std::max(max_bone_error, e);
+          }
+        }
         SequenceEvalOptions eval;
         eval.good = good;
-        const SequenceEvalResult r = EvaluateSequence(
-            &tracker, depth, truth, eval, [&](int, const TrackResult&, double) {
-              if (progress) progress(++done, total);
-            });
-        const std::string hand_name = mode == "given" ? hand.name : "true";
+        const SequenceEvalResult r =
+            EvaluateSequence(&tracker, depth, truth, eval,
+                             [&](int, const TrackResult&, double) {
+                               if (progress) progress(++done, total);
+                             });
+        const std::string hand_name =
+            mode == "given" ? hand.name : mode;
         const double n = double(seq.frames);
         const double found = 100.0 * double(r.FramesWithHand()) / n;
         const double ms = r.sum.total_ms / n;
@@ -214,11 +279,15 @@ void Foreign(int argc, char** argv) {
                            {"good_pct", 100.0 * double(r.good) / n},
                            {"found_pct", found},
                            {"lost", r.lost},
-                           {"ms_per_frame", ms}});
+                           {"ms_per_frame", ms},
+                           {"size_error_pct", size_error},
+                           {"bone_error_mm", bone_error},
+                           {"max_bone_error_mm", max_bone_error}});
         csv += StrCat(seq.subject, ",", seq.name, ",", hand_name, ",",
                       seq.frames, ",", r.MeanError() * 1e3, ",",
                       r.MedianError() * 1e3, ",", 100.0 * double(r.good) / n,
-                      ",", found, ",", r.lost, ",", ms, "\n");
+                      ",", found, ",", r.lost, ",", ms, ",", size_error, ",",
+                      bone_error, ",", max_bone_error, "\n");
         for (const std::string& group :
              {seq.name, std::string("all"), "subject " + seq.subject}) {
           tallies[{mode, group}].Add(r);
@@ -233,21 +302,24 @@ void Foreign(int argc, char** argv) {
         std::fflush(stdout);
       }
     }
-    // summary.md: per group, the given hand's cells and the true model's.
-    summary =
-        StrCat("| sequences | ", given.name, ": mean joint error | under ",
-               good * 1e3, " mm | hand found |");
-    if (true_shape) {
-      summary += " true model: mean joint error | under | found |";
+    // summary.md: per group, each mode's cells.
+    summary = "| sequences |";
+    std::string rule = "|---|";
+    for (const std::string& m : modes) {
+      const std::string name = m == "given" ? given.name : m;
+      summary += StrCat(" ", name, ": mean joint error | under ", good * 1e3,
+                        " mm | hand found |");
+      rule += "---|---|---|";
     }
-    summary += true_shape ? "\n|---|---|---|---|---|---|---|\n"
-                          : "\n|---|---|---|---|\n";
+    summary += "\n" + rule + "\n";
     std::vector<std::string> groups = kinds;
     groups.push_back("all");
     for (const auto& s : subjects) groups.push_back("subject " + s);
     for (const std::string& g : groups) {
-      summary += "| " + g + " | " + tallies[{"given", g}].Cells() + " |";
-      if (true_shape) summary += " " + tallies[{"true", g}].Cells() + " |";
+      summary += "| " + g + " |";
+      for (const std::string& m : modes) {
+        summary += " " + tallies[{m, g}].Cells() + " |";
+      }
       summary += "\n";
     }
     WriteTextFile(folder.work() / "results.csv", csv);

@@ -54,6 +54,11 @@ struct RoiOptions {
   // hand is about 0.012 m^2; found hands typically hold 0.001-0.01 m^2, a
   // wall or floor (after the protrusion test) under 0.0001 m^2.
   double min_hand_mass = 0.0005;
+  // The tracker multiplies min_hand_mass by the square of its hand's size
+  // relative to adult_medium (HandSizeRatio in track/tracker.h: the
+  // model's, then a calibrated shape's), so a child's hand (0.7: half the
+  // area) is held to half the mass. false: the fixed threshold.
+  bool scale_with_hand = true;
   // Fewer valid pixels (full resolution, before the protrusion test)
   // within r1 of x_hat: no hand.
   int min_pixels = 50;
@@ -99,6 +104,7 @@ struct RoiOptions {
     v("detect_fine_stride", self.detect_fine_stride);
     v("min_probability", self.min_probability);
     v("min_hand_mass", self.min_hand_mass);
+    v("scale_with_hand", self.scale_with_hand);
     v("min_pixels", self.min_pixels);
     v("protrusion_radius", self.protrusion_radius);
     v("protrusion_depth", self.protrusion_depth);

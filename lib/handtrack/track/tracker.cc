@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "handtrack/hand/hand_shape.h"
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/image/depth_image.h"
 #include "handtrack/util/error.h"
@@ -54,8 +55,46 @@ Tracker::Tracker(std::shared_ptr<const ReinitModel> model,
            options.roi.size, "x", options.roi.size);
   options_.render.background_depth = model_->background_depth();
   renderer_ = CreateDepthRenderer(options_.render);
+  SetShape(hand_.layout().RestPose());
+}
+
+double HandSizeRatio(const HandModel& hand, const Eigen::VectorXd& shape) {
+  static const double reference = [] {
+    const Skeleton s = BuildSkeleton(DefaultHandShape());
+    return (s.RestPosition(FindJoint("middle_tip")) -
+            s.RestPosition(FindJoint("wrist")))
+        .norm();
+  }();
+  const PoseLayout& layout = hand.layout();
+  Eigen::VectorXd rest = layout.RestPose();
+  if (shape.size() > 0) {
+    const std::string bad = layout.Validate(shape);
+    HT_CHECK(bad.empty(), "hand shape: ", bad);
+    for (int i = 0; i < 3; ++i) rest[PoseLayout::kGlobalScale + i] = shape[i];
+    for (int j = 0; j < hand.skeleton.NumJoints(); ++j) {
+      const int offset = layout.JointOffset(j);
+      if (offset >= 0) rest[offset + kDofScale] = shape[offset + kDofScale];
+    }
+  }
+  const auto frames = ForwardKinematics(hand.skeleton, layout, rest);
+  return (frames[FindJoint("middle_tip")].translation() -
+          frames[FindJoint("wrist")].translation())
+             .norm() /
+         reference;
+}
+
+void Tracker::SetShape(const Eigen::VectorXd& shape) {
+  const std::string bad = hand_.layout().Validate(shape);
+  HT_CHECK(bad.empty(), "tracker shape: ", bad);
+  shape_ = shape;
   fitter_ = std::make_unique<ModelFitter>(hand_, model_, renderer_.get(),
-                                          options_.fitter);
+                                          options_.fitter, shape_);
+  roi_options_ = options_.roi;
+  if (roi_options_.scale_with_hand) {
+    const double r = HandSizeRatio(hand_, shape_);
+    roi_options_.min_hand_mass *= r * r;
+  }
+  if (previous_) fitter_->ApplyShape(&*previous_);
 }
 
 void Tracker::SetPose(const Eigen::VectorXd& theta) {
@@ -121,11 +160,11 @@ TrackResult Tracker::Track(const DepthImage& input) {
   const auto roi_start = std::chrono::steady_clock::now();
   const float z_bg = model_->background_depth();
   Roi roi =
-      ExtractRoi(input, camera_, *model_->segmenter, z_bg, x_hat, options_.roi);
+      ExtractRoi(input, camera_, *model_->segmenter, z_bg, x_hat, roi_options_);
   if (!roi.found && x_hat) {
     // Lost near the old location: look over the whole frame.
     roi = ExtractRoi(input, camera_, *model_->segmenter, z_bg, std::nullopt,
-                     options_.roi);
+                     roi_options_);
     if (options_.use_reinitializer) previous_.reset();
   }
   result.timings.roi_ms = Ms(roi_start);

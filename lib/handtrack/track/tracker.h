@@ -77,6 +77,12 @@ struct TrackResult {
   TrackTimings timings;
 };
 
+// The size of `hand` posed with `shape`'s scales (empty: unit scales)
+// relative to adult_medium: the ratio of their rest wrist-to-middle-tip
+// distances (0.7 for a child-sized hand).
+double HandSizeRatio(const HandModel& hand,
+                     const Eigen::VectorXd& shape = Eigen::VectorXd());
+
 // Thread-safe to construct several; one Tracker is used from one thread at
 // a time.
 class Tracker {
@@ -93,6 +99,14 @@ class Tracker {
   void SetPose(const Eigen::VectorXd& theta);
   // Forgets the previous pose: the next frame initializes automatically.
   void Reset();
+  // Tracks from now on with the hand's global and joint scales taken from
+  // `shape` (a PoseLayout::Hand() vector; only its scale entries are read):
+  // a calibrated shape (track/calibration.h). The RoI's hand-size
+  // thresholds follow it (HandSizeRatio). The previous pose keeps its
+  // angles and takes the new scales.
+  void SetShape(const Eigen::VectorXd& shape);
+  // The shape tracked with: the rest pose's unit scales unless SetShape.
+  const Eigen::VectorXd& shape() const { return shape_; }
   // The index the next frame gets (its seed is drawn from (seed, index)),
   // e.g. to evaluate independent frames in any order.
   void set_frame_index(long index) { frame_ = index; }
@@ -100,7 +114,10 @@ class Tracker {
   const CameraIntrinsics& camera() const { return camera_; }
   const TrackerOptions& options() const { return options_; }
   const HandModel& hand() const { return hand_; }
+  const std::shared_ptr<const ReinitModel>& model() const { return model_; }
   DepthRenderer& renderer() { return *renderer_; }
+  // The model fitter, fitting with shape().
+  const ModelFitter& fitter() const { return *fitter_; }
 
  private:
   double Confidence(const Eigen::VectorXd& pose, const RenderView& view,
@@ -112,6 +129,8 @@ class Tracker {
   TrackerOptions options_;
   std::unique_ptr<DepthRenderer> renderer_;
   std::unique_ptr<ModelFitter> fitter_;
+  Eigen::VectorXd shape_;
+  RoiOptions roi_options_;  // options_.roi with the hand-size thresholds
   long frame_ = 0;
   std::optional<Eigen::VectorXd> previous_;
   std::optional<Eigen::Vector3d> centre_, previous_centre_;

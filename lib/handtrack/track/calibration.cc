@@ -1,0 +1,329 @@
+#include "handtrack/track/calibration.h"
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+
+#include "handtrack/hand/kinematics.h"
+#include "handtrack/util/error.h"
+#include "handtrack/util/random.h"
+
+namespace handtrack {
+
+namespace {
+
+// A confidently tracked frame: its RoI and pose.
+struct Sample {
+  long index = 0;
+  DepthImage tile, unfilled_tile;  // as Roi's
+  RenderView view;
+  Eigen::Vector3d centre;
+  Eigen::VectorXd pose;
+  // The reinitializer's distribution for the RoI (when the tracker uses
+  // one): a refit with another shape may need a pose far from `pose`.
+  std::optional<PoseDistribution> distribution;
+};
+
+// The shape parameters and where they go in the pose vector.
+class ShapeParams {
+ public:
+  ShapeParams(const HandModel& hand, const CalibrationOptions& o) {
+    const PoseLayout& layout = hand.layout();
+    lower_ = {o.global_scale_min, o.global_scale_min};
+    upper_ = {o.global_scale_max, o.global_scale_max};
+    offsets_ = {-1, -2};  // global x, y
+    for (int j = 0; j < hand.skeleton.NumJoints(); ++j) {
+      const JointDef& def = hand.skeleton.joints[j];
+      const int offset = layout.JointOffset(j);
+      if (def.digit < 0 || offset < 0) continue;
+      if (!((def.segment == 0 && o.digit_scales) ||
+            (def.segment == 1 && o.segment_scales))) {
+        continue;
+      }
+      const DofRange r = j < int(hand.limits.ranges.size())
+                             ? hand.limits.ranges[j][kDofScale]
+                             : DofRange{0, 0};
+      const bool bounded = std::isfinite(r.min) && std::isfinite(r.max) &&
+                           r.min > 0 && r.max > r.min;
+      lower_.push_back(bounded ? r.min : 0.8);
+      upper_.push_back(bounded ? r.max : 1.25);
+      offsets_.push_back(offset + kDofScale);
+    }
+  }
+  int Dim() const { return int(offsets_.size()); }
+  Eigen::VectorXd Lower() const { return Eigen::Map<const Eigen::VectorXd>(lower_.data(), Dim()); }
+  Eigen::VectorXd Upper() const { return Eigen::Map<const Eigen::VectorXd>(upper_.data(), Dim()); }
+
+  // Writes the parameters' scales into `theta`.
+  void Apply(const Eigen::VectorXd& p, Eigen::VectorXd* theta) const {
+    for (int i = 0; i < Dim(); ++i) {
+      if (offsets_[i] == -1) (*theta)[PoseLayout::kGlobalScale] = p[i];
+      else if (offsets_[i] == -2) (*theta)[PoseLayout::kGlobalScale + 1] = p[i];
+      else (*theta)[offsets_[i]] = p[i];
+    }
+    (*theta)[PoseLayout::kGlobalScale + 2] = std::sqrt(
+        (*theta)[PoseLayout::kGlobalScale] * (*theta)[PoseLayout::kGlobalScale + 1]);
+  }
+  // `p` with its global x and y scales multiplied by `g` (within bounds).
+  Eigen::VectorXd ScaledGlobal(const Eigen::VectorXd& p, double g) const {
+    Eigen::VectorXd out = p;
+    for (int i = 0; i < Dim(); ++i) {
+      if (offsets_[i] < 0) out[i] = std::clamp(p[i] * g, lower_[i], upper_[i]);
+    }
+    return out;
+  }
+  // The parameters of `theta`'s scales.
+  Eigen::VectorXd Read(const Eigen::VectorXd& theta) const {
+    Eigen::VectorXd p(Dim());
+    for (int i = 0; i < Dim(); ++i) {
+      p[i] = offsets_[i] == -1   ? theta[PoseLayout::kGlobalScale]
+             : offsets_[i] == -2 ? theta[PoseLayout::kGlobalScale + 1]
+                                 : theta[offsets_[i]];
+    }
+    return p.cwiseMax(Lower()).cwiseMin(Upper());
+  }
+
+ private:
+  std::vector<double> lower_, upper_;
+  std::vector<int> offsets_;  // -1 / -2: global x / y scale
+};
+
+// The mean of the keypoints of `theta`.
+Eigen::Vector3d KeypointCentre(const HandModel& hand,
+                               const Eigen::VectorXd& theta) {
+  return KeypointPositions(
+             ForwardKinematics(hand.skeleton, hand.layout(), theta))
+      .rowwise()
+      .mean();
+}
+
+// `pose` with the scales of `p`, moved so that its keypoints' mean stays
+// at `centre`: a shape changes about the hand's middle, not its wrist
+// (held at the wrist, any smaller hand than the one the poses were fitted
+// with would lose to it).
+Eigen::VectorXd Reshaped(const HandModel& hand, const ShapeParams& params,
+                         const Eigen::VectorXd& pose,
+                         const Eigen::Vector3d& centre,
+                         const Eigen::VectorXd& p) {
+  Eigen::VectorXd theta = pose;
+  params.Apply(p, &theta);
+  theta.segment<3>(PoseLayout::kTranslation) +=
+      centre - KeypointCentre(hand, theta);
+  return theta;
+}
+
+// Summed golden energy of each parameter vector over the samples.
+void ShapeEnergies(const HandModel& hand, const ShapeParams& params,
+                   const std::vector<Sample>& samples, DepthRenderer* renderer,
+                   const std::vector<const Eigen::VectorXd*>& x,
+                   std::vector<double>* f) {
+  f->assign(x.size(), 0.0);
+  std::vector<float> e;
+  for (const Sample& s : samples) {
+    const Eigen::Vector3d centre = KeypointCentre(hand, s.pose);
+    PoseBatch batch;
+    for (const Eigen::VectorXd* p : x) {
+      const Eigen::VectorXd theta = Reshaped(hand, params, s.pose, centre, *p);
+      batch.Append(SkinningMatrices(
+          hand.skeleton, ForwardKinematics(hand.skeleton, hand.layout(), theta)));
+    }
+    renderer->Energies(s.view, batch, s.tile, &e);
+    for (size_t i = 0; i < x.size(); ++i) (*f)[i] += double(e[i]);
+  }
+}
+
+}  // namespace
+
+std::string CalibrationOptions::Validate() const {
+  if (frames < 3) return StrCat("frames must be >= 3, got ", frames);
+  if (!(min_confidence >= 0 && min_confidence <= 1)) {
+    return StrCat("min_confidence must be in [0, 1], got ", min_confidence);
+  }
+  if (rounds < 1) return StrCat("rounds must be >= 1, got ", rounds);
+  if (particles < 2 || generations < 1) {
+    return "particles must be >= 2 and generations >= 1";
+  }
+  if (!(global_scale_min > 0 && global_scale_max > global_scale_min)) {
+    return "global scale bounds must satisfy 0 < min < max";
+  }
+  if (!(scale_step > 0)) return "scale_step must be positive";
+  return "";
+}
+
+CalibrationResult CalibrateShape(Tracker* tracker,
+                                 const std::function<DepthImage(long)>& frame,
+                                 long count, const CalibrationOptions& o,
+                                 const ProgressFn& progress) {
+  const std::string problem = o.Validate();
+  HT_CHECK(problem.empty(), "calibration: ", problem);
+  HT_CHECK(count > 0, "calibration: no frames");
+  const HandModel& hand = tracker->hand();
+  const PoseLayout& layout = hand.layout();
+  const ShapeParams params(hand, o);
+  const long work = count + 2 + long(o.rounds) * 2;
+  long done = 0;
+
+  // 1. The first pass, with unit scales.
+  tracker->SetShape(layout.RestPose());
+  tracker->Reset();
+  std::vector<Sample> tracked;
+  for (long i = 0; i < count; ++i) {
+    const TrackResult r = tracker->Track(frame(i));
+    if (r.hand_found && !r.lost && r.confidence >= o.min_confidence) {
+      tracked.push_back({i, r.roi.tile, r.roi.unfilled_tile,
+                         r.roi.View(tracker->camera()), r.roi.center, r.pose,
+                         std::nullopt});
+    }
+    if (progress) progress(++done, work);
+  }
+  CalibrationResult result;
+  result.frames_tracked = long(tracked.size());
+  if (tracked.empty()) {
+    HT_THROW("no hand found in any frame (of ", count,
+             ") with confidence >= ", o.min_confidence);
+  }
+  HT_CHECK(tracked.size() >= 3, "only ", tracked.size(), " of ", count,
+           " frames were tracked with confidence >= ", o.min_confidence,
+           "; calibration needs at least 3");
+  // Spread over the tracked frames.
+  std::vector<Sample> samples;
+  const size_t k = std::min(tracked.size(), size_t(o.frames));
+  for (size_t i = 0; i < k; ++i) {
+    samples.push_back(tracked[(2 * i + 1) * tracked.size() / (2 * k)]);
+    Sample& s = samples.back();
+    result.frames.push_back(s.index);
+    const ReinitModel& model = *tracker->model();
+    if (model.Complete() && tracker->options().use_reinitializer) {
+      s.distribution =
+          model.Infer(s.unfilled_tile, s.view.OutputCamera(),
+                      Rng(o.seed, uint64_t(s.index))(),
+                      tracker->options().reinit_ablation);
+    }
+  }
+  tracked.clear();
+
+  DepthRenderer* renderer = &tracker->renderer();
+  Eigen::VectorXd current = params.Read(layout.RestPose());
+  {
+    std::vector<double> f;
+    ShapeEnergies(hand, params, samples, renderer, {&current}, &f);
+    result.energy_start = f[0];
+  }
+  // Every sample's pose refitted with the shape of `p` from its pose
+  // reshaped about its keypoints' mean; the summed energy. The seeds are
+  // the same for every `p` (common random numbers), so that energies of
+  // different shapes differ by the shapes more than by the search.
+  auto refit = [&](const Eigen::VectorXd& p, std::vector<Sample>* fitted) {
+    Eigen::VectorXd theta = layout.RestPose();
+    params.Apply(p, &theta);
+    tracker->SetShape(theta);
+    double energy = 0;
+    for (size_t i = 0; i < samples.size(); ++i) {
+      Sample s = samples[i];
+      s.pose = Reshaped(hand, params, s.pose, KeypointCentre(hand, s.pose), p);
+      FitInputs in;
+      in.observed = s.tile;
+      in.view = s.view;
+      in.roi_centre = s.centre;
+      in.previous = &s.pose;
+      if (s.distribution) in.distribution = &*s.distribution;
+      const FitSummary fit = tracker->fitter().Fit(in, Rng(o.seed, i)());
+      energy += fit.energy;
+      if (fitted) {
+        s.pose = fit.pose;
+        (*fitted)[i] = std::move(s);
+      }
+    }
+    return energy;
+  };
+
+  // 2. The overall size: held poses cannot tell it (poses fitted with a
+  // hand of the wrong size compensate with depth and curl), so each
+  // candidate scale refits every pose. A coarse grid, then a finer one
+  // about the best.
+  double best_factor = 1.0, best_energy = refit(current, nullptr);
+  auto try_factor = [&](double g) {
+    const Eigen::VectorXd p = params.ScaledGlobal(current, g);
+    const double e = refit(p, nullptr);
+    if (e < best_energy) best_energy = e, best_factor = g;
+  };
+  for (double g = o.global_scale_min; g <= o.global_scale_max + 1e-9;
+       g += o.scale_step) {
+    if (std::abs(g - 1.0) > 1e-9) try_factor(g);
+  }
+  if (progress) progress(++done, work);
+  const double coarse = best_factor;
+  for (double g : {coarse - 0.6 * o.scale_step, coarse - 0.3 * o.scale_step,
+                   coarse + 0.3 * o.scale_step, coarse + 0.6 * o.scale_step}) {
+    try_factor(g);
+  }
+  current = params.ScaledGlobal(current, best_factor);
+  refit(current, &samples);
+  if (progress) progress(++done, work);
+
+  PsoOptions pso;
+  pso.particles = o.particles;
+  pso.generations = o.generations;
+  pso.use_ages = false;
+  pso.mutate_fraction = 0;
+  pso.rerandomize_every = 0;
+  for (int round = 0; round < o.rounds; ++round) {
+    // 3a. Shape step: the poses held (reshaped about their middle).
+    PsoProblem shape;
+    shape.dim = params.Dim();
+    shape.lower = params.Lower();
+    shape.upper = params.Upper();
+    shape.evaluate = [&](const std::vector<const Eigen::VectorXd*>& x,
+                         std::vector<double>* f) {
+      ShapeEnergies(hand, params, samples, renderer, x, f);
+    };
+    const Eigen::VectorXd start = current;
+    shape.initialize = [&](std::vector<Particle>* particles, Rng& rng) {
+      for (size_t i = 0; i < particles->size(); ++i) {
+        Eigen::VectorXd x = start;
+        if (i > 0) {
+          for (int d = 0; d < x.size(); ++d) {
+            x[d] *= 1.0 + rng.Uniform(-0.08, 0.08);
+          }
+        }
+        (*particles)[i].Reset(x);
+      }
+    };
+    pso.seed = Rng(o.seed, uint64_t(round) + 1000)();
+    current = MinimizePso(shape, pso).best_x;
+    if (progress) progress(++done, work);
+    // 3b. Pose step: each sample refitted with the shape.
+    result.round_energy.push_back(refit(current, &samples));
+    if (progress) progress(++done, work);
+  }
+  result.shape = layout.RestPose();
+  params.Apply(current, &result.shape);
+  result.size_ratio = HandSizeRatio(hand, result.shape);
+  tracker->SetShape(result.shape);
+  tracker->Reset();
+  return result;
+}
+
+HandModel BakeShape(const HandModel& hand, const Eigen::VectorXd& shape) {
+  const PoseLayout& layout = hand.layout();
+  Eigen::VectorXd rest = layout.RestPose();
+  for (int i = 0; i < 3; ++i) rest[PoseLayout::kGlobalScale + i] = shape[i];
+  for (int j = 0; j < hand.skeleton.NumJoints(); ++j) {
+    const int offset = layout.JointOffset(j);
+    if (offset >= 0) rest[offset + kDofScale] = shape[offset + kDofScale];
+  }
+  const std::string bad = layout.Validate(rest);
+  HT_CHECK(bad.empty(), "BakeShape: ", bad);
+  const auto frames = ForwardKinematics(hand.skeleton, layout, rest);
+  HandModel out = hand;
+  out.mesh.rest_vertices =
+      LinearBlendSkin(hand.mesh, SkinningMatrices(hand.skeleton, frames));
+  for (int j = 0; j < hand.skeleton.NumJoints(); ++j) {
+    out.skeleton.model_from_joint_rest[j].translation() =
+        frames[j].translation();
+  }
+  out.skeleton.Validate();
+  return out;
+}
+
+}  // namespace handtrack

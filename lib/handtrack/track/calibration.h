@@ -1,0 +1,82 @@
+#pragma once
+
+// Per-user hand shape calibration (issue 15; docs/calibration.md). The
+// tracker's pose vector already carries a global scale per model axis and
+// a relative scale per joint (the paper's theta); calibration estimates
+// those from the user's own frames and then freezes them, as hmodel
+// (Tkach et al. 2016) and Taylor et al. (2014) estimate a user's shape
+// before tracking with it:
+//   1. track the frames with the starting hand (unit scales) and keep the
+//      confidently tracked ones, `frames` of them spread over the input;
+//   2. the overall size: for each global scale on a grid, every frame's
+//      pose refitted with it (a pose fitted with a hand of the wrong size
+//      compensates with depth and curl, so held poses cannot tell the
+//      size); the best, refined on a finer grid;
+//   3. `rounds` times: a shape step -- PSO over the shape parameters
+//      minimizing the golden energy summed over those frames, their poses
+//      held -- then a pose step -- each frame's pose refitted by the model
+//      fitter with the new shape, starting from its previous pose.
+// Shape parameters: the global scale along the model's x (palm width) and
+// y (length) axes (z, the thickness, follows their geometric mean), and
+// per digit the scale of its first and of its second joint (the whole
+// digit, and its two distal bones against the proximal one), within the
+// joint limits' scale range.
+
+#include <Eigen/Core>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "handtrack/optim/pso.h"
+#include "handtrack/track/tracker.h"
+#include "handtrack/util/logging.h"
+
+namespace handtrack {
+
+struct CalibrationOptions {
+  int frames = 24;              // frames the shape is fitted to
+  double min_confidence = 0.6;  // first pass: frames tracked at least so
+  int rounds = 4;               // shape step + pose step
+  int particles = 48;           // of the shape step's swarm
+  int generations = 40;
+  // Bounds of the global scale along x and y; the digits' scales stay in
+  // the hand's joint limits (or [0.8, 1.25] where those are unbounded).
+  double global_scale_min = 0.6;
+  double global_scale_max = 1.5;
+  // The overall size is searched on this grid over [min, max], then at
+  // +-0.3 and +-0.6 steps about the best, every pose refitted each time.
+  double scale_step = 0.05;
+  bool digit_scales = true;    // per digit, the first joint's scale
+  bool segment_scales = true;  // per digit, the second joint's scale
+  uint64_t seed = 1;
+
+  std::string Validate() const;  // empty when valid, else the problem
+};
+
+struct CalibrationResult {
+  // A PoseLayout::Hand() vector whose scale entries are the calibrated
+  // shape (Tracker::SetShape); angles and translation are the rest pose's.
+  Eigen::VectorXd shape;
+  std::vector<long> frames;        // indices of the frames fitted to
+  long frames_tracked = 0;         // first pass: confidently tracked
+  double energy_start = 0;         // summed golden energy, unit scales
+  std::vector<double> round_energy;  // after each round's pose step
+  double size_ratio = 1;           // HandSizeRatio of the result
+};
+
+// Calibrates `tracker`'s hand on frames 0 .. count - 1 (`frame(i)` gives
+// frame i; each is read once, in order). Throws when no frame, or fewer
+// than three, is tracked confidently ("no hand found in any frame"). The
+// tracker is left reset, tracking with the calibrated shape.
+// Deterministic for options.seed.
+CalibrationResult CalibrateShape(
+    Tracker* tracker, const std::function<DepthImage(long)>& frame, long count,
+    const CalibrationOptions& options, const ProgressFn& progress = nullptr);
+
+// `hand` with `shape`'s scales baked into its rest pose: joints moved as
+// the scaled rest pose puts them (rest rotations kept, so the frames stay
+// rigid), vertices skinned with the scaled rest pose. Tracking the result
+// with unit scales equals tracking `hand` with `shape`.
+HandModel BakeShape(const HandModel& hand, const Eigen::VectorXd& shape);
+
+}  // namespace handtrack

@@ -1,0 +1,136 @@
+#include "handtrack/track/calibration.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "handtrack/dataset/fingerpaint_benchmark.h"
+#include "handtrack/dataset/test_data.h"
+#include "handtrack/hand/kinematics.h"
+#include "handtrack/io/data_path.h"
+
+namespace handtrack {
+namespace {
+
+std::shared_ptr<const ReinitModel> ShippedModel() {
+  static const auto model = std::make_shared<const ReinitModel>(
+      ReinitModel::Load(DataDir() / "models/reinit/default.h5"));
+  return model;
+}
+
+// A shape: global scale `s` on every axis, index finger 1.1 times longer.
+Eigen::VectorXd TestShape(double s) {
+  const PoseLayout& layout = PoseLayout::Hand();
+  Eigen::VectorXd shape = layout.RestPose();
+  shape.segment<3>(PoseLayout::kGlobalScale).setConstant(s);
+  shape[layout.JointOffset(FindJoint("index_mcp")) + kDofScale] = 1.1;
+  return shape;
+}
+
+// Lengths of the 15 digit bones between consecutive keypoints, rest pose.
+std::vector<double> BoneLengths(const HandModel& hand) {
+  const auto frames =
+      ForwardKinematics(hand.skeleton, hand.layout(), hand.layout().RestPose());
+  const Eigen::Matrix3Xd k = KeypointPositions(frames);
+  std::vector<double> out;
+  for (int d = 0; d < 5; ++d) {
+    for (int b = 0; b < 3; ++b) {
+      out.push_back((k.col(1 + 4 * d + b + 1) - k.col(1 + 4 * d + b)).norm());
+    }
+  }
+  return out;
+}
+
+TEST(BakeShape, TrackingTheBakedHandEqualsTrackingWithTheShape) {
+  const HandModel hand = CoarseTestHand();
+  const Eigen::VectorXd shape = TestShape(0.8);
+  const HandModel baked = BakeShape(hand, shape);
+  GeneratorInputs in = TestGeneratorInputs();
+  FingerpaintOptions o;
+  o.frames = 4;
+  const auto poses = FingerpaintSequencePoses(in, hand, o, 2, 0);
+  for (const Eigen::VectorXd& pose : poses) {
+    Eigen::VectorXd scaled = pose;
+    scaled.segment<3>(PoseLayout::kGlobalScale).setConstant(0.8);
+    const int index = hand.layout().JointOffset(FindJoint("index_mcp"));
+    scaled[index + kDofScale] = 1.1;
+    const Eigen::Matrix3Xd a = KeypointPositions(
+        ForwardKinematics(hand.skeleton, hand.layout(), scaled));
+    const Eigen::Matrix3Xd b = KeypointPositions(
+        ForwardKinematics(baked.skeleton, baked.layout(), pose));
+    EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-9);
+  }
+  EXPECT_NEAR(HandSizeRatio(baked) / HandSizeRatio(hand), 0.8 * 1.0, 0.03);
+  EXPECT_NEAR(HandSizeRatio(hand, shape), HandSizeRatio(baked), 1e-9);
+}
+
+// A short rendered sequence of a hand 0.85 times the tracker's size with a
+// longer index finger: calibration finds the scale within 3 % and every
+// bone within 5 mm.
+TEST(CalibrateShape, RecoversAKnownScaleAndBoneLengths) {
+  GeneratorInputs in = TestGeneratorInputs(0, true);
+  in.model.limits = in.limits;
+  const HandModel truth = BakeShape(in.model, TestShape(0.85));
+  FingerpaintOptions o;
+  o.frames = 24;
+  const auto poses = FingerpaintSequencePoses(in, truth, o, 2, 0);
+  const auto frames = RenderSequenceFrames(in, truth, poses, 7, 0);
+  TrackerOptions to;
+  to.render.backend = RenderBackend::kCpu;
+  to.fitter.pso.particles = 48;
+  to.fitter.pso.generations = 15;
+  Tracker tracker(ShippedModel(), in.model, in.camera, to);
+  CalibrationOptions co;
+  co.global_scale_min = 0.7;
+  co.global_scale_max = 1.3;
+  co.scale_step = 0.1;
+  co.frames = 12;
+  co.rounds = 3;
+  co.particles = 32;
+  co.generations = 25;
+  const CalibrationResult r = CalibrateShape(
+      &tracker, [&](long i) { return frames[i]; }, long(frames.size()), co);
+  const HandModel calibrated = BakeShape(in.model, r.shape);
+  const double true_ratio = HandSizeRatio(truth) / HandSizeRatio(in.model);
+  const double ratio = HandSizeRatio(calibrated) / HandSizeRatio(in.model);
+  std::printf("size ratio %.3f (truth %.3f), %ld frames tracked, energy %.0f",
+              ratio, true_ratio, r.frames_tracked, r.energy_start);
+  for (double e : r.round_energy) std::printf(" -> %.0f", e);
+  std::printf("\nshape scales:");
+  for (int i = 0; i < 3; ++i) std::printf(" %.3f", r.shape[i]);
+  for (int j = 0; j < in.model.skeleton.NumJoints(); ++j) {
+    const int offset = in.model.layout().JointOffset(j);
+    if (offset >= 0) std::printf(" %.3f", r.shape[offset]);
+  }
+  std::printf("\n");
+  EXPECT_NEAR(ratio / true_ratio, 1.0, 0.03);
+  const std::vector<double> want = BoneLengths(truth);
+  const std::vector<double> got = BoneLengths(calibrated);
+  double worst = 0;
+  for (size_t b = 0; b < want.size(); ++b) {
+    worst = std::max(worst, std::abs(want[b] - got[b]));
+  }
+  std::printf("worst bone length error %.1f mm\n", worst * 1e3);
+  EXPECT_LT(worst, 0.005);
+  EXPECT_LT(r.round_energy.back(), r.energy_start);
+  EXPECT_EQ(tracker.shape(), r.shape);
+}
+
+TEST(CalibrateShape, RejectsFramesWithoutAHand) {
+  GeneratorInputs in = TestGeneratorInputs(0, true);
+  TrackerOptions to;
+  to.render.backend = RenderBackend::kCpu;
+  Tracker tracker(ShippedModel(), in.model, in.camera, to);
+  const DepthImage empty(in.camera.width, in.camera.height, 0.0f);
+  try {
+    CalibrateShape(&tracker, [&](long) { return empty; }, 5, {});
+    FAIL() << "no error";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("no hand found in any frame"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace handtrack
