@@ -27,6 +27,8 @@ handtrack_add_app(NAME handtrack-bench
           handtrack-bench/fingerpaint.cc handtrack-bench/foreign.cc
           handtrack-bench/sequence_input.cc
   LIBS handtrack_app_tracker handtrack_eval handtrack_dataset nlohmann_json::nlohmann_json)
+handtrack_add_app(NAME handtrack-calibrate SOURCES handtrack-calibrate/main.cc
+  LIBS handtrack_app_tracker handtrack_track handtrack_io)
 # With OpenCV's videoio (when the OpenCV of cmake/Dependencies.cmake has it)
 # for --video; without it, --video is an error.
 handtrack_add_app(NAME handtrack-track

@@ -170,6 +170,7 @@ add_test(NAME cli/track_inputs COMMAND sh -c
    cp ${SEQ}/depth/*.png ${TI}/wrong_size/ && cp ${SEQ}/depth/*.png ${TI}/truncated/ && \
    ${RENDER} --pose ${DATA}/configs/poses/demo.json --box 0,0,320,320 --size 240 --backend cpu --output-dir ${TI}/small && \
    cp ${TI}/small/pose_0000.png ${TI}/wrong_size/000002_small.png && \
+   mkdir -p ${TI}/no_hand && cp ${TI}/small/pose_0000.png ${TI}/no_hand/000000.png && \
    head -c 400 ${SEQ}/depth/000001.png > ${TI}/truncated/000001.png && \
    ${GENERATE} --count 3 --seed 5 --full-frames --quiet --output ${TI}/frames.h5")
 set_tests_properties(cli/track_inputs PROPERTIES FIXTURES_SETUP track TIMEOUT 300
@@ -227,6 +228,26 @@ cli_test(track_config_invalid fail
   "zero_particles.json: tracker options: .*particles" ${TRACK}
   --input ${SEQ} --config ${PROJECT_BINARY_DIR}/cli_test_inputs/zero_particles.json
   --out ${WORK}/track_config_invalid/p.jsonl)
+
+# handtrack-calibrate: a short calibration whose hand --hand accepts, and
+# bad input (missing frames, no hand in any frame, an unwritable output)
+# rejected with nothing left behind.
+set(CALIBRATE $<TARGET_FILE:handtrack-calibrate>)
+set(CAL_FAST "--particles 24 --generations 6 --backend cpu --quiet --samples 3 --rounds 1")
+set(CAL_FAST_LIST --particles 24 --generations 6 --backend cpu --quiet --samples 3 --rounds 1)
+set(C ${WORK}/calibrate_sequence)
+track_test(calibrate_sequence ok "track output ok: 4 frames" sh -c
+  "${CALIBRATE} --input ${SEQ} ${CAL_FAST} --out ${C}/me.yaml &&    grep -q 'format: handtrack.calibrated_hand' ${C}/me.yaml && test -s ${C}/me.glb &&    ${TRACK} --input ${SEQ} ${FAST} --hand ${C}/me.yaml --out ${C}/p.jsonl &&    ${CHECK_TRACK} ${C}/p.jsonl 4")
+track_test(calibrate_missing_input fail "input not found: .*/absent_frames" ${CALIBRATE}
+  --input ${TI}/absent_frames ${CAL_FAST_LIST} --out ${WORK}/calibrate_missing_input/me.yaml)
+track_test(calibrate_no_hand fail "no hand found in any frame" ${CALIBRATE}
+  --input ${TI}/no_hand ${CAL_FAST_LIST} --out ${WORK}/calibrate_no_hand/me.yaml)
+track_test(calibrate_unwritable fail "calibrate_unwritable/dir.*(directory|folder)" sh -c
+  "mkdir -p ${WORK}/calibrate_unwritable/dir.yaml && \
+   ${CALIBRATE} --input ${SEQ} ${CAL_FAST} --out ${WORK}/calibrate_unwritable/dir.yaml || \
+   (rmdir ${WORK}/calibrate_unwritable/dir.yaml && exit 1)")
+track_test(calibrate_bad_out fail "--out must name a .yaml file" ${CALIBRATE}
+  --input ${SEQ} ${CAL_FAST_LIST} --out ${WORK}/calibrate_bad_out/me.json)
 
 # handtrack-bench synthetic on a 6-frame SYNTHETIC set.
 set(SI ${PROJECT_BINARY_DIR}/cli_synthetic_inputs)

@@ -239,8 +239,8 @@ void Foreign(int argc, char** argv) {
       }
       const std::vector<Eigen::Matrix3Xd> truth = ReadFingerpaintTruth(seq);
       for (const std::string& mode : modes) {
-        const HandModel& hand = mode == "true" ? truth_models.at(seq.subject)
-                                               : given;
+        const HandModel& hand =
+            mode == "true" ? truth_models.at(seq.subject) : given;
         Tracker tracker(model, hand, manifest.camera, options);
         double size_error = NAN, bone_error = NAN, max_bone_error = NAN;
         if (mode == "calibrated") {
@@ -260,13 +260,11 @@ void Foreign(int argc, char** argv) {
         }
         SequenceEvalOptions eval;
         eval.good = good;
-        const SequenceEvalResult r =
-            EvaluateSequence(&tracker, depth, truth, eval,
-                             [&](int, const TrackResult&, double) {
-                               if (progress) progress(++done, total);
-                             });
-        const std::string hand_name =
-            mode == "given" ? hand.name : mode;
+        const SequenceEvalResult r = EvaluateSequence(
+            &tracker, depth, truth, eval, [&](int, const TrackResult&, double) {
+              if (progress) progress(++done, total);
+            });
+        const std::string hand_name = mode == "given" ? hand.name : mode;
         const double n = double(seq.frames);
         const double found = 100.0 * double(r.FramesWithHand()) / n;
         const double ms = r.sum.total_ms / n;
@@ -283,11 +281,11 @@ void Foreign(int argc, char** argv) {
                            {"size_error_pct", size_error},
                            {"bone_error_mm", bone_error},
                            {"max_bone_error_mm", max_bone_error}});
-        csv += StrCat(seq.subject, ",", seq.name, ",", hand_name, ",",
-                      seq.frames, ",", r.MeanError() * 1e3, ",",
-                      r.MedianError() * 1e3, ",", 100.0 * double(r.good) / n,
-                      ",", found, ",", r.lost, ",", ms, ",", size_error, ",",
-                      bone_error, ",", max_bone_error, "\n");
+        csv +=
+            StrCat(seq.subject, ",", seq.name, ",", hand_name, ",", seq.frames,
+                   ",", r.MeanError() * 1e3, ",", r.MedianError() * 1e3, ",",
+                   100.0 * double(r.good) / n, ",", found, ",", r.lost, ",", ms,
+                   ",", size_error, ",", bone_error, ",", max_bone_error, "\n");
         for (const std::string& group :
              {seq.name, std::string("all"), "subject " + seq.subject}) {
           tallies[{mode, group}].Add(r);

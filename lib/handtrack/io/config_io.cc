@@ -308,6 +308,32 @@ JointLimits DefaultJointLimits() {
 }
 
 HandModel LoadHandModel(const fs::path& glb_path) {
+  const std::string ext = glb_path.extension().string();
+  if (ext == ".yaml" || ext == ".yml") {
+    // A calibrated hand (handtrack-calibrate): its baked mesh, beside it.
+    YamlMap map(LoadYamlDocument(glb_path, "handtrack.calibrated_hand", 1),
+                glb_path.string(), "");
+    map.Get<std::string>("format");
+    map.Get<int>("version");
+    map.Get<std::string>("description", "");
+    const std::string name = map.Get<std::string>("name");
+    const fs::path mesh = map.Get<std::string>("mesh");
+    for (const char* key : {"base_hand", "global_scale", "joint_scales",
+                            "size_ratio", "frames", "calibration"}) {
+      map.Raw(key);
+    }
+    map.Finish();
+    const fs::path mesh_path =
+        mesh.is_absolute() ? mesh : glb_path.parent_path() / mesh;
+    if (!fs::is_regular_file(mesh_path)) {
+      HT_THROW(glb_path.string(), ": its mesh ", mesh_path.string(),
+               " is missing");
+    }
+    HandModel model = LoadHandMesh(mesh_path);
+    model.name = name;
+    model.limits = DefaultJointLimits();
+    return model;
+  }
   HandModel model = LoadHandMesh(glb_path);
   model.limits = DefaultJointLimits();
   return model;

@@ -45,7 +45,10 @@ JointLimits LoadJointLimits(const std::filesystem::path& path);
 JointLimits DefaultJointLimits();
 
 // A hand model written by ExportGlb (LoadHandMesh) with DefaultJointLimits():
-// what every tool that renders or fits the hand loads.
+// what every tool that renders or fits the hand loads. A .yaml / .yml path
+// is a calibrated hand (format handtrack.calibrated_hand, written by
+// handtrack-calibrate; docs/calibration.md): the model is its `mesh`, a
+// GLB path relative to the YAML, named after its `name`.
 HandModel LoadHandModel(const std::filesystem::path& glb_path);
 
 // protoposes/*.yaml (format handtrack.protopose): mean angles and jitter

@@ -51,18 +51,26 @@ class ShapeParams {
     }
   }
   int Dim() const { return int(offsets_.size()); }
-  Eigen::VectorXd Lower() const { return Eigen::Map<const Eigen::VectorXd>(lower_.data(), Dim()); }
-  Eigen::VectorXd Upper() const { return Eigen::Map<const Eigen::VectorXd>(upper_.data(), Dim()); }
+  Eigen::VectorXd Lower() const {
+    return Eigen::Map<const Eigen::VectorXd>(lower_.data(), Dim());
+  }
+  Eigen::VectorXd Upper() const {
+    return Eigen::Map<const Eigen::VectorXd>(upper_.data(), Dim());
+  }
 
   // Writes the parameters' scales into `theta`.
   void Apply(const Eigen::VectorXd& p, Eigen::VectorXd* theta) const {
     for (int i = 0; i < Dim(); ++i) {
-      if (offsets_[i] == -1) (*theta)[PoseLayout::kGlobalScale] = p[i];
-      else if (offsets_[i] == -2) (*theta)[PoseLayout::kGlobalScale + 1] = p[i];
-      else (*theta)[offsets_[i]] = p[i];
+      if (offsets_[i] == -1)
+        (*theta)[PoseLayout::kGlobalScale] = p[i];
+      else if (offsets_[i] == -2)
+        (*theta)[PoseLayout::kGlobalScale + 1] = p[i];
+      else
+        (*theta)[offsets_[i]] = p[i];
     }
-    (*theta)[PoseLayout::kGlobalScale + 2] = std::sqrt(
-        (*theta)[PoseLayout::kGlobalScale] * (*theta)[PoseLayout::kGlobalScale + 1]);
+    (*theta)[PoseLayout::kGlobalScale + 2] =
+        std::sqrt((*theta)[PoseLayout::kGlobalScale] *
+                  (*theta)[PoseLayout::kGlobalScale + 1]);
   }
   // `p` with its global x and y scales multiplied by `g` (within bounds).
   Eigen::VectorXd ScaledGlobal(const Eigen::VectorXd& p, double g) const {
@@ -125,7 +133,8 @@ void ShapeEnergies(const HandModel& hand, const ShapeParams& params,
     for (const Eigen::VectorXd* p : x) {
       const Eigen::VectorXd theta = Reshaped(hand, params, s.pose, centre, *p);
       batch.Append(SkinningMatrices(
-          hand.skeleton, ForwardKinematics(hand.skeleton, hand.layout(), theta)));
+          hand.skeleton,
+          ForwardKinematics(hand.skeleton, hand.layout(), theta)));
     }
     renderer->Energies(s.view, batch, s.tile, &e);
     for (size_t i = 0; i < x.size(); ++i) (*f)[i] += double(e[i]);
@@ -194,10 +203,9 @@ CalibrationResult CalibrateShape(Tracker* tracker,
     result.frames.push_back(s.index);
     const ReinitModel& model = *tracker->model();
     if (model.Complete() && tracker->options().use_reinitializer) {
-      s.distribution =
-          model.Infer(s.unfilled_tile, s.view.OutputCamera(),
-                      Rng(o.seed, uint64_t(s.index))(),
-                      tracker->options().reinit_ablation);
+      s.distribution = model.Infer(s.unfilled_tile, s.view.OutputCamera(),
+                                   Rng(o.seed, uint64_t(s.index))(),
+                                   tracker->options().reinit_ablation);
     }
   }
   tracked.clear();

@@ -57,11 +57,11 @@ struct CalibrationResult {
   // A PoseLayout::Hand() vector whose scale entries are the calibrated
   // shape (Tracker::SetShape); angles and translation are the rest pose's.
   Eigen::VectorXd shape;
-  std::vector<long> frames;        // indices of the frames fitted to
-  long frames_tracked = 0;         // first pass: confidently tracked
-  double energy_start = 0;         // summed golden energy, unit scales
+  std::vector<long> frames;          // indices of the frames fitted to
+  long frames_tracked = 0;           // first pass: confidently tracked
+  double energy_start = 0;           // summed golden energy, unit scales
   std::vector<double> round_energy;  // after each round's pose step
-  double size_ratio = 1;           // HandSizeRatio of the result
+  double size_ratio = 1;             // HandSizeRatio of the result
 };
 
 // Calibrates `tracker`'s hand on frames 0 .. count - 1 (`frame(i)` gives
@@ -69,9 +69,10 @@ struct CalibrationResult {
 // than three, is tracked confidently ("no hand found in any frame"). The
 // tracker is left reset, tracking with the calibrated shape.
 // Deterministic for options.seed.
-CalibrationResult CalibrateShape(
-    Tracker* tracker, const std::function<DepthImage(long)>& frame, long count,
-    const CalibrationOptions& options, const ProgressFn& progress = nullptr);
+CalibrationResult CalibrateShape(Tracker* tracker,
+                                 const std::function<DepthImage(long)>& frame,
+                                 long count, const CalibrationOptions& options,
+                                 const ProgressFn& progress = nullptr);
 
 // `hand` with `shape`'s scales baked into its rest pose: joints moved as
 // the scaled rest pose puts them (rest rotations kept, so the frames stay
