@@ -246,6 +246,13 @@ track_test(calibrate_unwritable fail "calibrate_unwritable/dir.*(directory|folde
   "mkdir -p ${WORK}/calibrate_unwritable/dir.yaml && \
    ${CALIBRATE} --input ${SEQ} ${CAL_FAST} --out ${WORK}/calibrate_unwritable/dir.yaml || \
    (rmdir ${WORK}/calibrate_unwritable/dir.yaml && exit 1)")
+set(C ${WORK}/track_calibrate_online)
+track_test(track_calibrate_online ok "track output ok: 4 frames" sh -c
+  "${TRACK} --input ${SEQ} ${FAST} --calibrate online --calibrate-frames 4 --out ${C}/p.jsonl > ${C}/log.txt && \
+   grep -q 'calibrated on 4 of the first 4 frames' ${C}/log.txt && \
+   grep -q '\"calibration\"' ${C}/p.config.json && ${CHECK_TRACK} ${C}/p.jsonl 4")
+cli_test(track_bad_calibrate fail "--calibrate must be off or online" ${TRACK}
+  --input ${SEQ} --calibrate sometimes --out ${WORK}/track_bad_calibrate/p.jsonl)
 track_test(calibrate_bad_out fail "--out must name a .yaml file" ${CALIBRATE}
   --input ${SEQ} ${CAL_FAST_LIST} --out ${WORK}/calibrate_bad_out/me.json)
 

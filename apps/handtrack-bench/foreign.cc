@@ -106,6 +106,10 @@ void Foreign(int argc, char** argv) {
        cxxopts::value<int>()->default_value("100"))
       ("calibration-samples", "Calibrated runs: frames the shape is fitted to",
        cxxopts::value<int>()->default_value("16"))
+      ("calibration-rounds", "Calibrated runs: shape steps",
+       cxxopts::value<int>()->default_value("4"))
+      ("no-digit-scales", "Calibrated runs: no per-digit scales")
+      ("no-segment-scales", "Calibrated runs: no second-joint scales")
       ("subjects", "Only these subjects (comma-separated)",
        cxxopts::value<std::string>())
       ("sequences", "Only these sequences (comma-separated)",
@@ -167,6 +171,9 @@ void Foreign(int argc, char** argv) {
   const bool true_shape = has_mode("true") || has_mode("calibrated");
   CalibrationOptions calibration;
   calibration.frames = args["calibration-samples"].as<int>();
+  calibration.rounds = args["calibration-rounds"].as<int>();
+  calibration.digit_scales = !args.count("no-digit-scales");
+  calibration.segment_scales = !args.count("no-segment-scales");
   const int calibrate_frames = args["calibrate-frames"].as<int>();
   if (calibrate_frames < 3) {
     HT_THROW("--calibrate-frames must be >= 3, got ", calibrate_frames);
@@ -215,6 +222,9 @@ void Foreign(int argc, char** argv) {
                          {"modes", modes},
                          {"calibrate_frames", calibrate_frames},
                          {"calibration_samples", calibration.frames},
+                         {"calibration_rounds", calibration.rounds},
+                         {"digit_scales", calibration.digit_scales},
+                         {"segment_scales", calibration.segment_scales},
                          {"subjects", subjects},
                          {"sequences", kinds},
                          {"frames_per_sequence", frames},
@@ -297,6 +307,13 @@ void Foreign(int argc, char** argv) {
             seq.subject.c_str(), seq.name.c_str(), hand_name.c_str(),
             r.MeanError() * 1e3, 100.0 * double(r.good) / n, good * 1e3, found,
             ms);
+        if (mode == "calibrated") {
+          std::printf(
+              "%-14s %-9s calibrated size %+.1f%% from the truth, bones off "
+              "by %.1f mm on average (at most %.1f mm)\n",
+              seq.subject.c_str(), seq.name.c_str(), size_error, bone_error,
+              max_bone_error);
+        }
         std::fflush(stdout);
       }
     }

@@ -47,6 +47,11 @@ void AddFlags(cxxopts::Options& cli) {
       ("video-fps", "Frame rate of --video",
        cxxopts::value<double>()->default_value("30"))
       ("overwrite", "Replace an existing --overlay folder this tool wrote")
+      ("calibrate", "off, or online: estimate the hand's shape on the first "
+       "--calibrate-frames frames, freeze it and track every frame with it "
+       "(docs/calibration.md)", cxxopts::value<std::string>()->default_value("off"))
+      ("calibrate-frames", "Frames --calibrate online uses",
+       cxxopts::value<long>()->default_value("90"))
       ("quiet", "No progress output");
   // clang-format on
   AddTrackerFlags(cli);
@@ -77,6 +82,8 @@ TrackJob JobFromFlags(const cxxopts::ParseResult& args) {
   job.video_fps = args["video-fps"].as<double>();
   job.quiet = args.count("quiet") > 0;
   job.overwrite = args.count("overwrite") > 0;
+  job.calibrate = args["calibrate"].as<std::string>();
+  job.calibrate_frames = args["calibrate-frames"].as<long>();
   const std::string problem = job.Validate();
   if (!problem.empty()) HT_THROW(problem);
   job.tracker = TrackerOptionsFromFlags(args);

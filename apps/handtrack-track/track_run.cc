@@ -13,6 +13,7 @@
 #include "handtrack/io/depth_io.h"
 #include "handtrack/io/frame_source.h"
 #include "handtrack/io/pose_io.h"
+#include "handtrack/track/calibration.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
 #include "handtrack/util/logging.h"
@@ -232,6 +233,12 @@ std::string TrackJob::Validate() const {
   if (first < 0) return StrCat("--first must be >= 0, got ", first);
   if (count < 0) return StrCat("--count must be >= 0, got ", count);
   if (!(video_fps > 0)) return "--video-fps must be positive";
+  if (calibrate != "off" && calibrate != "online") {
+    return "--calibrate must be off or online, got '" + calibrate + "'";
+  }
+  if (calibrate_frames < 3) {
+    return StrCat("--calibrate-frames must be >= 3, got ", calibrate_frames);
+  }
   return "";
 }
 
@@ -247,9 +254,33 @@ void RunTrackJob(const TrackJob& job) {
   PlanOutputs(job, &outputs);
   const Inputs in = ReadInputs(job);
   Tracker tracker(in.model, in.hand, in.camera, in.options);
+  std::optional<CalibrationResult> calibration;
+  if (job.calibrate == "online") {
+    const long n = std::min(job.calibrate_frames, in.end - job.first);
+    const ProgressFn progress =
+        job.quiet ? ProgressFn() : MakeConsoleProgress("calibrate");
+    calibration = CalibrateShape(
+        &tracker, [&](long i) { return in.source->Read(job.first + i); }, n,
+        CalibrationOptions(), progress);
+    std::printf(
+        "calibrated on %zu of the first %ld frames: size %.3f of adult_medium "
+        "(%.3f before), global scale %.3f x %.3f x %.3f\n",
+        calibration->frames.size(), n, calibration->size_ratio,
+        HandSizeRatio(in.hand), calibration->shape[0], calibration->shape[1],
+        calibration->shape[2]);
+  }
   if (in.start_pose) tracker.SetPose(*in.start_pose);
   const std::string backend = tracker.renderer().Name();
-  const OptionsJson config = RunConfig(job, in, backend);
+  OptionsJson config = RunConfig(job, in, backend);
+  if (calibration) {
+    const Eigen::VectorXd& shape = calibration->shape;
+    config["calibration"] = {
+        {"mode", "online"},
+        {"frames", calibration->frames},
+        {"shape",
+         std::vector<double>(shape.data(), shape.data() + shape.size())},
+        {"size_ratio", calibration->size_ratio}};
+  }
   const ProgressFn progress =
       job.quiet ? ProgressFn() : MakeConsoleProgress("track");
   RunStats stats;

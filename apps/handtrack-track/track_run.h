@@ -27,6 +27,11 @@ struct TrackJob {
   double video_fps = 30.0;
   bool overwrite = false;  // replace an --overlay folder this tool wrote
   bool quiet = false;
+  // "online": calibrate the hand's shape on the first calibrate_frames
+  // frames (track/calibration.h), freeze it, then track every frame with
+  // it; "off": the hand as given.
+  std::string calibrate = "off";
+  long calibrate_frames = 90;
   TrackerOptions tracker;
 
   // Empty when valid, else what is wrong (the checks that need no file).
