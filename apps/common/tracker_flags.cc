@@ -49,6 +49,9 @@ void AddTrackerFlags(cxxopts::Options& cli, const TrackerOptions& d) {
       ("min-confidence", "Frames whose fit explains less of the hand's "
        "pixels are reported lost",
        cxxopts::value<double>()->default_value(Text(d.min_confidence)))
+      ("side", "right, or left: a left hand, tracked mirrored with the "
+       "right-hand model (hand/mirror.h)",
+       cxxopts::value<std::string>()->default_value(HandSideName(d.side)))
       ("seed", "Seed: frame f is fitted with a seed drawn from (seed, f)",
        cxxopts::value<uint64_t>()->default_value(std::to_string(d.seed)));
   // clang-format on
@@ -96,6 +99,7 @@ TrackerOptions TrackerOptionsFromFlags(const cxxopts::ParseResult& args,
   if (given("min-confidence")) {
     o.min_confidence = args["min-confidence"].as<double>();
   }
+  if (given("side")) o.side = ParseHandSide(args["side"].as<std::string>());
   if (given("seed")) {
     o.seed = args["seed"].as<uint64_t>();
     o.fitter.pso.seed = o.seed;

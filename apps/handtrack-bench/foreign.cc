@@ -108,6 +108,7 @@ void Foreign(int argc, char** argv) {
        cxxopts::value<int>()->default_value("16"))
       ("calibration-rounds", "Calibrated runs: shape steps",
        cxxopts::value<int>()->default_value("4"))
+      ("no-hand-scale", "Calibrated runs: no wrist scale (hand against forearm)")
       ("no-digit-scales", "Calibrated runs: no per-digit scales")
       ("no-segment-scales", "Calibrated runs: no second-joint scales")
       ("subjects", "Only these subjects (comma-separated)",
@@ -172,6 +173,7 @@ void Foreign(int argc, char** argv) {
   CalibrationOptions calibration;
   calibration.frames = args["calibration-samples"].as<int>();
   calibration.rounds = args["calibration-rounds"].as<int>();
+  calibration.hand_scale = !args.count("no-hand-scale");
   calibration.digit_scales = !args.count("no-digit-scales");
   calibration.segment_scales = !args.count("no-segment-scales");
   const int calibrate_frames = args["calibrate-frames"].as<int>();
@@ -223,6 +225,7 @@ void Foreign(int argc, char** argv) {
                          {"calibrate_frames", calibrate_frames},
                          {"calibration_samples", calibration.frames},
                          {"calibration_rounds", calibration.rounds},
+                         {"hand_scale", calibration.hand_scale},
                          {"digit_scales", calibration.digit_scales},
                          {"segment_scales", calibration.segment_scales},
                          {"subjects", subjects},

@@ -187,21 +187,34 @@ OptionsJson RunConfig(const TrackJob& job, const Inputs& in,
 }
 
 // The overlay of one frame: the fitted hand's depth drawn over the input.
+// It is rendered in the tracker's working frame (mirrored for a left hand)
+// with the tracker's own mesh, then mirrored back.
 RgbImage Overlay(const DepthImage& frame, const TrackResult& result,
                  const Inputs& in, Tracker* tracker) {
+  const bool left = in.options.side == HandSide::kLeft;
   std::vector<DepthImage> rendered;
   const bool render = result.pose.size() == in.hand.layout().Size() &&
                       frame.width() == in.camera.width &&
                       frame.height() == in.camera.height;
   if (render) {
     PoseBatch batch;
-    batch.Append(SkinningMatrices(
-        in.hand.skeleton,
-        ForwardKinematics(in.hand.skeleton, in.hand.layout(), result.pose)));
-    tracker->renderer().Render(RenderView::FullImage(in.camera), batch,
+    batch.Append(
+        SkinningMatrices(in.hand.skeleton,
+                         ForwardKinematics(in.hand.skeleton, in.hand.layout(),
+                                           tracker->WorkingPose(result.pose))));
+    tracker->renderer().Render(RenderView::FullImage(tracker->camera()), batch,
                                &rendered, nullptr);
+    if (left) rendered[0] = MirrorImage(rendered[0]);
   }
-  return DrawOverlay(frame, render ? &rendered[0] : nullptr, result, in.camera,
+  if (!left) {
+    return DrawOverlay(frame, render ? &rendered[0] : nullptr, result,
+                       in.camera, in.model->background_depth());
+  }
+  TrackResult shown = result;
+  const double w = in.camera.width;
+  shown.roi.box = {w - result.roi.box.x_max, result.roi.box.y_min,
+                   w - result.roi.box.x_min, result.roi.box.y_max};
+  return DrawOverlay(frame, render ? &rendered[0] : nullptr, shown, in.camera,
                      in.model->background_depth());
 }
 

@@ -35,11 +35,12 @@ class ShapeParams {
     for (int j = 0; j < hand.skeleton.NumJoints(); ++j) {
       const JointDef& def = hand.skeleton.joints[j];
       const int offset = layout.JointOffset(j);
-      if (def.digit < 0 || offset < 0) continue;
-      if (!((def.segment == 0 && o.digit_scales) ||
-            (def.segment == 1 && o.segment_scales))) {
-        continue;
-      }
+      if (offset < 0) continue;
+      const bool wanted = def.digit < 0
+                              ? o.hand_scale
+                              : (def.segment == 0 && o.digit_scales) ||
+                                    (def.segment == 1 && o.segment_scales);
+      if (!wanted) continue;
       const DofRange r = j < int(hand.limits.ranges.size())
                              ? hand.limits.ranges[j][kDofScale]
                              : DofRange{0, 0};
@@ -179,9 +180,10 @@ CalibrationResult CalibrateShape(Tracker* tracker,
   for (long i = 0; i < count; ++i) {
     const TrackResult r = tracker->Track(frame(i));
     if (r.hand_found && !r.lost && r.confidence >= o.min_confidence) {
+      // The RoI is in the tracker's working frame; so must the pose be.
       tracked.push_back({i, r.roi.tile, r.roi.unfilled_tile,
-                         r.roi.View(tracker->camera()), r.roi.center, r.pose,
-                         std::nullopt});
+                         r.roi.View(tracker->camera()), r.roi.center,
+                         tracker->WorkingPose(r.pose), std::nullopt});
     }
     if (progress) progress(++done, work);
   }

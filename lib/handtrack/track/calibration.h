@@ -46,6 +46,9 @@ struct CalibrationOptions {
   // The overall size is searched on this grid over [min, max], then at
   // +-0.3 and +-0.6 steps about the best, every pose refitted each time.
   double scale_step = 0.05;
+  // The wrist joint's scale: the hand (palm and digits) against the
+  // forearm, whose size the global scale sets.
+  bool hand_scale = true;
   bool digit_scales = true;    // per digit, the first joint's scale
   bool segment_scales = true;  // per digit, the second joint's scale
   uint64_t seed = 1;

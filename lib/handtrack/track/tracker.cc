@@ -38,7 +38,9 @@ Tracker::Tracker(std::shared_ptr<const ReinitModel> model,
                  const TrackerOptions& options)
     : model_(std::move(model)),
       hand_(hand),
-      camera_(camera),
+      output_hand_(options.side == HandSide::kLeft ? MirrorHandModel(hand)
+                                                   : hand),
+      camera_(options.side == HandSide::kLeft ? MirrorCamera(camera) : camera),
       options_(options) {
   const std::string problem = options.Validate();
   HT_CHECK(problem.empty(), "tracker options: ", problem);
@@ -97,9 +99,10 @@ void Tracker::SetShape(const Eigen::VectorXd& shape) {
   if (previous_) fitter_->ApplyShape(&*previous_);
 }
 
-void Tracker::SetPose(const Eigen::VectorXd& theta) {
-  const std::string bad = hand_.layout().Validate(theta);
+void Tracker::SetPose(const Eigen::VectorXd& pose) {
+  const std::string bad = hand_.layout().Validate(pose);
   HT_CHECK(bad.empty(), "start pose: ", bad);
+  const Eigen::VectorXd theta = WorkingPose(pose);
   previous_ = theta;
   centre_ = KeypointPositions(
                 ForwardKinematics(hand_.skeleton, hand_.layout(), theta))
@@ -134,7 +137,21 @@ double Tracker::Confidence(const Eigen::VectorXd& pose, const RenderView& view,
   return std::clamp(1.0 - error, 0.0, 1.0);
 }
 
-TrackResult Tracker::Track(const DepthImage& input) {
+Eigen::VectorXd Tracker::WorkingPose(const Eigen::VectorXd& pose) const {
+  return options_.side == HandSide::kLeft && pose.size() > 0 ? MirrorPose(pose)
+                                                             : pose;
+}
+
+TrackResult Tracker::Track(const DepthImage& frame) {
+  if (options_.side == HandSide::kRight) return TrackWorking(frame);
+  TrackResult r = TrackWorking(MirrorImage(frame));
+  if (r.pose.size() > 0) r.pose = MirrorPose(r.pose);
+  if (r.joints.cols() > 0) r.joints.row(0) *= -1.0;
+  for (Eigen::Matrix3Xd& joints : r.generation_joints) joints.row(0) *= -1.0;
+  return r;
+}
+
+TrackResult Tracker::TrackWorking(const DepthImage& input) {
   const auto start = std::chrono::steady_clock::now();
   TrackResult result;
   result.frame = frame_++;

@@ -7,6 +7,7 @@
 
 #include "handtrack/geometry/camera.h"
 #include "handtrack/hand/hand_model.h"
+#include "handtrack/hand/mirror.h"
 #include "handtrack/image/image.h"
 #include "handtrack/reinit/reinit_model.h"
 #include "handtrack/render/depth_renderer.h"
@@ -35,6 +36,12 @@ struct TrackerOptions {
   // Extrapolate the rough location x_hat from the last two frames.
   bool extrapolate_motion = true;
   uint64_t seed = 1;  // frame f is fitted with a seed drawn from (seed, f)
+  // kLeft: the hand is a left hand. The tracker mirrors each frame left to
+  // right, tracks the right hand it then sees with the (right) hand model
+  // and the reinitializer as they are, and mirrors the result back
+  // (hand/mirror.h): TrackResult::pose is then a pose of
+  // MirrorHandModel(hand), joints are where the left hand's are.
+  HandSide side = HandSide::kRight;
 
   std::string Validate() const;
 
@@ -51,6 +58,7 @@ struct TrackerOptions {
     v("reinit_ablation", self.reinit_ablation);
     v("extrapolate_motion", self.extrapolate_motion);
     v("seed", self.seed);
+    v("side", self.side, HandSideName, ParseHandSide);
   }
 };
 
@@ -69,6 +77,8 @@ struct TrackResult {
   // 1 - E / (tau * |pixels where the observed or rendered hand is|): the
   // share of the hand's pixels the pose explains to within tau.
   double confidence = 0.0;
+  // In the tracker's working frame: for a left hand (TrackerOptions::side)
+  // the mirrored frame seen by camera(), the mirrored input camera.
   Roi roi;
   std::vector<double> generation_best;  // best energy after each generation
   // The 21 keypoints of the best pose after each generation, when
@@ -95,7 +105,8 @@ class Tracker {
   // back lost with the reason.
   TrackResult Track(const DepthImage& frame);
 
-  // Starts tracking from a known pose (e.g. --start-pose).
+  // Starts tracking from a known pose (e.g. --start-pose; for a left hand
+  // a pose of MirrorHandModel(hand), as results are).
   void SetPose(const Eigen::VectorXd& theta);
   // Forgets the previous pose: the next frame initializes automatically.
   void Reset();
@@ -111,20 +122,30 @@ class Tracker {
   // e.g. to evaluate independent frames in any order.
   void set_frame_index(long index) { frame_ = index; }
 
+  // The camera the tracker works in: the input's, mirrored for a left hand
+  // (MirrorCamera). TrackResult::roi is seen by it.
   const CameraIntrinsics& camera() const { return camera_; }
+  // A result's pose in the working frame (MirrorPose for a left hand): the
+  // pose of the hand model that fits result.roi.
+  Eigen::VectorXd WorkingPose(const Eigen::VectorXd& pose) const;
   const TrackerOptions& options() const { return options_; }
   const HandModel& hand() const { return hand_; }
+  // The model TrackResult poses are poses of: hand(), or for a left hand
+  // MirrorHandModel(hand()) (to render or draw results with).
+  const HandModel& output_hand() const { return output_hand_; }
   const std::shared_ptr<const ReinitModel>& model() const { return model_; }
   DepthRenderer& renderer() { return *renderer_; }
   // The model fitter, fitting with shape().
   const ModelFitter& fitter() const { return *fitter_; }
 
  private:
+  // Track in the working frame.
+  TrackResult TrackWorking(const DepthImage& frame);
   double Confidence(const Eigen::VectorXd& pose, const RenderView& view,
                     const DepthImage& observed, double energy);
 
   std::shared_ptr<const ReinitModel> model_;
-  HandModel hand_;
+  HandModel hand_, output_hand_;
   CameraIntrinsics camera_;
   TrackerOptions options_;
   std::unique_ptr<DepthRenderer> renderer_;

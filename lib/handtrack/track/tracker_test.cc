@@ -10,6 +10,7 @@
 #include "handtrack/dataset/fingerpaint_benchmark.h"
 #include "handtrack/dataset/test_data.h"
 #include "handtrack/hand/kinematics.h"
+#include "handtrack/hand/mirror.h"
 #include "handtrack/io/data_path.h"
 
 namespace handtrack {
@@ -103,6 +104,65 @@ TEST(Tracker, RecoversFromAForcedLossWithinFiveFrames) {
   std::printf("back under 30 mm %d frames after the jump\n", recovered);
   EXPECT_GE(recovered, 0);
   EXPECT_LT(recovered, 5);
+}
+
+// Mean joint errors of a right hand and its left twin (the mirrored model
+// at mirrored poses, rendered by the same camera) tracked with side =
+// right and left.
+std::pair<double, double> RightAndLeftErrors(double cx) {
+  GeneratorInputs in = TestGeneratorInputs(0, false);
+  in.model.limits = in.limits;
+  in.camera.cx = cx;
+  FingerpaintOptions o;
+  o.frames = 12;
+  const auto poses = FingerpaintSequencePoses(in, in.model, o, 2, 0);
+  const HandModel left = MirrorHandModel(in.model);
+  std::vector<Eigen::VectorXd> left_poses;
+  for (const auto& p : poses) left_poses.push_back(MirrorPose(p));
+  const auto right_frames = RenderSequenceFrames(in, in.model, poses, 5, 0);
+  const auto left_frames = RenderSequenceFrames(in, left, left_poses, 5, 0);
+  TrackerOptions to = CpuOptions();
+  Tracker right_tracker(ShippedModel(), in.model, in.camera, to);
+  to.side = HandSide::kLeft;
+  Tracker left_tracker(ShippedModel(), in.model, in.camera, to);
+  EXPECT_EQ(left_tracker.output_hand().name, in.model.name + "_left");
+  double right_sum = 0, left_sum = 0;
+  for (int f = 0; f < o.frames; ++f) {
+    const TrackResult r = right_tracker.Track(right_frames[f]);
+    const TrackResult l = left_tracker.Track(left_frames[f]);
+    EXPECT_TRUE(r.hand_found && l.hand_found) << "frame " << f;
+    if (!r.hand_found || !l.hand_found) return {1, 1};
+    const Eigen::Matrix3Xd truth_r = KeypointPositions(
+        ForwardKinematics(in.model.skeleton, in.model.layout(), poses[f]));
+    const Eigen::Matrix3Xd truth_l = KeypointPositions(
+        ForwardKinematics(left.skeleton, left.layout(), left_poses[f]));
+    // The left result's pose is a pose of the mirrored model.
+    const Eigen::Matrix3Xd from_pose = KeypointPositions(
+        ForwardKinematics(left.skeleton, left.layout(), l.pose));
+    EXPECT_LT((from_pose - l.joints).cwiseAbs().maxCoeff(), 1e-9);
+    right_sum += (r.joints - truth_r).colwise().norm().mean();
+    left_sum += (l.joints - truth_l).colwise().norm().mean();
+  }
+  std::printf("cx %.1f: right %.2f mm, left %.2f mm\n", cx,
+              1e3 * right_sum / o.frames, 1e3 * left_sum / o.frames);
+  return {right_sum / o.frames, left_sum / o.frames};
+}
+
+// With the principal point in the middle, the mirrored frame is the right
+// twin's frame exactly, and so is every result.
+TEST(Tracker, LeftHandWithCentredCameraTracksExactlyLikeItsRightTwin) {
+  const auto [right, left] = RightAndLeftErrors(255.5);
+  EXPECT_NEAR(left, right, 1e-6);  // a micrometre: float rounding only
+  EXPECT_LT(left, 0.020);
+}
+
+// Off centre, the mirrored frame is seen through another principal point;
+// the swarm then takes other paths, but the errors stay alike (the
+// 300-frame benchmark: docs/results.md).
+TEST(Tracker, LeftHandWithOffCentreCameraTracksLikeItsRightTwin) {
+  const auto [right, left] = RightAndLeftErrors(248.0);
+  EXPECT_NEAR(left, right, 0.003);
+  EXPECT_LT(left, 0.020);
 }
 
 TEST(Tracker, ReportsBadFramesAndKeepsGoing) {
