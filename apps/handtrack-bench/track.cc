@@ -88,17 +88,19 @@ void ForceLoss(const cxxopts::ParseResult& args, const PoseLayout& layout,
 
 // --per-frame: a frame's error, the rotation and wrist errors and the
 // golden energy of the true pose.
-void PrintFrame(Tracker& tracker, const HandModel& hand,
-                const CameraIntrinsics& camera, int f, const TrackResult& r,
-                double e, const Eigen::VectorXd& truth) {
+void PrintFrame(Tracker& tracker, const HandModel& hand, int f,
+                const TrackResult& r, double e, const Eigen::VectorXd& truth) {
   const PoseLayout& layout = hand.layout();
   double rot_deg = NAN, wrist_mm = NAN, truth_energy = NAN;
   if (r.hand_found) {
     PoseBatch batch;
+    // The truth's energy in the tracker's working frame (mirrored for a
+    // left hand), where the RoI is.
     batch.Append(SkinningMatrices(
-        hand.skeleton, ForwardKinematics(hand.skeleton, layout, truth)));
+        hand.skeleton,
+        ForwardKinematics(hand.skeleton, layout, tracker.WorkingPose(truth))));
     std::vector<float> e_truth;
-    tracker.renderer().Energies(r.roi.View(camera), batch, r.roi.tile,
+    tracker.renderer().Energies(r.roi.View(tracker.camera()), batch, r.roi.tile,
                                 &e_truth);
     truth_energy = e_truth[0];
     rot_deg = layout.Rotation(r.pose).angularDistance(layout.Rotation(truth)) *
@@ -206,8 +208,10 @@ void Track(int argc, char** argv) {
   GeneratorInputs in = SequenceInputs(args["camera"].as<std::string>(),
                                       args["noise"].as<std::string>(),
                                       args["hand"].as<std::string>(), *model);
+  const TrackerOptions to0 = Options(args, in.render.background_depth);
   const std::string hand =
-      ResolveHandMesh(args["hand"].as<std::string>()).stem().string();
+      ResolveHandMesh(args["hand"].as<std::string>()).stem().string() +
+      (to0.side == HandSide::kLeft ? "_left" : "");
   const TrackerOptions to = Options(args, in.render.background_depth);
   in.render.backend = to.render.backend;
   in.render.num_threads = to.render.num_threads;
@@ -221,21 +225,28 @@ void Track(int argc, char** argv) {
   std::vector<Eigen::VectorXd> poses =
       FingerpaintSequencePoses(in, in.model, fo, sequence, 0);
   ForceLoss(args, in.model.layout(), &poses);
+  // --side left: the left twin, the mirrored hand at the mirrored poses.
+  const bool left = to.side == HandSide::kLeft;
+  const HandModel rendered = left ? MirrorHandModel(in.model) : in.model;
+  if (left) {
+    for (Eigen::VectorXd& pose : poses) pose = MirrorPose(pose);
+  }
   std::fprintf(stderr, "rendering %d frames...\n", fo.frames);
   const std::vector<DepthImage> frames =
-      RenderSequenceFrames(in, in.model, poses, fo.seed, 0);
+      RenderSequenceFrames(in, rendered, poses, fo.seed, 0);
 
   Tracker tracker(model, in.model, in.camera, to);
-  if (args.count("no-reinit")) tracker.SetPose(poses[0]);
+  if (args.count("no-reinit"))
+    tracker.SetPose(poses[0]);  // a pose of `rendered`
   SequenceEvalOptions options;
   options.good = args["good"].as<double>();
   options.jump_at = args["jump-at"].as<int>();
   const bool per_frame = args.count("per-frame") > 0;
   const SequenceEvalResult s = EvaluateSequence(
-      &tracker, frames, TruthKeypoints(in.model, poses), options,
+      &tracker, frames, TruthKeypoints(rendered, poses), options,
       [&](int f, const TrackResult& r, double e) {
         if (per_frame) {
-          PrintFrame(tracker, in.model, in.camera, f, r, e, poses[f]);
+          PrintFrame(tracker, in.model, f, r, e, poses[f]);
         } else if (f % 10 == 9 || f + 1 == fo.frames) {
           std::fprintf(stderr, "\rtracked %d/%d frames", f + 1, fo.frames);
         }

@@ -380,10 +380,14 @@ Roi Localize(const CleanDepth& depth, const CameraIntrinsics& camera,
       BestWindow(Weigh(std::move(data), prob, pixel_area, options), options);
   roi.hand_mass = best.mass;
   roi.center = best.center;
-  if (!(best.mass >= options.min_hand_mass)) {
+  // Near a known hand (tracked, or just detected at min_hand_mass) a
+  // weaker window will do.
+  const double threshold = options.min_hand_mass * options.track_mass_fraction;
+  if (!(best.mass >= threshold)) {
     roi.reason = StrCat("no hand near x_hat: best window holds ", best.mass,
                         " m^2 of hand probability (min_hand_mass ",
-                        options.min_hand_mass, ")");
+                        options.min_hand_mass, " x track_mass_fraction ",
+                        options.track_mass_fraction, ")");
     return roi;
   }
   // B: square about x's projection (pixel centres are integer coordinates,
@@ -502,6 +506,10 @@ std::string RoiOptions::Validate() const {
   }
   if (!(min_hand_mass >= 0)) {
     return StrCat("min_hand_mass must be >= 0, got ", min_hand_mass);
+  }
+  if (!(track_mass_fraction > 0 && track_mass_fraction <= 1)) {
+    return StrCat("track_mass_fraction must be in (0, 1], got ",
+                  track_mass_fraction);
   }
   if (min_pixels < 1)
     return StrCat("min_pixels must be >= 1, got ", min_pixels);

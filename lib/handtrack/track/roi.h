@@ -59,6 +59,11 @@ struct RoiOptions {
   // model's, then a calibrated shape's), so a child's hand (0.7: half the
   // area) is held to half the mass. false: the fixed threshold.
   bool scale_with_hand = true;
+  // Localizing about a known x_hat (the tracked hand, or the one detection
+  // just found at min_hand_mass), a window of min_hand_mass times this is
+  // enough: a hand seen the frame before is not lost because it turned
+  // edge-on or is small. Whole-frame detection keeps the full threshold.
+  double track_mass_fraction = 0.5;
   // Fewer valid pixels (full resolution, before the protrusion test)
   // within r1 of x_hat: no hand.
   int min_pixels = 50;
@@ -105,6 +110,7 @@ struct RoiOptions {
     v("min_probability", self.min_probability);
     v("min_hand_mass", self.min_hand_mass);
     v("scale_with_hand", self.scale_with_hand);
+    v("track_mass_fraction", self.track_mass_fraction);
     v("min_pixels", self.min_pixels);
     v("protrusion_radius", self.protrusion_radius);
     v("protrusion_depth", self.protrusion_depth);

@@ -12,6 +12,7 @@
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/hand/mirror.h"
 #include "handtrack/io/data_path.h"
+#include "handtrack/track/calibration.h"
 
 namespace handtrack {
 namespace {
@@ -163,6 +164,46 @@ TEST(Tracker, LeftHandWithOffCentreCameraTracksLikeItsRightTwin) {
   const auto [right, left] = RightAndLeftErrors(248.0);
   EXPECT_NEAR(left, right, 0.003);
   EXPECT_LT(left, 0.020);
+}
+
+// A child-sized hand (0.7 of the model) is held to 0.49 of the RoI's mass
+// threshold when the tracker is given a hand of its size, and, once
+// found, to track_mass_fraction of that.
+TEST(Tracker, RoiThresholdFollowsTheHandsSize) {
+  GeneratorInputs in = TestGeneratorInputs(0, true);
+  in.model.limits = in.limits;
+  Eigen::VectorXd small = in.model.layout().RestPose();
+  small.segment<3>(PoseLayout::kGlobalScale).setConstant(0.7);
+  const HandModel child = BakeShape(in.model, small);
+  EXPECT_NEAR(HandSizeRatio(child) / HandSizeRatio(in.model), 0.7, 1e-6);
+  FingerpaintOptions o;
+  o.frames = 3;
+  const auto poses = FingerpaintSequencePoses(in, child, o, 2, 0);
+  const auto frames = RenderSequenceFrames(in, child, poses, 3, 0);
+  // The hand's mass at the first frame, detected without a threshold.
+  RoiOptions probe;
+  probe.min_hand_mass = 0;
+  const Roi roi =
+      ExtractRoi(frames[0], in.camera, *ShippedModel()->segmenter,
+                 ShippedModel()->background_depth(), std::nullopt, probe);
+  ASSERT_TRUE(roi.found) << roi.reason;
+  TrackerOptions to = CpuOptions();
+  to.roi.min_hand_mass = 1.5 * roi.hand_mass;  // above it; 0.49 x is below
+  Tracker sized(ShippedModel(), child, in.camera, to);
+  EXPECT_TRUE(sized.Track(frames[0]).hand_found);
+  to.roi.scale_with_hand = false;
+  Tracker fixed(ShippedModel(), child, in.camera, to);
+  const TrackResult r = fixed.Track(frames[0]);
+  EXPECT_FALSE(r.hand_found);
+  EXPECT_NE(r.reason.find("no hand detected"), std::string::npos) << r.reason;
+  // Tracked from a known pose, half the threshold is enough.
+  Tracker tracking(ShippedModel(), child, in.camera, to);
+  tracking.SetPose(poses[0]);
+  EXPECT_FALSE(Tracker(ShippedModel(), child, in.camera, to)
+                   .Track(frames[1])
+                   .hand_found);
+  const TrackResult t = tracking.Track(frames[1]);
+  EXPECT_TRUE(t.hand_found) << t.reason;
 }
 
 TEST(Tracker, ReportsBadFramesAndKeepsGoing) {
