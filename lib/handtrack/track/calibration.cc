@@ -157,6 +157,13 @@ std::string CalibrationOptions::Validate() const {
     return "global scale bounds must satisfy 0 < min < max";
   }
   if (!(scale_step > 0)) return "scale_step must be positive";
+  if (start_scales.empty()) return "start_scales is empty";
+  for (double s : start_scales) {
+    if (!(s >= global_scale_min && s <= global_scale_max)) {
+      return StrCat("start scale ", s, " is outside [", global_scale_min,
+                    ", ", global_scale_max, "]");
+    }
+  }
   return "";
 }
 
@@ -170,22 +177,38 @@ CalibrationResult CalibrateShape(Tracker* tracker,
   const HandModel& hand = tracker->hand();
   const PoseLayout& layout = hand.layout();
   const ShapeParams params(hand, o);
-  const long work = count + 2 + long(o.rounds) * 2;
-  long done = 0;
 
-  // 1. The first pass, with unit scales.
-  tracker->SetShape(layout.RestPose());
-  tracker->Reset();
+  // 1. The first pass, once per starting size: the pass whose fits explain
+  // most of the hand (mean confidence, 0 for frames without a fit) gives
+  // the frames and the starting size. A hand far from the given one is
+  // tracked too wrongly at that size for the later refits to recover.
   std::vector<Sample> tracked;
-  for (long i = 0; i < count; ++i) {
-    const TrackResult r = tracker->Track(frame(i));
-    if (r.hand_found && !r.lost && r.confidence >= o.min_confidence) {
-      // The RoI is in the tracker's working frame; so must the pose be.
-      tracked.push_back({i, r.roi.tile, r.roi.unfilled_tile,
-                         r.roi.View(tracker->camera()), r.roi.center,
-                         tracker->WorkingPose(r.pose), std::nullopt});
+  double start_scale = 1.0, best_confidence = -1;
+  const long work = count * long(o.start_scales.size()) + 2 + long(o.rounds) * 2;
+  long done = 0;
+  for (const double scale : o.start_scales) {
+    Eigen::VectorXd theta = layout.RestPose();
+    theta.segment<3>(PoseLayout::kGlobalScale).setConstant(scale);
+    tracker->SetShape(theta);
+    tracker->Reset();
+    std::vector<Sample> pass;
+    double confidence = 0;
+    for (long i = 0; i < count; ++i) {
+      const TrackResult r = tracker->Track(frame(i));
+      if (r.hand_found && !r.lost) confidence += r.confidence;
+      if (r.hand_found && !r.lost && r.confidence >= o.min_confidence) {
+        // The RoI is in the tracker's working frame; so must the pose be.
+        pass.push_back({i, r.roi.tile, r.roi.unfilled_tile,
+                        r.roi.View(tracker->camera()), r.roi.center,
+                        tracker->WorkingPose(r.pose), std::nullopt});
+      }
+      if (progress) progress(++done, work);
     }
-    if (progress) progress(++done, work);
+    if (confidence > best_confidence) {
+      best_confidence = confidence;
+      start_scale = scale;
+      tracked = std::move(pass);
+    }
   }
   CalibrationResult result;
   result.frames_tracked = long(tracked.size());
@@ -214,6 +237,7 @@ CalibrationResult CalibrateShape(Tracker* tracker,
 
   DepthRenderer* renderer = &tracker->renderer();
   Eigen::VectorXd current = params.Read(layout.RestPose());
+  current = params.ScaledGlobal(current, start_scale);
   {
     std::vector<double> f;
     ShapeEnergies(hand, params, samples, renderer, {&current}, &f);

@@ -6,8 +6,10 @@
 // those from the user's own frames and then freezes them, as hmodel
 // (Tkach et al. 2016) and Taylor et al. (2014) estimate a user's shape
 // before tracking with it:
-//   1. track the frames with the starting hand (unit scales) and keep the
-//      confidently tracked ones, `frames` of them spread over the input;
+//   1. track the frames with the starting hand at each of start_scales
+//      and keep the pass whose fits explain the most; its confidently
+//      tracked frames, `frames` of them spread over the input, are fitted
+//      to;
 //   2. the overall size: for each global scale on a grid, every frame's
 //      pose refitted with it (a pose fitted with a hand of the wrong size
 //      compensates with depth and curl, so held poses cannot tell the
@@ -46,6 +48,9 @@ struct CalibrationOptions {
   // The overall size is searched on this grid over [min, max], then at
   // +-0.3 and +-0.6 steps about the best, every pose refitted each time.
   double scale_step = 0.05;
+  // The first pass runs once per starting size (global scale); the one
+  // whose fits explain the most (mean confidence) is kept.
+  std::vector<double> start_scales = {1.0, 0.8};
   // The wrist joint's scale: the hand (palm and digits) against the
   // forearm, whose size the global scale sets.
   bool hand_scale = true;
@@ -62,7 +67,7 @@ struct CalibrationResult {
   Eigen::VectorXd shape;
   std::vector<long> frames;          // indices of the frames fitted to
   long frames_tracked = 0;           // first pass: confidently tracked
-  double energy_start = 0;           // summed golden energy, unit scales
+  double energy_start = 0;  // summed golden energy at the starting size
   std::vector<double> round_energy;  // after each round's pose step
   double size_ratio = 1;             // HandSizeRatio of the result
 };
