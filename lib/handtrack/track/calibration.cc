@@ -160,8 +160,8 @@ std::string CalibrationOptions::Validate() const {
   if (start_scales.empty()) return "start_scales is empty";
   for (double s : start_scales) {
     if (!(s >= global_scale_min && s <= global_scale_max)) {
-      return StrCat("start scale ", s, " is outside [", global_scale_min,
-                    ", ", global_scale_max, "]");
+      return StrCat("start scale ", s, " is outside [", global_scale_min, ", ",
+                    global_scale_max, "]");
     }
   }
   return "";
@@ -184,7 +184,8 @@ CalibrationResult CalibrateShape(Tracker* tracker,
   // tracked too wrongly at that size for the later refits to recover.
   std::vector<Sample> tracked;
   double start_scale = 1.0, best_confidence = -1;
-  const long work = count * long(o.start_scales.size()) + 2 + long(o.rounds) * 2;
+  const long work =
+      count * long(o.start_scales.size()) + 2 + long(o.rounds) * 2;
   long done = 0;
   for (const double scale : o.start_scales) {
     Eigen::VectorXd theta = layout.RestPose();

@@ -65,9 +65,9 @@ struct CalibrationResult {
   // A PoseLayout::Hand() vector whose scale entries are the calibrated
   // shape (Tracker::SetShape); angles and translation are the rest pose's.
   Eigen::VectorXd shape;
-  std::vector<long> frames;          // indices of the frames fitted to
-  long frames_tracked = 0;           // first pass: confidently tracked
-  double energy_start = 0;  // summed golden energy at the starting size
+  std::vector<long> frames;  // indices of the frames fitted to
+  long frames_tracked = 0;   // first pass: confidently tracked
+  double energy_start = 0;   // summed golden energy at the starting size
   std::vector<double> round_energy;  // after each round's pose step
   double size_ratio = 1;             // HandSizeRatio of the result
 };

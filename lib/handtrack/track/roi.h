@@ -54,16 +54,21 @@ struct RoiOptions {
   // hand is about 0.012 m^2; found hands typically hold 0.001-0.01 m^2, a
   // wall or floor (after the protrusion test) under 0.0001 m^2.
   double min_hand_mass = 0.0005;
-  // The tracker multiplies min_hand_mass by the square of its hand's size
-  // relative to adult_medium (HandSizeRatio in track/tracker.h: the
-  // model's, then a calibrated shape's), so a child's hand (0.7: half the
-  // area) is held to half the mass. false: the fixed threshold.
+  // The tracker multiplies min_hand_mass by the square of its shape's size
+  // against its model's (HandSizeRatio in track/tracker.h), so a hand
+  // calibrated to 0.7 of the model is held to half the mass. (Scaling by
+  // the model's own size against adult_medium as well flipped the child's
+  // FINGERPAINT poses sequence into its turned-over mode, 72 % -> 0 %;
+  // docs/roi.md.) false: the fixed threshold.
   bool scale_with_hand = true;
   // Localizing about a known x_hat (the tracked hand, or the one detection
   // just found at min_hand_mass), a window of min_hand_mass times this is
-  // enough: a hand seen the frame before is not lost because it turned
-  // edge-on or is small. Whole-frame detection keeps the full threshold.
-  double track_mass_fraction = 0.5;
+  // enough, so a hand seen the frame before is not lost because it turned
+  // edge-on or is small. Off (1) by default: at 0.5 small foreign hands
+  // were found on 98.7 % of frames instead of 88.9 %, but the child's
+  // FINGERPAINT combined sequence no longer lost -- and so re-detected --
+  // its turned-over fits (51 % -> 0 %; docs/roi.md).
+  double track_mass_fraction = 1.0;
   // Fewer valid pixels (full resolution, before the protrusion test)
   // within r1 of x_hat: no hand.
   int min_pixels = 50;

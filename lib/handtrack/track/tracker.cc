@@ -93,7 +93,9 @@ void Tracker::SetShape(const Eigen::VectorXd& shape) {
                                           options_.fitter, shape_);
   roi_options_ = options_.roi;
   if (roi_options_.scale_with_hand) {
-    const double r = HandSizeRatio(hand_, shape_);
+    // The threshold suits the shipped models (the child's included); a
+    // calibrated shape rescales it by its size against the model's.
+    const double r = HandSizeRatio(hand_, shape_) / HandSizeRatio(hand_);
     roi_options_.min_hand_mass *= r * r;
   }
   if (previous_) fitter_->ApplyShape(&*previous_);

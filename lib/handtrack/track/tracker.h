@@ -113,7 +113,8 @@ class Tracker {
   // Tracks from now on with the hand's global and joint scales taken from
   // `shape` (a PoseLayout::Hand() vector; only its scale entries are read):
   // a calibrated shape (track/calibration.h). The RoI's hand-size
-  // thresholds follow it (HandSizeRatio). The previous pose keeps its
+  // threshold follows its size against the model's (RoiOptions::
+  // scale_with_hand). The previous pose keeps its
   // angles and takes the new scales.
   void SetShape(const Eigen::VectorXd& shape);
   // The shape tracked with: the rest pose's unit scales unless SetShape.

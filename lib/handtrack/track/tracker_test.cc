@@ -166,9 +166,9 @@ TEST(Tracker, LeftHandWithOffCentreCameraTracksLikeItsRightTwin) {
   EXPECT_LT(left, 0.020);
 }
 
-// A child-sized hand (0.7 of the model) is held to 0.49 of the RoI's mass
-// threshold when the tracker is given a hand of its size, and, once
-// found, to track_mass_fraction of that.
+// A hand calibrated to 0.7 of the model is held to 0.49 of the RoI's mass
+// threshold, and, with track_mass_fraction, once found to that share of
+// it.
 TEST(Tracker, RoiThresholdFollowsTheHandsSize) {
   GeneratorInputs in = TestGeneratorInputs(0, true);
   in.model.limits = in.limits;
@@ -176,6 +176,7 @@ TEST(Tracker, RoiThresholdFollowsTheHandsSize) {
   small.segment<3>(PoseLayout::kGlobalScale).setConstant(0.7);
   const HandModel child = BakeShape(in.model, small);
   EXPECT_NEAR(HandSizeRatio(child) / HandSizeRatio(in.model), 0.7, 1e-6);
+  EXPECT_NEAR(HandSizeRatio(in.model, small), HandSizeRatio(child), 1e-9);
   FingerpaintOptions o;
   o.frames = 3;
   const auto poses = FingerpaintSequencePoses(in, child, o, 2, 0);
@@ -189,14 +190,21 @@ TEST(Tracker, RoiThresholdFollowsTheHandsSize) {
   ASSERT_TRUE(roi.found) << roi.reason;
   TrackerOptions to = CpuOptions();
   to.roi.min_hand_mass = 1.5 * roi.hand_mass;  // above it; 0.49 x is below
-  Tracker sized(ShippedModel(), child, in.camera, to);
+  Tracker sized(ShippedModel(), in.model, in.camera, to);
+  sized.SetShape(small);
   EXPECT_TRUE(sized.Track(frames[0]).hand_found);
+  // The child-sized model itself, unscaled, keeps the threshold.
+  Tracker model_sized(ShippedModel(), child, in.camera, to);
+  EXPECT_FALSE(model_sized.Track(frames[0]).hand_found);
   to.roi.scale_with_hand = false;
-  Tracker fixed(ShippedModel(), child, in.camera, to);
+  Tracker fixed(ShippedModel(), in.model, in.camera, to);
+  fixed.SetShape(small);
   const TrackResult r = fixed.Track(frames[0]);
   EXPECT_FALSE(r.hand_found);
   EXPECT_NE(r.reason.find("no hand detected"), std::string::npos) << r.reason;
-  // Tracked from a known pose, half the threshold is enough.
+  // Tracked from a known pose, track_mass_fraction of the threshold is
+  // enough; whole-frame detection still needs all of it.
+  to.roi.track_mass_fraction = 0.5;
   Tracker tracking(ShippedModel(), child, in.camera, to);
   tracking.SetPose(poses[0]);
   EXPECT_FALSE(Tracker(ShippedModel(), child, in.camera, to)
