@@ -93,7 +93,9 @@ void Foreign(int argc, char** argv) {
       "sequence's first frames (docs/calibration.md); report mean joint "
       "error "
       "against the subject's own skeleton, frames under --good and frames "
-      "with a hand found. Writes results.json, results.csv and summary.md.");
+      "with a hand found. Writes results.json, results.csv and summary.md. "
+      "With --side left the set's frames and truth are mirrored into left "
+      "hands.");
   // clang-format off
   cli.add_options()
       ("hand", "Hand the tracker is given: a .glb path or a name in models/hands/",
@@ -250,7 +252,14 @@ void Foreign(int argc, char** argv) {
       for (int f = 0; f < seq.frames; ++f) {
         depth.push_back(ReadDepthPng16(seq.FramePath("depth", f), z_bg));
       }
-      const std::vector<Eigen::Matrix3Xd> truth = ReadFingerpaintTruth(seq);
+      std::vector<Eigen::Matrix3Xd> truth = ReadFingerpaintTruth(seq);
+      if (options.side == HandSide::kLeft) {
+        // --side left: the set's right hands mirrored into left ones (seen
+        // through the mirrored camera, which is the same camera when its
+        // principal point is centred, as kinect_v2's is).
+        for (DepthImage& d : depth) d = MirrorImage(d);
+        for (Eigen::Matrix3Xd& t : truth) t.row(0) *= -1.0;
+      }
       for (const std::string& mode : modes) {
         const HandModel& hand =
             mode == "true" ? truth_models.at(seq.subject) : given;
