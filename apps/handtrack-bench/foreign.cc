@@ -45,19 +45,6 @@ std::vector<std::string> SplitList(const std::string& list) {
   return out;
 }
 
-// Lengths of the 15 digit bones between consecutive keypoints, rest pose.
-std::vector<double> BoneLengths(const HandModel& hand) {
-  const Eigen::Matrix3Xd k = KeypointPositions(ForwardKinematics(
-      hand.skeleton, hand.layout(), hand.layout().RestPose()));
-  std::vector<double> out;
-  for (int d = 0; d < 5; ++d) {
-    for (int b = 0; b < 3; ++b) {
-      out.push_back((k.col(2 + 4 * d + b) - k.col(1 + 4 * d + b)).norm());
-    }
-  }
-  return out;
-}
-
 // Sums of one group of runs (a subject, a sequence kind, all).
 struct Tally {
   double error_sum = 0;  // metres, over frames with a hand
@@ -271,8 +258,9 @@ void Foreign(int argc, char** argv) {
               &tracker, [&](long i) { return depth[i]; }, n, calibration);
           const HandModel& truth_model = truth_models.at(seq.subject);
           size_error = 100.0 * (c.size_ratio / HandSizeRatio(truth_model) - 1);
-          const std::vector<double> want = BoneLengths(truth_model);
-          const std::vector<double> got = BoneLengths(BakeShape(hand, c.shape));
+          const std::vector<double> want = DigitBoneLengths(truth_model);
+          const std::vector<double> got =
+              DigitBoneLengths(BakeShape(hand, c.shape));
           bone_error = max_bone_error = 0;
           for (size_t b = 0; b < want.size(); ++b) {
             const double e = std::abs(want[b] - got[b]) * 1e3;

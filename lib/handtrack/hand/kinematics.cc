@@ -93,4 +93,16 @@ Eigen::Matrix3Xd KeypointPositions(
   return out;
 }
 
+std::vector<double> DigitBoneLengths(const HandModel& hand) {
+  const Eigen::Matrix3Xd k = KeypointPositions(ForwardKinematics(
+      hand.skeleton, hand.layout(), hand.layout().RestPose()));
+  std::vector<double> out;
+  for (int d = 0; d < 5; ++d) {
+    for (int b = 0; b < 3; ++b) {
+      out.push_back((k.col(2 + 4 * d + b) - k.col(1 + 4 * d + b)).norm());
+    }
+  }
+  return out;
+}
+
 }  // namespace handtrack

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "handtrack/hand/hand_mesh.h"
+#include "handtrack/hand/hand_model.h"
 #include "handtrack/hand/pose_layout.h"
 #include "handtrack/hand/skeleton.h"
 
@@ -40,5 +41,10 @@ Eigen::Matrix3Xf LinearBlendSkin(const HandMesh& mesh,
 // The 21 keypoint positions (KeypointJoints() order) in the camera frame.
 Eigen::Matrix3Xd KeypointPositions(
     const std::vector<Eigen::Affine3d>& camera_from_joint);
+
+// Lengths (metres) of the 15 digit bones between consecutive keypoints of
+// `hand` in its rest pose, thumb first, proximal to distal (CMC-MCP,
+// MCP-IP, IP-tip; MCP-PIP, PIP-DIP, DIP-tip for the fingers).
+std::vector<double> DigitBoneLengths(const HandModel& hand);
 
 }  // namespace handtrack

@@ -276,9 +276,16 @@ CalibrationResult CalibrateShape(Tracker* tracker,
   // hand of the wrong size compensate with depth and curl), so each
   // candidate scale refits every pose. A coarse grid, then a finer one
   // about the best.
+  // Factors that the bounds clamp onto a size already tried are skipped:
+  // the refits are deterministic, so they would score the same.
   double best_factor = 1.0, best_energy = refit(current, nullptr);
+  std::vector<Eigen::VectorXd> tried = {current};
   auto try_factor = [&](double g) {
     const Eigen::VectorXd p = params.ScaledGlobal(current, g);
+    for (const Eigen::VectorXd& t : tried) {
+      if (t == p) return;
+    }
+    tried.push_back(p);
     const double e = refit(p, nullptr);
     if (e < best_energy) best_energy = e, best_factor = g;
   };

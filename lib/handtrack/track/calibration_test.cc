@@ -27,20 +27,6 @@ Eigen::VectorXd TestShape(double s) {
   return shape;
 }
 
-// Lengths of the 15 digit bones between consecutive keypoints, rest pose.
-std::vector<double> BoneLengths(const HandModel& hand) {
-  const auto frames =
-      ForwardKinematics(hand.skeleton, hand.layout(), hand.layout().RestPose());
-  const Eigen::Matrix3Xd k = KeypointPositions(frames);
-  std::vector<double> out;
-  for (int d = 0; d < 5; ++d) {
-    for (int b = 0; b < 3; ++b) {
-      out.push_back((k.col(1 + 4 * d + b + 1) - k.col(1 + 4 * d + b)).norm());
-    }
-  }
-  return out;
-}
-
 TEST(BakeShape, TrackingTheBakedHandEqualsTrackingWithTheShape) {
   const HandModel hand = CoarseTestHand();
   const Eigen::VectorXd shape = TestShape(0.8);
@@ -104,8 +90,8 @@ TEST(CalibrateShape, RecoversAKnownScaleAndBoneLengths) {
   }
   std::printf("\n");
   EXPECT_NEAR(ratio / true_ratio, 1.0, 0.03);
-  const std::vector<double> want = BoneLengths(truth);
-  const std::vector<double> got = BoneLengths(calibrated);
+  const std::vector<double> want = DigitBoneLengths(truth);
+  const std::vector<double> got = DigitBoneLengths(calibrated);
   double worst = 0;
   for (size_t b = 0; b < want.size(); ++b) {
     worst = std::max(worst, std::abs(want[b] - got[b]));
