@@ -15,7 +15,7 @@ handtrack_add_app(NAME handtrack-render SOURCES handtrack-render/main.cc
 handtrack_add_app(NAME handtrack-sample-poses SOURCES handtrack-sample-poses/main.cc
   LIBS handtrack_app_common handtrack_io handtrack_hand)
 handtrack_add_app(NAME handtrack-generate SOURCES handtrack-generate/main.cc
-  LIBS handtrack_app_common handtrack_dataset handtrack_io nlohmann_json::nlohmann_json)
+  LIBS handtrack_app_common handtrack_dataset handtrack_io handtrack_mesh nlohmann_json::nlohmann_json)
 handtrack_add_app(NAME handtrack-make-benchmark SOURCES handtrack-make-benchmark/main.cc
   LIBS handtrack_app_common handtrack_dataset handtrack_io handtrack_mesh)
 handtrack_add_app(NAME handtrack-train SOURCES handtrack-train/main.cc

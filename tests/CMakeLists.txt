@@ -76,6 +76,13 @@ cli_test(generate_h5py ok "schema ok" sh -c
   "${GENERATE} --count 30 --roi-size 32 --quiet --output ${WORK}/generate_h5py/t.h5 && /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/check_training_set.py ${WORK}/generate_h5py/t.h5 30 32")
 cli_test(generate_shards_merge ok "merged 2 shards" sh -c
   "${GENERATE} --count 20 --roi-size 16 --quiet --shard 0/2 --output ${WORK}/generate_shards_merge/a.h5 && ${GENERATE} --count 20 --roi-size 16 --quiet --shard 1/2 --output ${WORK}/generate_shards_merge/b.h5 && ${GENERATE} merge --output ${WORK}/generate_shards_merge/m.h5 ${WORK}/generate_shards_merge/b.h5 ${WORK}/generate_shards_merge/a.h5")
+# Shape-varied data: two random hands, their seeds in the stored config.
+cli_test(generate_shapes ok "first_seed" sh -c
+  "${GENERATE} --count 12 --roi-size 16 --shapes 2 --shape-seed 7 --quiet --output ${WORK}/generate_shapes/t.h5 && cat ${WORK}/generate_shapes/t.json")
+cli_test(generate_bad_shapes fail "--shapes must be in" ${GENERATE} --count 4 --shapes -1
+  --output ${WORK}/generate_bad_shapes/t.h5)
+cli_test(generate_bad_shape_scale fail "scale range" ${GENERATE} --count 4 --shapes 2
+  --scale-min 1.2 --scale-max 0.8 --output ${WORK}/generate_bad_shape_scale/t.h5)
 cli_test(generate_unknown_camera fail "unknown camera 'kinect_v7'" ${GENERATE}
   --count 4 --camera kinect_v7 --output ${WORK}/generate_unknown_camera/t.h5)
 cli_test(generate_negative_count fail "count must be >= 0" ${GENERATE}

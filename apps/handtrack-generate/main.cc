@@ -9,8 +9,10 @@
 #include "common/app_main.h"
 #include "handtrack/dataset/generator.h"
 #include "handtrack/hand/mesh_io.h"
+#include "handtrack/hand/shape_sampler.h"
 #include "handtrack/io/config_io.h"
 #include "handtrack/io/data_path.h"
+#include "handtrack/mesh/mesh_builder.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
 #include "handtrack/util/output.h"
@@ -60,6 +62,7 @@ void Generate(int argc, char** argv) {
       "Render a synthetic training set (HDF5) from the pose "
       "prior. `handtrack-generate merge --help` joins shards.");
   GeneratorOptions options;
+  ShapeDistribution shapes;
   // clang-format off
   cli.add_options()
       ("o,output", "Output training set (.h5)", cxxopts::value<std::string>())
@@ -82,6 +85,16 @@ void Generate(int argc, char** argv) {
        cxxopts::value<std::string>()->default_value("cpu"))
       ("threads", "Worker threads (0 = all cores)",
        cxxopts::value<int>()->default_value("0"))
+      ("shapes", "Random hand shapes (0 = only --hand): N hands drawn around "
+       "adult_medium (docs/hand_model.md, 'Random shapes'), each sample "
+       "rendered with one of them at random",
+       cxxopts::value<int>()->default_value("0"))
+      ("shape-seed", "Seed of the first random shape (the i-th uses seed + i)",
+       cxxopts::value<uint64_t>()->default_value("1"))
+      ("scale-min", "Smallest overall scale of a random shape",
+       cxxopts::value<double>()->default_value(std::to_string(shapes.scale_min)))
+      ("scale-max", "Largest overall scale of a random shape",
+       cxxopts::value<double>()->default_value(std::to_string(shapes.scale_max)))
       ("full-frames", "Also store full noisy frames and labels (segmenter data)")
       ("resume", "Continue an interrupted run (<output>.partial) of the same configuration")
       ("quiet", "No progress output");
@@ -97,6 +110,14 @@ void Generate(int argc, char** argv) {
   options.prior.far_depth = args["far"].as<double>();
   options.batch_size = args["batch"].as<int>();
   options.full_frames = args.count("full-frames") > 0;
+  const int num_shapes = args["shapes"].as<int>();
+  if (num_shapes < 0 || num_shapes > 10000) {
+    HT_THROW("--shapes must be in [0, 10000], got ", num_shapes);
+  }
+  const uint64_t shape_seed = args["shape-seed"].as<uint64_t>();
+  shapes.scale_min = args["scale-min"].as<double>();
+  shapes.scale_max = args["scale-max"].as<double>();
+  if (const std::string bad = shapes.Validate(); !bad.empty()) HT_THROW(bad);
   const Shard shard = args.count("shard")
                           ? ParseShard(args["shard"].as<std::string>())
                           : Shard();
@@ -125,22 +146,43 @@ void Generate(int argc, char** argv) {
   in.render.num_threads = args["threads"].as<int>();
   const std::string problem = options.Validate(int(in.proto_poses.size()));
   if (!problem.empty()) HT_THROW(problem);
+  // The random hands: the i-th is SampleHandShape(adult_medium, seed + i),
+  // meshed like the shipped hands (about 0.5 s each on 2 cores).
+  MeshBuildOptions mesh_options;
+  mesh_options.num_threads = in.render.num_threads;
+  const ProgressFn hand_progress =
+      args.count("quiet") ? ProgressFn() : MakeConsoleProgress("build hands");
+  for (int i = 0; i < num_shapes; ++i) {
+    const uint64_t seed = shape_seed + uint64_t(i);
+    HandModel model = BuildHandModel(
+        SampleHandShape(DefaultHandShape(), shapes, seed), mesh_options);
+    model.name = "random_" + std::to_string(seed);
+    model.limits = in.limits;
+    in.hands.push_back(std::move(model));
+    if (hand_progress) hand_progress(i + 1, num_shapes);
+  }
 
-  const nlohmann::json config = {
-      {"tool", "handtrack-generate"},
-      {"count", options.count},
-      {"seed", options.seed},
-      {"roi_size", options.roi_size},
-      {"box_expand_px", options.box_expand_px},
-      {"min_hand_pixels", options.min_hand_pixels},
-      {"near_depth", options.prior.near_depth},
-      {"far_depth", options.prior.far_depth},
-      {"image_margin", options.prior.image_margin},
-      {"camera", in.camera.name},
-      {"noise", noise},
-      {"hand", hand_path.filename().string()},
-      {"background_depth", in.render.background_depth},
-      {"full_frames", options.full_frames}};
+  nlohmann::json config = {{"tool", "handtrack-generate"},
+                           {"count", options.count},
+                           {"seed", options.seed},
+                           {"roi_size", options.roi_size},
+                           {"box_expand_px", options.box_expand_px},
+                           {"min_hand_pixels", options.min_hand_pixels},
+                           {"near_depth", options.prior.near_depth},
+                           {"far_depth", options.prior.far_depth},
+                           {"image_margin", options.prior.image_margin},
+                           {"camera", in.camera.name},
+                           {"noise", noise},
+                           {"hand", hand_path.filename().string()},
+                           {"background_depth", in.render.background_depth},
+                           {"full_frames", options.full_frames}};
+  if (num_shapes > 0) {
+    config["shapes"] = {{"count", num_shapes},
+                        {"first_seed", shape_seed},
+                        {"base", "adult_medium"},
+                        {"scale_min", shapes.scale_min},
+                        {"scale_max", shapes.scale_max}};
+  }
   const ProgressFn progress =
       args.count("quiet") ? ProgressFn() : MakeConsoleProgress("generate");
   const GeneratorSummary summary =

@@ -16,28 +16,120 @@ namespace {
 struct Draw {
   long index = 0;
   int attempt = 0;
+  int hand = -1;  // index into GeneratorInputs::hands, -1 for `model`
   PoseSample pose;
   std::vector<SkinMatrix> matrices;
   double expand[4] = {0, 0, 0, 0};  // left, top, right, bottom, pixels
 };
+
+const HandModel& ModelOf(const GeneratorInputs& in, int hand) {
+  return hand < 0 ? in.model : in.hands[size_t(hand)];
+}
 
 Draw MakeDraw(const GeneratorInputs& in, const GeneratorOptions& options,
               long index, int attempt) {
   Draw d;
   d.index = index;
   d.attempt = attempt;
+  if (!in.hands.empty()) {
+    d.hand = ShapeOfSample(options.seed, index, int(in.hands.size()));
+  }
+  const HandModel& model = ModelOf(in, d.hand);
   Rng rng(options.seed,
           uint64_t(index) * uint64_t(options.max_attempts) + uint64_t(attempt));
-  d.pose = SamplePosePrior(options.prior, in.camera, in.model.skeleton,
-                           in.limits, in.proto_poses, rng);
+  d.pose = SamplePosePrior(options.prior, in.camera, model.skeleton, in.limits,
+                           in.proto_poses, rng);
   for (double& e : d.expand) e = rng.Uniform(0.0, options.box_expand_px);
   d.matrices = SkinningMatrices(
-      in.model.skeleton,
-      ForwardKinematics(in.model.skeleton, in.model.layout(), d.pose.theta));
+      model.skeleton,
+      ForwardKinematics(model.skeleton, model.layout(), d.pose.theta));
   return d;
 }
 
+// Renders `draws` into depths/labels (in draw order). One hand: one batch
+// on `main`. Several: one batch per hand, in parallel on per-thread CPU
+// renderers (each single-threaded), or in turn on `main` for other
+// backends. The images do not depend on the grouping.
+class DrawRenderer {
+ public:
+  explicit DrawRenderer(const GeneratorInputs& in)
+      : in_(in), main_(CreateDepthRenderer(in.render)) {
+    if (in.hands.empty()) main_->SetMesh(in.model.mesh);
+    if (!in.hands.empty() && main_->Name() == "cpu") {
+      RendererOptions single = in.render;
+      single.backend = RenderBackend::kCpu;
+      single.num_threads = 1;
+      for (int t = 0; t < NumThreads(in.render.num_threads); ++t) {
+        workers_.push_back({CreateDepthRenderer(single), -2});
+      }
+    }
+  }
+
+  void Render(const RenderView& view, const std::vector<Draw>& draws,
+              std::vector<DepthImage>* depths,
+              std::vector<LabelImage>* labels) {
+    if (in_.hands.empty()) {
+      PoseBatch batch;
+      for (const Draw& d : draws) batch.Append(d.matrices);
+      main_->Render(view, batch, depths, labels);
+      return;
+    }
+    std::vector<std::vector<size_t>> groups(in_.hands.size());
+    for (size_t k = 0; k < draws.size(); ++k) {
+      groups[size_t(draws[k].hand)].push_back(k);
+    }
+    std::vector<size_t> used;
+    for (size_t h = 0; h < groups.size(); ++h) {
+      if (!groups[h].empty()) used.push_back(h);
+    }
+    depths->assign(draws.size(), DepthImage());
+    labels->assign(draws.size(), LabelImage());
+    auto render_group = [&](size_t h, Worker& w) {
+      if (w.mesh != int(h)) {
+        w.renderer->SetMesh(in_.hands[h].mesh);
+        w.mesh = int(h);
+      }
+      PoseBatch batch;
+      for (size_t k : groups[h]) batch.Append(draws[k].matrices);
+      std::vector<DepthImage> d;
+      std::vector<LabelImage> l;
+      w.renderer->Render(view, batch, &d, &l);
+      for (size_t j = 0; j < groups[h].size(); ++j) {
+        (*depths)[groups[h][j]] = std::move(d[j]);
+        (*labels)[groups[h][j]] = std::move(l[j]);
+      }
+    };
+    if (workers_.empty()) {
+      Worker w{std::move(main_), main_mesh_};
+      for (size_t h : used) render_group(h, w);
+      main_ = std::move(w.renderer);
+      main_mesh_ = w.mesh;
+      return;
+    }
+    ParallelFor(0, long(used.size()), int(workers_.size()), [&](long g, int t) {
+      render_group(used[size_t(g)], workers_[t]);
+    });
+  }
+
+ private:
+  struct Worker {
+    std::unique_ptr<DepthRenderer> renderer;
+    int mesh = -2;  // hand whose mesh is set
+  };
+  const GeneratorInputs& in_;
+  std::unique_ptr<DepthRenderer> main_;
+  int main_mesh_ = -2;
+  std::vector<Worker> workers_;
+};
+
 }  // namespace
+
+int ShapeOfSample(uint64_t seed, long index, int num_hands) {
+  HT_CHECK(num_hands > 0, "ShapeOfSample: no hands");
+  // A stream far from the poses' (index * max_attempts + attempt).
+  Rng rng(seed, (uint64_t(1) << 62) + uint64_t(index));
+  return rng.UniformInt(num_hands);
+}
 
 std::string GeneratorOptions::Validate(int num_proto_poses) const {
   if (count < 0) return StrCat("count must be >= 0, got ", count);
@@ -67,9 +159,13 @@ GeneratorSummary GenerateSamples(
   HT_CHECK(0 <= begin && begin <= end, "generator: bad sample range [", begin,
            ", ", end, ")");
   const auto start = std::chrono::steady_clock::now();
+  for (const HandModel& h : in.hands) {
+    HT_CHECK(h.skeleton.NumJoints() == in.model.skeleton.NumJoints(),
+             "generator: hand '", h.name, "' has ", h.skeleton.NumJoints(),
+             " joints, the model ", in.model.skeleton.NumJoints());
+  }
   GeneratorSummary summary;
-  auto renderer = CreateDepthRenderer(in.render);
-  renderer->SetMesh(in.model.mesh);
+  DrawRenderer renderer(in);
   const RenderView view = RenderView::FullImage(in.camera);
   const float z_bg = in.render.background_depth;
   const RotationBins& bins = RotationBins::Default();
@@ -88,11 +184,9 @@ GeneratorSummary GenerateSamples(
         const long i = pending[k];
         draws[k] = MakeDraw(in, options, first + i, attempts[i]);
       });
-      PoseBatch batch;
-      for (const Draw& d : draws) batch.Append(d.matrices);
       std::vector<DepthImage> depths;
       std::vector<LabelImage> labels;
-      renderer->Render(view, batch, &depths, &labels);
+      renderer.Render(view, draws, &depths, &labels);
       std::vector<char> accepted(draws.size(), 0);
       ParallelFor(0, long(draws.size()), threads, [&](long k, int) {
         const Draw& d = draws[k];
@@ -132,10 +226,11 @@ GeneratorSummary GenerateSamples(
           t.frame_depth = depth;
           t.frame_labels = l;
         }
-        t.joints = KeypointPositions(ForwardKinematics(in.model.skeleton,
-                                                       in.model.layout(),
-                                                       d.pose.theta))
-                       .cast<float>();
+        const HandModel& model = ModelOf(in, d.hand);
+        t.joints =
+            KeypointPositions(
+                ForwardKinematics(model.skeleton, model.layout(), d.pose.theta))
+                .cast<float>();
       });
       std::vector<long> retry;
       for (size_t k = 0; k < draws.size(); ++k) {

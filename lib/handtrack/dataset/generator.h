@@ -35,6 +35,11 @@ struct GeneratorOptions {
 // Everything a generation run reads.
 struct GeneratorInputs {
   HandModel model;
+  // Shape-varied data (issue 15, docs/reinitializer.md "Many hands"): when
+  // non-empty, sample i is drawn and rendered with hands[ShapeOfSample(seed,
+  // i, hands.size())] instead of `model`, and its keypoints are that hand's.
+  // All must share `model`'s skeleton layout (21 joints).
+  std::vector<HandModel> hands;
   CameraIntrinsics camera;
   SensorNoise noise = SensorNoise::None();
   JointLimits limits;
@@ -48,6 +53,10 @@ struct GeneratorSummary {
   double seconds = 0.0;
   std::string BriefReport() const;
 };
+
+// Which of `num_hands` hands sample `index` of a set made with `seed` uses:
+// uniform, and depending only on (seed, index).
+int ShapeOfSample(uint64_t seed, long index, int num_hands);
 
 // Generates samples [begin, end) in consecutive batches and hands each batch
 // to `sink(first_index, samples)` in index order. Per sample: a pose from

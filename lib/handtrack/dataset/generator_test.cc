@@ -6,9 +6,11 @@
 #include <fstream>
 
 #include "handtrack/dataset/test_data.h"
+#include "handtrack/hand/shape_sampler.h"
 #include "handtrack/hand/skeleton.h"
 #include "handtrack/io/config_io.h"
 #include "handtrack/io/data_path.h"
+#include "handtrack/mesh/test_hand.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
 
@@ -97,6 +99,74 @@ TEST(Generator, SamplesAreConsistent) {
   int used = 0;
   for (int c : protos) used += c > 0;
   EXPECT_GE(used, 4);
+}
+
+// Two random hands far apart in size (coarse meshes, about 0.1 s each).
+std::vector<HandModel> TwoRandomHands() {
+  static const std::vector<HandModel> hands = [] {
+    MeshBuildOptions mesh;
+    mesh.voxel_size = 0.002;
+    ShapeDistribution small, large;
+    small.scale_min = small.scale_max = 0.7;
+    large.scale_min = large.scale_max = 1.15;
+    return std::vector<HandModel>{
+        BuildHandModel(SampleHandShape(DefaultHandShape(), small, 3), mesh),
+        BuildHandModel(SampleHandShape(DefaultHandShape(), large, 4), mesh)};
+  }();
+  return hands;
+}
+
+// The wrist-to-middle-MCP distance: the hand's size, whatever the pose.
+double PalmLength(const Eigen::Matrix3Xf& joints) {
+  return (joints.col(0) - joints.col(9)).cast<double>().norm();
+}
+
+TEST(Generator, ShapeVariedSamplesUseTheirOwnHand) {
+  GeneratorInputs in = Inputs(2);
+  in.hands = TwoRandomHands();
+  const GeneratorOptions o = SmallOptions();
+  const auto one = Generate(in, o, 0, o.count);
+  // Deterministic whatever the threads, batches and ranges.
+  GeneratorInputs single = in;
+  single.render.num_threads = 1;
+  GeneratorOptions other_batch = o;
+  other_batch.batch_size = 5;
+  ExpectSame(one, Generate(single, other_batch, 0, o.count));
+  auto split = Generate(in, o, 0, 10);
+  const auto rest = Generate(in, o, 10, o.count);
+  split.insert(split.end(), rest.begin(), rest.end());
+  ExpectSame(one, split);
+
+  // Each sample's keypoints are those of the hand ShapeOfSample names, and
+  // both hands are used.
+  const double palm[2] = {
+      PalmLength(KeypointPositions(ForwardKinematics(in.hands[0].skeleton,
+                                                     in.hands[0].layout(),
+                                                     one[0].theta))
+                     .cast<float>()),
+      PalmLength(KeypointPositions(ForwardKinematics(in.hands[1].skeleton,
+                                                     in.hands[1].layout(),
+                                                     one[0].theta))
+                     .cast<float>())};
+  ASSERT_GT(palm[1], palm[0] * 1.4);
+  int used[2] = {0, 0};
+  for (long i = 0; i < o.count; ++i) {
+    const int h = ShapeOfSample(o.seed, i, 2);
+    ++used[h];
+    EXPECT_NEAR(PalmLength(one[size_t(i)].joints), palm[h], 1e-5) << i;
+  }
+  EXPECT_GT(used[0], 0);
+  EXPECT_GT(used[1], 0);
+  // The small hand covers fewer pixels than the large one at a similar
+  // depth; checked through the box size per metre of depth.
+  double box_per_depth[2] = {0, 0};
+  for (long i = 0; i < o.count; ++i) {
+    const int h = ShapeOfSample(o.seed, i, 2);
+    box_per_depth[h] += one[size_t(i)].box.Width() *
+                        PoseLayout::Translation(one[size_t(i)].theta).z() /
+                        used[h];
+  }
+  EXPECT_LT(box_per_depth[0], box_per_depth[1]);
 }
 
 class TrainingSetFileTest : public ::testing::Test {
