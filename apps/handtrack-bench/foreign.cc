@@ -97,6 +97,9 @@ void Foreign(int argc, char** argv) {
        cxxopts::value<int>()->default_value("16"))
       ("calibration-rounds", "Calibrated runs: shape steps",
        cxxopts::value<int>()->default_value("4"))
+      ("calibration-digit-rounds", "Calibrated runs: rounds of the digit-length "
+       "search with refits (docs/calibration.md, step 2b; 0 = off)",
+       cxxopts::value<int>()->default_value("0"))
       ("no-hand-scale", "Calibrated runs: no wrist scale (hand against forearm)")
       ("no-digit-scales", "Calibrated runs: no per-digit scales")
       ("no-segment-scales", "Calibrated runs: no second-joint scales")
@@ -162,6 +165,7 @@ void Foreign(int argc, char** argv) {
   CalibrationOptions calibration;
   calibration.frames = args["calibration-samples"].as<int>();
   calibration.rounds = args["calibration-rounds"].as<int>();
+  calibration.digit_rounds = args["calibration-digit-rounds"].as<int>();
   calibration.hand_scale = !args.count("no-hand-scale");
   calibration.digit_scales = !args.count("no-digit-scales");
   calibration.segment_scales = !args.count("no-segment-scales");
@@ -214,6 +218,7 @@ void Foreign(int argc, char** argv) {
                          {"calibrate_frames", calibrate_frames},
                          {"calibration_samples", calibration.frames},
                          {"calibration_rounds", calibration.rounds},
+                         {"calibration_digit_rounds", calibration.digit_rounds},
                          {"hand_scale", calibration.hand_scale},
                          {"digit_scales", calibration.digit_scales},
                          {"segment_scales", calibration.segment_scales},
@@ -252,6 +257,7 @@ void Foreign(int argc, char** argv) {
             mode == "true" ? truth_models.at(seq.subject) : given;
         Tracker tracker(model, hand, manifest.camera, options);
         double size_error = NAN, bone_error = NAN, max_bone_error = NAN;
+        nlohmann::json bones;  // calibrated runs: per-bone lengths, mm
         if (mode == "calibrated") {
           const long n = std::min<long>(calibrate_frames, long(depth.size()));
           const CalibrationResult c = CalibrateShape(
@@ -267,6 +273,22 @@ void Foreign(int argc, char** argv) {
             bone_error += e / double(want.size());
             max_bone_error = std::max(max_bone_error, e);
           }
+          // What calibrating the size alone would give: the given hand's
+          // bones scaled by the true size ratio.
+          const double true_ratio =
+              HandSizeRatio(truth_model) / HandSizeRatio(hand);
+          std::vector<double> size_only = DigitBoneLengths(hand);
+          for (double& b : size_only) b *= true_ratio;
+          auto mm = [](std::vector<double> v) {
+            for (double& x : v) x = std::round(x * 1e4) / 10.0;
+            return v;
+          };
+          bones = {
+              {"true", mm(want)},
+              {"calibrated", mm(got)},
+              {"given_at_true_size", mm(size_only)},
+              {"shape", std::vector<double>(c.shape.data(),
+                                            c.shape.data() + c.shape.size())}};
         }
         SequenceEvalOptions eval;
         eval.good = good;
@@ -291,6 +313,7 @@ void Foreign(int argc, char** argv) {
                            {"size_error_pct", size_error},
                            {"bone_error_mm", bone_error},
                            {"max_bone_error_mm", max_bone_error}});
+        if (!bones.is_null()) results.back()["bone_lengths_mm"] = bones;
         csv +=
             StrCat(seq.subject, ",", seq.name, ",", hand_name, ",", seq.frames,
                    ",", r.MeanError() * 1e3, ",", r.MedianError() * 1e3, ",",

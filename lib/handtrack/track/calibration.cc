@@ -32,6 +32,7 @@ class ShapeParams {
     lower_ = {o.global_scale_min, o.global_scale_min};
     upper_ = {o.global_scale_max, o.global_scale_max};
     offsets_ = {-1, -2};  // global x, y
+    digit_ = {false, false};
     for (int j = 0; j < hand.skeleton.NumJoints(); ++j) {
       const JointDef& def = hand.skeleton.joints[j];
       const int offset = layout.JointOffset(j);
@@ -49,9 +50,21 @@ class ShapeParams {
       lower_.push_back(bounded ? r.min : 0.8);
       upper_.push_back(bounded ? r.max : 1.25);
       offsets_.push_back(offset + kDofScale);
+      digit_.push_back(def.digit >= 0);
+      if (def.digit >= 0 && def.segment == 0) {
+        digit_params_.push_back(int(offsets_.size()) - 1);
+      }
     }
   }
   int Dim() const { return int(offsets_.size()); }
+  // Indices of the digits' first-joint scales (the whole digit's length).
+  const std::vector<int>& DigitParams() const { return digit_params_; }
+  // `p` with entry i multiplied by `g` (within bounds).
+  Eigen::VectorXd Scaled(const Eigen::VectorXd& p, int i, double g) const {
+    Eigen::VectorXd out = p;
+    out[i] = std::clamp(p[i] * g, lower_[size_t(i)], upper_[size_t(i)]);
+    return out;
+  }
   Eigen::VectorXd Lower() const {
     return Eigen::Map<const Eigen::VectorXd>(lower_.data(), Dim());
   }
@@ -59,9 +72,12 @@ class ShapeParams {
     return Eigen::Map<const Eigen::VectorXd>(upper_.data(), Dim());
   }
 
-  // Writes the parameters' scales into `theta`.
-  void Apply(const Eigen::VectorXd& p, Eigen::VectorXd* theta) const {
+  // Writes the parameters' scales into `theta` (with `sizes_only`, only
+  // the global and the wrist's: those that resize the whole hand).
+  void Apply(const Eigen::VectorXd& p, Eigen::VectorXd* theta,
+             bool sizes_only = false) const {
     for (int i = 0; i < Dim(); ++i) {
+      if (sizes_only && digit_[i]) continue;
       if (offsets_[i] == -1)
         (*theta)[PoseLayout::kGlobalScale] = p[i];
       else if (offsets_[i] == -2)
@@ -95,6 +111,8 @@ class ShapeParams {
  private:
   std::vector<double> lower_, upper_;
   std::vector<int> offsets_;  // -1 / -2: global x / y scale
+  std::vector<bool> digit_;   // a digit's joint (not the whole hand's)
+  std::vector<int> digit_params_;
 };
 
 // The mean of the keypoints of `theta`.
@@ -106,18 +124,22 @@ Eigen::Vector3d KeypointCentre(const HandModel& hand,
       .mean();
 }
 
-// `pose` with the scales of `p`, moved so that its keypoints' mean stays
-// at `centre`: a shape changes about the hand's middle, not its wrist
-// (held at the wrist, any smaller hand than the one the poses were fitted
-// with would lose to it).
+// `pose` with the scales of `p`. The hand's size changes about its middle,
+// not its wrist (held at the wrist, any smaller hand than the one the poses
+// were fitted with would lose to it): the translation moves so that the
+// keypoints' mean of `pose` with `p`'s sizes stays at `centre`. A digit's
+// scales then change about its base, the palm held where it is; were they
+// held about the keypoints' mean too, a longer finger would shift the
+// whole hand and lose to the shape the poses were fitted with.
 Eigen::VectorXd Reshaped(const HandModel& hand, const ShapeParams& params,
                          const Eigen::VectorXd& pose,
                          const Eigen::Vector3d& centre,
                          const Eigen::VectorXd& p) {
   Eigen::VectorXd theta = pose;
-  params.Apply(p, &theta);
+  params.Apply(p, &theta, /*sizes_only=*/true);
   theta.segment<3>(PoseLayout::kTranslation) +=
       centre - KeypointCentre(hand, theta);
+  params.Apply(p, &theta);
   return theta;
 }
 
@@ -149,7 +171,13 @@ std::string CalibrationOptions::Validate() const {
   if (!(min_confidence >= 0 && min_confidence <= 1)) {
     return StrCat("min_confidence must be in [0, 1], got ", min_confidence);
   }
-  if (rounds < 1) return StrCat("rounds must be >= 1, got ", rounds);
+  if (rounds < 0) return StrCat("rounds must be >= 0, got ", rounds);
+  if (digit_rounds < 0) {
+    return StrCat("digit_rounds must be >= 0, got ", digit_rounds);
+  }
+  for (double g : digit_factors) {
+    if (!(g > 0)) return StrCat("digit factors must be positive, got ", g);
+  }
   if (particles < 2 || generations < 1) {
     return "particles must be >= 2 and generations >= 1";
   }
@@ -184,8 +212,8 @@ CalibrationResult CalibrateShape(Tracker* tracker,
   // tracked too wrongly at that size for the later refits to recover.
   std::vector<Sample> tracked;
   double start_scale = 1.0, best_confidence = -1;
-  const long work =
-      count * long(o.start_scales.size()) + 2 + long(o.rounds) * 2;
+  const long work = count * long(o.start_scales.size()) + 2 +
+                    long(o.digit_rounds) + long(o.rounds) * 2;
   long done = 0;
   for (const double scale : o.start_scales) {
     Eigen::VectorXd theta = layout.RestPose();
@@ -302,6 +330,26 @@ CalibrationResult CalibrateShape(Tracker* tracker,
   current = params.ScaledGlobal(current, best_factor);
   refit(current, &samples);
   if (progress) progress(++done, work);
+
+  // 2b. Each digit's length, as the size: held poses cannot tell it either
+  // (a finger fitted too short straightens, one too long curls), so each
+  // candidate refits every pose; one digit at a time, the others at their
+  // best so far, `digit_rounds` times.
+  for (int round = 0; round < o.digit_rounds; ++round) {
+    double best = refit(current, nullptr);
+    for (const int d : params.DigitParams()) {
+      Eigen::VectorXd best_p = current;
+      for (const double g : o.digit_factors) {
+        const Eigen::VectorXd p = params.Scaled(current, d, g);
+        if (p == current) continue;
+        const double e = refit(p, nullptr);
+        if (e < best) best = e, best_p = p;
+      }
+      current = best_p;
+    }
+    refit(current, &samples);
+    if (progress) progress(++done, work);
+  }
 
   PsoOptions pso;
   pso.particles = o.particles;

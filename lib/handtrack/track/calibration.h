@@ -14,6 +14,8 @@
 //      pose refitted with it (a pose fitted with a hand of the wrong size
 //      compensates with depth and curl, so held poses cannot tell the
 //      size); the best, refined on a finer grid;
+//   2b. each digit's length in turn, the same way: candidate factors, every
+//      pose refitted, the best kept;
 //   3. `rounds` times: a shape step -- PSO over the shape parameters
 //      minimizing the golden energy summed over those frames, their poses
 //      held -- then a pose step -- each frame's pose refitted by the model
@@ -39,7 +41,11 @@ struct CalibrationOptions {
   int frames = 24;              // frames the shape is fitted to
   double min_confidence = 0.6;  // first pass: frames tracked at least so
   int rounds = 4;               // shape step + pose step
-  int particles = 48;           // of the shape step's swarm
+  // Rounds of the digit search (step 2b): each digit's length times each
+  // of `digit_factors`, every pose refitted; the best kept.
+  int digit_rounds = 0;
+  std::vector<double> digit_factors = {0.88, 0.94, 1.06, 1.12};
+  int particles = 48;  // of the shape step's swarm
   int generations = 40;
   // Bounds of the global scale along x and y; the digits' scales stay in
   // the hand's joint limits (or [0.8, 1.25] where those are unbounded).
@@ -50,7 +56,7 @@ struct CalibrationOptions {
   double scale_step = 0.05;
   // The first pass runs once per starting size (global scale); the one
   // whose fits explain the most (mean confidence) is kept.
-  std::vector<double> start_scales = {1.0, 0.8};
+  std::vector<double> start_scales = {1.0, 0.8, 1.15};
   // The wrist joint's scale: the hand (palm and digits) against the
   // forearm, whose size the global scale sets.
   bool hand_scale = true;

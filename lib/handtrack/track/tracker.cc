@@ -1,5 +1,6 @@
 #include "handtrack/track/tracker.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -97,6 +98,13 @@ void Tracker::SetShape(const Eigen::VectorXd& shape) {
     // calibrated shape rescales it by its size against the model's.
     const double r = HandSizeRatio(hand_, shape_) / HandSizeRatio(hand_);
     roi_options_.min_hand_mass *= r * r;
+    // A shape larger than the model grows the box and the radii with it,
+    // or its fingertips fall outside the box (and calibration, fitting to
+    // clipped tiles, finds it too small). Smaller shapes keep them.
+    const double grow = std::max(1.0, r);
+    roi_options_.box_half_size *= grow;
+    roi_options_.keep_radius *= grow;
+    roi_options_.search_radius *= grow;
   }
   if (previous_) fitter_->ApplyShape(&*previous_);
 }

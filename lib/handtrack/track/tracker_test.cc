@@ -169,6 +169,33 @@ TEST(Tracker, LeftHandWithOffCentreCameraTracksLikeItsRightTwin) {
 // A hand calibrated to 0.7 of the model is held to 0.49 of the RoI's mass
 // threshold, and, with track_mass_fraction, once found to that share of
 // it.
+// A calibrated shape larger than the model grows the RoI box with it (its
+// fingertips would fall outside the model-sized box); a smaller one keeps
+// the box.
+TEST(Tracker, RoiBoxGrowsWithALargerShape) {
+  GeneratorInputs in = TestGeneratorInputs(0, true);
+  in.model.limits = in.limits;
+  Eigen::VectorXd large = in.model.layout().RestPose();
+  large.segment<3>(PoseLayout::kGlobalScale).setConstant(1.2);
+  const HandModel big = BakeShape(in.model, large);
+  FingerpaintOptions o;
+  o.frames = 1;
+  const auto poses = FingerpaintSequencePoses(in, big, o, 2, 0);
+  const auto frames = RenderSequenceFrames(in, big, poses, 3, 0);
+  auto box_width = [&](const Eigen::VectorXd* shape) {
+    Tracker t(ShippedModel(), in.model, in.camera, CpuOptions());
+    if (shape) t.SetShape(*shape);
+    const TrackResult r = t.Track(frames[0]);
+    EXPECT_TRUE(r.hand_found) << r.reason;
+    return r.roi.box.Width() * r.roi.center.z();  // metric, up to f
+  };
+  const double model_box = box_width(nullptr);
+  EXPECT_NEAR(box_width(&large) / model_box, 1.2, 0.03);
+  Eigen::VectorXd small = large;
+  small.segment<3>(PoseLayout::kGlobalScale).setConstant(0.8);
+  EXPECT_NEAR(box_width(&small) / model_box, 1.0, 0.03);
+}
+
 TEST(Tracker, RoiThresholdFollowsTheHandsSize) {
   GeneratorInputs in = TestGeneratorInputs(0, true);
   in.model.limits = in.limits;
