@@ -91,6 +91,8 @@ void Generate(int argc, char** argv) {
        cxxopts::value<int>()->default_value("0"))
       ("shape-seed", "Seed of the first random shape (the i-th uses seed + i)",
        cxxopts::value<uint64_t>()->default_value("1"))
+      ("base-share", "With --shapes: share of samples rendered with --hand itself",
+       cxxopts::value<double>()->default_value("0"))
       ("scale-min", "Smallest overall scale of a random shape",
        cxxopts::value<double>()->default_value(std::to_string(shapes.scale_min)))
       ("scale-max", "Largest overall scale of a random shape",
@@ -115,6 +117,7 @@ void Generate(int argc, char** argv) {
     HT_THROW("--shapes must be in [0, 10000], got ", num_shapes);
   }
   const uint64_t shape_seed = args["shape-seed"].as<uint64_t>();
+  options.base_share = args["base-share"].as<double>();
   shapes.scale_min = args["scale-min"].as<double>();
   shapes.scale_max = args["scale-max"].as<double>();
   if (const std::string bad = shapes.Validate(); !bad.empty()) HT_THROW(bad);
@@ -179,6 +182,7 @@ void Generate(int argc, char** argv) {
   if (num_shapes > 0) {
     config["shapes"] = {{"count", num_shapes},
                         {"first_seed", shape_seed},
+                        {"base_share", options.base_share},
                         {"base", "adult_medium"},
                         {"scale_min", shapes.scale_min},
                         {"scale_max", shapes.scale_max}};

@@ -32,7 +32,8 @@ Draw MakeDraw(const GeneratorInputs& in, const GeneratorOptions& options,
   d.index = index;
   d.attempt = attempt;
   if (!in.hands.empty()) {
-    d.hand = ShapeOfSample(options.seed, index, int(in.hands.size()));
+    d.hand = ShapeOfSample(options.seed, index, int(in.hands.size()),
+                           options.base_share);
   }
   const HandModel& model = ModelOf(in, d.hand);
   Rng rng(options.seed,
@@ -74,9 +75,10 @@ class DrawRenderer {
       main_->Render(view, batch, depths, labels);
       return;
     }
-    std::vector<std::vector<size_t>> groups(in_.hands.size());
+    // Group h + 1 holds the draws of hand h (group 0: `model`'s).
+    std::vector<std::vector<size_t>> groups(in_.hands.size() + 1);
     for (size_t k = 0; k < draws.size(); ++k) {
-      groups[size_t(draws[k].hand)].push_back(k);
+      groups[size_t(draws[k].hand + 1)].push_back(k);
     }
     std::vector<size_t> used;
     for (size_t h = 0; h < groups.size(); ++h) {
@@ -86,7 +88,7 @@ class DrawRenderer {
     labels->assign(draws.size(), LabelImage());
     auto render_group = [&](size_t h, Worker& w) {
       if (w.mesh != int(h)) {
-        w.renderer->SetMesh(in_.hands[h].mesh);
+        w.renderer->SetMesh(ModelOf(in_, int(h) - 1).mesh);
         w.mesh = int(h);
       }
       PoseBatch batch;
@@ -124,10 +126,11 @@ class DrawRenderer {
 
 }  // namespace
 
-int ShapeOfSample(uint64_t seed, long index, int num_hands) {
+int ShapeOfSample(uint64_t seed, long index, int num_hands, double base_share) {
   HT_CHECK(num_hands > 0, "ShapeOfSample: no hands");
   // A stream far from the poses' (index * max_attempts + attempt).
   Rng rng(seed, (uint64_t(1) << 62) + uint64_t(index));
+  if (base_share > 0 && rng.Uniform() < base_share) return -1;
   return rng.UniformInt(num_hands);
 }
 
@@ -140,6 +143,9 @@ std::string GeneratorOptions::Validate(int num_proto_poses) const {
   if (min_hand_pixels < 1) return "min_hand_pixels must be >= 1";
   if (max_attempts < 1) return "max_attempts must be >= 1";
   if (batch_size < 1) return "batch_size must be >= 1";
+  if (!(base_share >= 0 && base_share <= 1)) {
+    return StrCat("base_share must be in [0, 1], got ", base_share);
+  }
   return prior.Validate(num_proto_poses);
 }
 

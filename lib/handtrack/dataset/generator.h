@@ -24,6 +24,9 @@ struct GeneratorOptions {
   int min_hand_pixels = 30;     // fewer visible hand pixels: redraw the pose
   int max_attempts = 32;        // redraws before giving up on a sample
   int batch_size = 64;          // samples rendered per renderer call
+  // With GeneratorInputs::hands: the share of samples rendered with
+  // `model` itself instead of a random hand.
+  double base_share = 0.0;
   // Also store each sample's full noisy frame (16-bit mm) and part labels,
   // the hand/arm segmenter's training data (large: ~650 kB per sample).
   bool full_frames = false;
@@ -37,7 +40,8 @@ struct GeneratorInputs {
   HandModel model;
   // Shape-varied data (issue 15, docs/reinitializer.md "Many hands"): when
   // non-empty, sample i is drawn and rendered with hands[ShapeOfSample(seed,
-  // i, hands.size())] instead of `model`, and its keypoints are that hand's.
+  // i, hands.size(), base_share)] (`model` where that is -1), and its
+  // keypoints are that hand's.
   // All must share `model`'s skeleton layout (21 joints).
   std::vector<HandModel> hands;
   CameraIntrinsics camera;
@@ -55,8 +59,10 @@ struct GeneratorSummary {
 };
 
 // Which of `num_hands` hands sample `index` of a set made with `seed` uses:
-// uniform, and depending only on (seed, index).
-int ShapeOfSample(uint64_t seed, long index, int num_hands);
+// -1 (the base model) with probability `base_share`, else uniform; depends
+// only on (seed, index).
+int ShapeOfSample(uint64_t seed, long index, int num_hands,
+                  double base_share = 0.0);
 
 // Generates samples [begin, end) in consecutive batches and hands each batch
 // to `sink(first_index, samples)` in index order. Per sample: a pose from

@@ -167,6 +167,25 @@ TEST(Generator, ShapeVariedSamplesUseTheirOwnHand) {
                         used[h];
   }
   EXPECT_LT(box_per_depth[0], box_per_depth[1]);
+
+  // With base_share, some samples are the base model's.
+  GeneratorOptions mixed = o;
+  mixed.base_share = 0.5;
+  const auto with_base = Generate(in, mixed, 0, o.count);
+  const double base_palm = PalmLength(
+      KeypointPositions(ForwardKinematics(in.model.skeleton, in.model.layout(),
+                                          with_base[0].theta))
+          .cast<float>());
+  int base = 0;
+  for (long i = 0; i < o.count; ++i) {
+    const int h = ShapeOfSample(o.seed, i, 2, 0.5);
+    base += h < 0;
+    EXPECT_NEAR(PalmLength(with_base[size_t(i)].joints),
+                h < 0 ? base_palm : palm[h], 1e-5)
+        << i;
+  }
+  EXPECT_GT(base, 0);
+  EXPECT_LT(base, o.count);
 }
 
 class TrainingSetFileTest : public ::testing::Test {
