@@ -1,11 +1,9 @@
 #!/usr/bin/env bash
 # Reproduces the shipped reinitializer, models/reinit/default.h5, with the
-# project's own tools (docs/reinitializer.md): a 100k training set and 5k
-# full frames for the segmenter, both of 128 random hand shapes (--shapes,
-# docs/reinitializer.md "Many hands"), then every stage, the bundle and the
-# evaluation table on a 10k held-out set of adult_medium (written beside the
-# model as default_bench.csv) and on 10k of 32 other random hands
-# (default_bench_shapes.csv). About 50 minutes on 2 cores.
+# project's own tools (docs/reinitializer.md): a 100k training set, a 10k
+# held-out set and 5k full frames for the segmenter, then every stage, the
+# bundle and the evaluation table (written beside the model as
+# default_bench.csv). About 45 minutes on 2 cores.
 #
 #   scripts/train_default.sh [WORK_DIR]     (default: out/train_default)
 #
@@ -29,21 +27,17 @@ gen() {  # gen FILE ARGS...: generate unless present
   fi
 }
 start=$(date +%s)
-# Training hands: seeds 1-128; held-out hands: 100001-100032. The
-# foreign-hand benchmark's (15001-15005) are in neither.
-hands=(--shapes 128 --shape-seed 1)
-gen train100k_shapes.h5 --count 100000 --seed 1 "${hands[@]}"
+gen train100k.h5 --count 100000 --seed 1
 gen val10k.h5 --count 10000 --seed 2
-gen val10k_shapes.h5 --count 10000 --seed 2 --shapes 32 --shape-seed 100001
-gen frames5k_shapes.h5 --count 5000 --seed 3 --full-frames "${hands[@]}"
+gen frames5k.h5 --count 5000 --seed 3 --full-frames
 generated=$(date +%s)
 
-"$bin/handtrack-train" --stage segmenter --data "$work/frames5k_shapes.h5" \
+"$bin/handtrack-train" --stage segmenter --data "$work/frames5k.h5" \
   --trees 3 --depth 18 --pixels 200 --output "$work/segmenter.h5"
 "$bin/handtrack-train" --stage layer1 --model forest --trees 1 --depth 20 \
-  --min-split 40 --pixels 20 --test-pixels 256 --data "$work/train100k_shapes.h5" \
+  --min-split 40 --pixels 20 --test-pixels 256 --data "$work/train100k.h5" \
   --output "$work/layer1.h5"
-"$bin/handtrack-train" --stage layer2 --data "$work/train100k_shapes.h5" \
+"$bin/handtrack-train" --stage layer2 --data "$work/train100k.h5" \
   --output "$work/layer2.h5"
 "$bin/handtrack-train" --stage bundle --output "$model" \
   "$work/segmenter.h5" "$work/layer1.h5" "$work/layer2.h5"
@@ -52,5 +46,3 @@ echo "generation $((generated - start)) s, training $((trained - generated)) s"
 
 "$bin/handtrack-bench" reinit --model "$model" --data "$work/val10k.h5" \
   --csv "${model%.h5}_bench.csv"
-"$bin/handtrack-bench" reinit --model "$model" --data "$work/val10k_shapes.h5" \
-  --csv "${model%.h5}_bench_shapes.csv"
