@@ -108,9 +108,13 @@ TEST(Tracker, RecoversFromAForcedLossWithinFiveFrames) {
 }
 
 // Mean joint errors of a right hand and its left twin (the mirrored model
-// at mirrored poses, rendered by the same camera) tracked with side =
-// right and left.
-std::pair<double, double> RightAndLeftErrors(double cx) {
+// at mirrored poses) tracked with side = right and left. The twin's frames
+// are rendered by the same camera, or, with mirror_frames, are the right
+// hand's frames mirrored left to right (exactly what a camera with a
+// centred principal point sees of the mirrored scene; a rendered twin
+// differs from that in the few pixels whose centres lie on a triangle
+// edge, where the rasterizer's tie rule is not mirror-symmetric).
+std::pair<double, double> RightAndLeftErrors(double cx, bool mirror_frames) {
   GeneratorInputs in = TestGeneratorInputs(0, false);
   in.model.limits = in.limits;
   in.camera.cx = cx;
@@ -121,7 +125,14 @@ std::pair<double, double> RightAndLeftErrors(double cx) {
   std::vector<Eigen::VectorXd> left_poses;
   for (const auto& p : poses) left_poses.push_back(MirrorPose(p));
   const auto right_frames = RenderSequenceFrames(in, in.model, poses, 5, 0);
-  const auto left_frames = RenderSequenceFrames(in, left, left_poses, 5, 0);
+  std::vector<DepthImage> left_frames;
+  if (mirror_frames) {
+    for (const auto& frame : right_frames) {
+      left_frames.push_back(MirrorImage(frame));
+    }
+  } else {
+    left_frames = RenderSequenceFrames(in, left, left_poses, 5, 0);
+  }
   TrackerOptions to = CpuOptions();
   Tracker right_tracker(ShippedModel(), in.model, in.camera, to);
   to.side = HandSide::kLeft;
@@ -152,7 +163,7 @@ std::pair<double, double> RightAndLeftErrors(double cx) {
 // With the principal point in the middle, the mirrored frame is the right
 // twin's frame exactly, and so is every result.
 TEST(Tracker, LeftHandWithCentredCameraTracksExactlyLikeItsRightTwin) {
-  const auto [right, left] = RightAndLeftErrors(255.5);
+  const auto [right, left] = RightAndLeftErrors(255.5, true);
   EXPECT_NEAR(left, right, 1e-6);  // a micrometre: float rounding only
   EXPECT_LT(left, 0.020);
 }
@@ -161,7 +172,7 @@ TEST(Tracker, LeftHandWithCentredCameraTracksExactlyLikeItsRightTwin) {
 // the swarm then takes other paths, but the errors stay alike (the
 // 300-frame benchmark: docs/results.md).
 TEST(Tracker, LeftHandWithOffCentreCameraTracksLikeItsRightTwin) {
-  const auto [right, left] = RightAndLeftErrors(248.0);
+  const auto [right, left] = RightAndLeftErrors(248.0, false);
   EXPECT_NEAR(left, right, 0.003);
   EXPECT_LT(left, 0.020);
 }
