@@ -111,9 +111,10 @@ TEST(Tracker, RecoversFromAForcedLossWithinFiveFrames) {
 // at mirrored poses) tracked with side = right and left. The twin's frames
 // are rendered by the same camera, or, with mirror_frames, are the right
 // hand's frames mirrored left to right (exactly what a camera with a
-// centred principal point sees of the mirrored scene; a rendered twin
-// differs from that in the few pixels whose centres lie on a triangle
-// edge, where the rasterizer's tie rule is not mirror-symmetric).
+// centred principal point sees of the mirrored scene; a rendered twin can
+// differ from it in single pixels: the mirrored mesh's skinning rounds
+// differently, and the rasterizer's edge tie rule is not
+// mirror-symmetric).
 std::pair<double, double> RightAndLeftErrors(double cx, bool mirror_frames) {
   GeneratorInputs in = TestGeneratorInputs(0, false);
   in.model.limits = in.limits;
