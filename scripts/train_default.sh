@@ -5,6 +5,11 @@
 # bundle and the evaluation table (written beside the model as
 # default_bench.csv). About 45 minutes on 2 cores.
 #
+# The training set and the segmenter's frames are shape-varied: half of the
+# samples are rendered with the default hand (adult_medium), half with one of
+# 128 random hands (seeds 1-128, docs/hand_model.md "Random shapes"). The
+# held-out set is adult_medium alone, comparable with earlier tables.
+#
 #   scripts/train_default.sh [WORK_DIR]     (default: out/train_default)
 #
 # Generated sets already in WORK_DIR are reused (generation is
@@ -27,17 +32,18 @@ gen() {  # gen FILE ARGS...: generate unless present
   fi
 }
 start=$(date +%s)
-gen train100k.h5 --count 100000 --seed 1
+shapes=(--shapes 128 --shape-seed 1 --base-share 0.5)
+gen train100k_shapes128.h5 --count 100000 --seed 1 "${shapes[@]}"
 gen val10k.h5 --count 10000 --seed 2
-gen frames5k.h5 --count 5000 --seed 3 --full-frames
+gen frames5k_shapes128.h5 --count 5000 --seed 3 --full-frames "${shapes[@]}"
 generated=$(date +%s)
 
-"$bin/handtrack-train" --stage segmenter --data "$work/frames5k.h5" \
+"$bin/handtrack-train" --stage segmenter --data "$work/frames5k_shapes128.h5" \
   --trees 3 --depth 18 --pixels 200 --output "$work/segmenter.h5"
 "$bin/handtrack-train" --stage layer1 --model forest --trees 1 --depth 20 \
-  --min-split 40 --pixels 20 --test-pixels 256 --data "$work/train100k.h5" \
+  --min-split 40 --pixels 20 --test-pixels 256 --data "$work/train100k_shapes128.h5" \
   --output "$work/layer1.h5"
-"$bin/handtrack-train" --stage layer2 --data "$work/train100k.h5" \
+"$bin/handtrack-train" --stage layer2 --data "$work/train100k_shapes128.h5" \
   --output "$work/layer2.h5"
 "$bin/handtrack-train" --stage bundle --output "$model" \
   "$work/segmenter.h5" "$work/layer1.h5" "$work/layer2.h5"
