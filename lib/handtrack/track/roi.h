@@ -64,11 +64,12 @@ struct RoiOptions {
   // Localizing about a known x_hat (the tracked hand, or the one detection
   // just found at min_hand_mass), a window of min_hand_mass times this is
   // enough, so a hand seen the frame before is not lost because it turned
-  // edge-on or is small. Off (1) by default: at 0.5 small foreign hands
-  // were found on 98.7 % of frames instead of 88.9 %, but the child's
-  // FINGERPAINT combined sequence no longer lost -- and so re-detected --
-  // its turned-over fits (51 % -> 0 %; docs/roi.md).
-  double track_mass_fraction = 1.0;
+  // edge-on or is small. 0.5 since 2026-12-20: with the shape-varied
+  // reinitializer small foreign hands were found on 99.1 % of frames
+  // instead of 92.6 %, and the child's FINGERPAINT sequences no longer keep
+  // their turned-over fits at it (with the one-hand model they did:
+  // combined 51 -> 0 %; docs/roi.md). 1: the threshold everywhere.
+  double track_mass_fraction = 0.5;
   // Fewer valid pixels (full resolution, before the protrusion test)
   // within r1 of x_hat: no hand.
   int min_pixels = 50;
