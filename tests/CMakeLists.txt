@@ -372,6 +372,28 @@ fingerpaint_test(fingerpaint_missing_labels fail "labels/000001.png is missing" 
   fingerpaint --input ${FI}/missing --out ${WORK}/fingerpaint_missing_labels/res --quick --quiet)
 fingerpaint_test(fingerpaint_wrong_size_labels fail "000002.png: labels are 240x240, the depth frame 512x424" ${RBENCH}
   fingerpaint --input ${FI}/small --out ${WORK}/fingerpaint_wrong_size_labels/res.d --quick --backend cpu --quiet)
+# handtrack-bench foreign on a 3-frame foreign set: one random hand and one
+# sphere-mesh hand. The sized run scales the given hand to the truth's size,
+# so its size error is exactly 0.
+set(GI ${PROJECT_BINARY_DIR}/cli_foreign_inputs)
+add_test(NAME cli/foreign_inputs COMMAND sh -c
+  "rm -rf ${GI} && mkdir -p ${GI} && \
+   ${BENCH} foreign --frames 3 --shapes 1 --sphere-mesh 0.16 --quiet --output ${GI}/f")
+set_tests_properties(cli/foreign_inputs PROPERTIES FIXTURES_SETUP foreign TIMEOUT 120
+  ENVIRONMENT "HANDTRACK_DATA_DIR=${DATA}")
+function(foreign_test name expect regex)
+  cli_test(${name} ${expect} "${regex}" ${ARGN})
+  set_tests_properties(cli/${name} PROPERTIES FIXTURES_REQUIRED foreign)
+endfunction()
+foreign_test(foreign_sized ok "sphere_160 +combined +sized size \\+0\\.0% from the truth" sh -c
+  "${RBENCH} foreign --input ${GI}/f --out ${WORK}/foreign_sized/res --modes given,sized \
+     --sequences combined --particles 16 --generations 4 --backend cpu --quiet && \
+   grep -q '\"hand\": \"sized\"' ${WORK}/foreign_sized/res/results.json && \
+   test -s ${WORK}/foreign_sized/res/summary.md")
+foreign_test(foreign_bad_mode fail "--modes: 'guessed' is not given, true, calibrated or sized"
+  ${RBENCH} foreign --input ${GI}/f --out ${WORK}/foreign_bad_mode/res --modes given,guessed)
+foreign_test(foreign_unknown_subject fail "--subjects: 'octopus' is not in" ${RBENCH} foreign
+  --input ${GI}/f --out ${WORK}/foreign_unknown_subject/res --subjects octopus)
 cli_test(bench_speed ok "cpu +16 +4 " sh -c
   "${RBENCH} speed --frames 3 --settings 16x4,8x3 --backends cpu --csv ${WORK}/bench_speed/speed.csv && \
    test -s ${WORK}/bench_speed/speed.csv")

@@ -89,7 +89,9 @@ void Foreign(int argc, char** argv) {
        cxxopts::value<std::string>()->default_value("adult_medium"))
       ("modes", "Runs per sequence, comma-separated: given (--hand as it is), "
        "true (the subject's true model), calibrated (--hand calibrated on the "
-       "sequence's first --calibrate-frames frames, then tracked)",
+       "sequence's first --calibrate-frames frames, then tracked), sized "
+       "(--hand scaled to the subject's true overall size: what a perfect "
+       "size-only calibration would give)",
        cxxopts::value<std::string>()->default_value("given,true,calibrated"))
       ("calibrate-frames", "Calibrated runs: calibrate on the first N frames",
        cxxopts::value<int>()->default_value("100"))
@@ -151,8 +153,8 @@ void Foreign(int argc, char** argv) {
   const std::vector<std::string> modes =
       SplitList(args["modes"].as<std::string>());
   for (const auto& m : modes) {
-    if (m != "given" && m != "true" && m != "calibrated") {
-      HT_THROW("--modes: '", m, "' is not given, true or calibrated");
+    if (m != "given" && m != "true" && m != "calibrated" && m != "sized") {
+      HT_THROW("--modes: '", m, "' is not given, true, calibrated or sized");
     }
   }
   if (modes.empty()) HT_THROW("--modes names no run");
@@ -161,7 +163,8 @@ void Foreign(int argc, char** argv) {
   };
   // Truth models are needed for the true runs and for the calibrated
   // runs' shape errors.
-  const bool true_shape = has_mode("true") || has_mode("calibrated");
+  const bool true_shape =
+      has_mode("true") || has_mode("calibrated") || has_mode("sized");
   CalibrationOptions calibration;
   calibration.frames = args["calibration-samples"].as<int>();
   calibration.rounds = args["calibration-rounds"].as<int>();
@@ -258,21 +261,40 @@ void Foreign(int argc, char** argv) {
         Tracker tracker(model, hand, manifest.camera, options);
         double size_error = NAN, bone_error = NAN, max_bone_error = NAN;
         nlohmann::json bones;  // calibrated runs: per-bone lengths, mm
-        if (mode == "calibrated") {
-          const long n = std::min<long>(calibrate_frames, long(depth.size()));
-          const CalibrationResult c = CalibrateShape(
-              &tracker, [&](long i) { return depth[i]; }, n, calibration);
+        // A run with a shape (calibrated or sized): its size and digit bones
+        // against the truth.
+        auto shape_errors = [&](const Eigen::VectorXd& shape) {
           const HandModel& truth_model = truth_models.at(seq.subject);
-          size_error = 100.0 * (c.size_ratio / HandSizeRatio(truth_model) - 1);
+          size_error =
+              100.0 *
+              (HandSizeRatio(hand, shape) / HandSizeRatio(truth_model) - 1);
           const std::vector<double> want = DigitBoneLengths(truth_model);
           const std::vector<double> got =
-              DigitBoneLengths(BakeShape(hand, c.shape));
+              DigitBoneLengths(BakeShape(hand, shape));
           bone_error = max_bone_error = 0;
           for (size_t b = 0; b < want.size(); ++b) {
             const double e = std::abs(want[b] - got[b]) * 1e3;
             bone_error += e / double(want.size());
             max_bone_error = std::max(max_bone_error, e);
           }
+          return std::make_pair(want, got);
+        };
+        if (mode == "sized") {
+          // The given hand uniformly scaled to the truth's size
+          // (HandSizeRatio is linear in the global scale).
+          Eigen::VectorXd shape = hand.layout().RestPose();
+          shape.segment<3>(PoseLayout::kGlobalScale)
+              .setConstant(HandSizeRatio(truth_models.at(seq.subject)) /
+                           HandSizeRatio(hand));
+          tracker.SetShape(shape);
+          shape_errors(shape);
+        }
+        if (mode == "calibrated") {
+          const long n = std::min<long>(calibrate_frames, long(depth.size()));
+          const CalibrationResult c = CalibrateShape(
+              &tracker, [&](long i) { return depth[i]; }, n, calibration);
+          const HandModel& truth_model = truth_models.at(seq.subject);
+          const auto [want, got] = shape_errors(c.shape);
           // What calibrating the size alone would give: the given hand's
           // bones scaled by the true size ratio.
           const double true_ratio =
@@ -330,12 +352,12 @@ void Foreign(int argc, char** argv) {
             seq.subject.c_str(), seq.name.c_str(), hand_name.c_str(),
             r.MeanError() * 1e3, 100.0 * double(r.good) / n, good * 1e3, found,
             ms);
-        if (mode == "calibrated") {
+        if (mode == "calibrated" || mode == "sized") {
           std::printf(
-              "%-14s %-9s calibrated size %+.1f%% from the truth, bones off "
+              "%-14s %-9s %s size %+.1f%% from the truth, bones off "
               "by %.1f mm on average (at most %.1f mm)\n",
-              seq.subject.c_str(), seq.name.c_str(), size_error, bone_error,
-              max_bone_error);
+              seq.subject.c_str(), seq.name.c_str(), mode.c_str(), size_error,
+              bone_error, max_bone_error);
         }
         std::fflush(stdout);
       }
