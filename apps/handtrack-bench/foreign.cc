@@ -102,6 +102,11 @@ void Foreign(int argc, char** argv) {
       ("calibration-digit-rounds", "Calibrated runs: rounds of the digit-length "
        "search with refits (docs/calibration.md, step 2b; 0 = off)",
        cxxopts::value<int>()->default_value("0"))
+      ("calibration-local-rounds", "Calibrated runs: rounds of the digit-length "
+       "search with each digit's own angles refitted (docs/calibration.md, "
+       "step 2c; 0 = off)",
+       cxxopts::value<int>()->default_value(
+           std::to_string(CalibrationOptions().local_rounds)))
       ("no-hand-scale", "Calibrated runs: no wrist scale (hand against forearm)")
       ("no-digit-scales", "Calibrated runs: no per-digit scales")
       ("no-segment-scales", "Calibrated runs: no second-joint scales")
@@ -169,6 +174,7 @@ void Foreign(int argc, char** argv) {
   calibration.frames = args["calibration-samples"].as<int>();
   calibration.rounds = args["calibration-rounds"].as<int>();
   calibration.digit_rounds = args["calibration-digit-rounds"].as<int>();
+  calibration.local_rounds = args["calibration-local-rounds"].as<int>();
   calibration.hand_scale = !args.count("no-hand-scale");
   calibration.digit_scales = !args.count("no-digit-scales");
   calibration.segment_scales = !args.count("no-segment-scales");
@@ -222,6 +228,7 @@ void Foreign(int argc, char** argv) {
                          {"calibration_samples", calibration.frames},
                          {"calibration_rounds", calibration.rounds},
                          {"calibration_digit_rounds", calibration.digit_rounds},
+                         {"calibration_local_rounds", calibration.local_rounds},
                          {"hand_scale", calibration.hand_scale},
                          {"digit_scales", calibration.digit_scales},
                          {"segment_scales", calibration.segment_scales},

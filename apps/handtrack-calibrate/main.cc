@@ -86,6 +86,9 @@ int main(int argc, char** argv) {
          cxxopts::value<int>()->default_value(std::to_string(co.frames)))
         ("rounds", "Shape steps, each followed by a pose step",
          cxxopts::value<int>()->default_value(std::to_string(co.rounds)))
+        ("local-rounds", "Rounds of the digit-length search with each digit's "
+         "own angles refitted (0 = off)",
+         cxxopts::value<int>()->default_value(std::to_string(co.local_rounds)))
         ("calibration-confidence", "First pass: use frames tracked at least this well",
          cxxopts::value<double>()->default_value(std::to_string(co.min_confidence)))
         ("quiet", "No progress output");
@@ -101,6 +104,7 @@ int main(int argc, char** argv) {
     const fs::path glb = fs::path(out).replace_extension(".glb");
     co.frames = args["samples"].as<int>();
     co.rounds = args["rounds"].as<int>();
+    co.local_rounds = args["local-rounds"].as<int>();
     co.min_confidence = args["calibration-confidence"].as<double>();
     const std::string bad = co.Validate();
     if (!bad.empty()) HT_THROW(bad);

@@ -53,12 +53,15 @@ class ShapeParams {
       digit_.push_back(def.digit >= 0);
       if (def.digit >= 0 && def.segment == 0) {
         digit_params_.push_back(int(offsets_.size()) - 1);
+        digit_of_.push_back(def.digit);
       }
     }
   }
   int Dim() const { return int(offsets_.size()); }
   // Indices of the digits' first-joint scales (the whole digit's length).
   const std::vector<int>& DigitParams() const { return digit_params_; }
+  // The digit (JointDef::digit) of DigitParams()[k].
+  int DigitOf(size_t k) const { return digit_of_[k]; }
   // `p` with entry i multiplied by `g` (within bounds).
   Eigen::VectorXd Scaled(const Eigen::VectorXd& p, int i, double g) const {
     Eigen::VectorXd out = p;
@@ -113,7 +116,33 @@ class ShapeParams {
   std::vector<int> offsets_;  // -1 / -2: global x / y scale
   std::vector<bool> digit_;   // a digit's joint (not the whole hand's)
   std::vector<int> digit_params_;
+  std::vector<int> digit_of_;
 };
+
+// A free angle of the pose vector and its joint limits.
+struct LocalDof {
+  int offset = 0;
+  double lower = 0, upper = 0;
+};
+
+// The free angles (flexion, abduction, twist with a non-empty range) of
+// digit `digit`'s joints.
+std::vector<LocalDof> DigitAngles(const HandModel& hand, int digit) {
+  std::vector<LocalDof> out;
+  for (int j = 0; j < hand.skeleton.NumJoints(); ++j) {
+    const int offset = hand.layout().JointOffset(j);
+    if (offset < 0 || hand.skeleton.joints[j].digit != digit) continue;
+    for (int dof = kDofFlexion; dof < kNumJointDofs; ++dof) {
+      const DofRange r = j < int(hand.limits.ranges.size())
+                             ? hand.limits.ranges[j][dof]
+                             : DofRange{-M_PI, M_PI};
+      const double lo = std::isfinite(r.min) ? r.min : -M_PI;
+      const double hi = std::isfinite(r.max) ? r.max : M_PI;
+      if (hi > lo) out.push_back({offset + dof, lo, hi});
+    }
+  }
+  return out;
+}
 
 // The mean of the keypoints of `theta`.
 Eigen::Vector3d KeypointCentre(const HandModel& hand,
@@ -164,6 +193,66 @@ void ShapeEnergies(const HandModel& hand, const ShapeParams& params,
   }
 }
 
+// Each sample's pose with the shape of `p` (reshaped as in the shape
+// step), then only the angles `dofs` refitted by a small swarm started at
+// that pose; the summed best energy. The swarm's seed depends only on
+// `seed` and the sample, so candidates differ by their shapes (common
+// random numbers). With `fitted`, the samples get the refitted poses.
+double LocalRefit(const HandModel& hand, const ShapeParams& params,
+                  std::vector<Sample>* samples, DepthRenderer* renderer,
+                  const Eigen::VectorXd& p, const std::vector<LocalDof>& dofs,
+                  PsoOptions pso, uint64_t seed, bool fitted) {
+  double energy = 0;
+  std::vector<float> e;
+  for (size_t i = 0; i < samples->size(); ++i) {
+    Sample& s = (*samples)[i];
+    const Eigen::VectorXd base =
+        Reshaped(hand, params, s.pose, KeypointCentre(hand, s.pose), p);
+    PsoProblem problem;
+    problem.dim = int(dofs.size());
+    problem.lower.resize(problem.dim);
+    problem.upper.resize(problem.dim);
+    Eigen::VectorXd start(problem.dim);
+    for (int d = 0; d < problem.dim; ++d) {
+      problem.lower[d] = dofs[size_t(d)].lower;
+      problem.upper[d] = dofs[size_t(d)].upper;
+      start[d] = base[dofs[size_t(d)].offset];
+    }
+    auto theta_of = [&](const Eigen::VectorXd& x) {
+      Eigen::VectorXd theta = base;
+      for (int d = 0; d < problem.dim; ++d)
+        theta[dofs[size_t(d)].offset] = x[d];
+      return theta;
+    };
+    problem.evaluate = [&](const std::vector<const Eigen::VectorXd*>& x,
+                           std::vector<double>* f) {
+      PoseBatch batch;
+      for (const Eigen::VectorXd* xi : x) {
+        batch.Append(SkinningMatrices(
+            hand.skeleton,
+            ForwardKinematics(hand.skeleton, hand.layout(), theta_of(*xi))));
+      }
+      renderer->Energies(s.view, batch, s.tile, &e);
+      f->resize(x.size());
+      for (size_t k = 0; k < x.size(); ++k) (*f)[k] = double(e[k]);
+    };
+    problem.initialize = [&](std::vector<Particle>* particles, Rng& rng) {
+      for (size_t k = 0; k < particles->size(); ++k) {
+        Eigen::VectorXd x = start;
+        if (k > 0) {
+          for (int d = 0; d < problem.dim; ++d) x[d] += rng.Uniform(-0.3, 0.3);
+        }
+        (*particles)[k].Reset(x);
+      }
+    };
+    pso.seed = Rng(seed, uint64_t(i))();
+    const PsoSummary r = MinimizePso(problem, pso);
+    energy += r.best_f;
+    if (fitted) s.pose = theta_of(r.best_x);
+  }
+  return energy;
+}
+
 }  // namespace
 
 std::string CalibrationOptions::Validate() const {
@@ -174,6 +263,15 @@ std::string CalibrationOptions::Validate() const {
   if (rounds < 0) return StrCat("rounds must be >= 0, got ", rounds);
   if (digit_rounds < 0) {
     return StrCat("digit_rounds must be >= 0, got ", digit_rounds);
+  }
+  if (local_rounds < 0) {
+    return StrCat("local_rounds must be >= 0, got ", local_rounds);
+  }
+  if (local_particles < 2 || local_generations < 1) {
+    return "local_particles must be >= 2 and local_generations >= 1";
+  }
+  for (double g : local_factors) {
+    if (!(g > 0)) return StrCat("local factors must be positive, got ", g);
   }
   for (double g : digit_factors) {
     if (!(g > 0)) return StrCat("digit factors must be positive, got ", g);
@@ -213,7 +311,8 @@ CalibrationResult CalibrateShape(Tracker* tracker,
   std::vector<Sample> tracked;
   double start_scale = 1.0, best_confidence = -1;
   const long work = count * long(o.start_scales.size()) + 2 +
-                    long(o.digit_rounds) + long(o.rounds) * 2;
+                    long(o.digit_rounds) + long(o.local_rounds) +
+                    long(o.rounds) * 2;
   long done = 0;
   for (const double scale : o.start_scales) {
     Eigen::VectorXd theta = layout.RestPose();
@@ -349,6 +448,49 @@ CalibrationResult CalibrateShape(Tracker* tracker,
     }
     refit(current, &samples);
     if (progress) progress(++done, work);
+  }
+
+  // 2c. Each digit's length with only its own angles refitted: the cheap
+  // local swarms let candidates be compared on the same frames with
+  // little search noise. Then the overall size again about the result.
+  if (o.local_rounds > 0) {
+    PsoOptions local;
+    local.particles = o.local_particles;
+    local.generations = o.local_generations;
+    local.use_ages = false;
+    local.mutate_fraction = 0;
+    local.rerandomize_every = 0;
+    for (int round = 0; round < o.local_rounds; ++round) {
+      const std::vector<int>& digits = params.DigitParams();
+      for (size_t k = 0; k < digits.size(); ++k) {
+        const std::vector<LocalDof> dofs = DigitAngles(hand, params.DigitOf(k));
+        if (dofs.empty()) continue;
+        const uint64_t seed = Rng(o.seed, 2000 + uint64_t(round) * 16 + k)();
+        Eigen::VectorXd best_p = current;
+        double best = LocalRefit(hand, params, &samples, renderer, current,
+                                 dofs, local, seed, false);
+        for (const double g : o.local_factors) {
+          const Eigen::VectorXd p = params.Scaled(current, digits[k], g);
+          if (p == current) continue;
+          const double e = LocalRefit(hand, params, &samples, renderer, p, dofs,
+                                      local, seed, false);
+          if (e < best) best = e, best_p = p;
+        }
+        LocalRefit(hand, params, &samples, renderer, best_p, dofs, local, seed,
+                   true);
+        current = best_p;
+      }
+      if (progress) progress(++done, work);
+    }
+    best_factor = 1.0;
+    best_energy = refit(current, nullptr);
+    tried = {current};
+    for (double g : {1 - 0.6 * o.scale_step, 1 - 0.3 * o.scale_step,
+                     1 + 0.3 * o.scale_step, 1 + 0.6 * o.scale_step}) {
+      try_factor(g);  // about `current`
+    }
+    current = params.ScaledGlobal(current, best_factor);
+    refit(current, &samples);
   }
 
   PsoOptions pso;

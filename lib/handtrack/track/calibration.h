@@ -16,6 +16,10 @@
 //      size); the best, refined on a finer grid;
 //   2b. each digit's length in turn, the same way: candidate factors, every
 //      pose refitted, the best kept;
+//   2c. each digit's length in turn, with only that digit's angles refitted
+//      per frame (a finger fitted too short straightens, one too long
+//      curls: the compensation is in the digit's own angles), then the
+//      overall size again about the result;
 //   3. `rounds` times: a shape step -- PSO over the shape parameters
 //      minimizing the golden energy summed over those frames, their poses
 //      held -- then a pose step -- each frame's pose refitted by the model
@@ -45,6 +49,15 @@ struct CalibrationOptions {
   // of `digit_factors`, every pose refitted; the best kept.
   int digit_rounds = 0;
   std::vector<double> digit_factors = {0.88, 0.94, 1.06, 1.12};
+  // Rounds of the digit search with local refits (step 2c): each digit's
+  // length times each of `local_factors`, in every frame only that digit's
+  // angles refitted (a small swarm from the frame's pose, the same seeds
+  // for every candidate), the best kept; then the overall size searched
+  // again about the result (full refits, as step 2's fine grid).
+  int local_rounds = 0;
+  std::vector<double> local_factors = {0.88, 0.94, 0.97, 1.03, 1.06, 1.12};
+  int local_particles = 24;  // of each frame's digit swarm
+  int local_generations = 12;
   int particles = 48;  // of the shape step's swarm
   int generations = 40;
   // Bounds of the global scale along x and y; the digits' scales stay in

@@ -102,6 +102,46 @@ TEST(CalibrateShape, RecoversAKnownScaleAndBoneLengths) {
   EXPECT_EQ(tracker.shape(), r.shape);
 }
 
+// Step 2c alone (no shape steps), from the right overall size: the digit
+// search with each digit's own angles refitted lengthens the index finger
+// (1.1 in truth) and leaves the other digits near 1.
+TEST(CalibrateShape, LocalDigitSearchFindsALongerIndexFinger) {
+  GeneratorInputs in = TestGeneratorInputs(0, true);
+  in.model.limits = in.limits;
+  const HandModel truth = BakeShape(in.model, TestShape(0.85));
+  FingerpaintOptions o;
+  o.frames = 12;
+  const auto poses = FingerpaintSequencePoses(in, truth, o, 2, 0);
+  const auto frames = RenderSequenceFrames(in, truth, poses, 7, 0);
+  TrackerOptions to;
+  to.render.backend = RenderBackend::kCpu;
+  to.fitter.pso.particles = 48;
+  to.fitter.pso.generations = 15;
+  Tracker tracker(ShippedModel(), in.model, in.camera, to);
+  CalibrationOptions co;
+  co.start_scales = {0.85};
+  co.global_scale_min = 0.8;
+  co.global_scale_max = 0.9;
+  co.scale_step = 0.05;
+  co.frames = 8;
+  co.rounds = 0;
+  co.local_rounds = 1;
+  const CalibrationResult r = CalibrateShape(
+      &tracker, [&](long i) { return frames[i]; }, long(frames.size()), co);
+  const PoseLayout& layout = in.model.layout();
+  for (const char* joint :
+       {"thumb_cmc", "index_mcp", "middle_mcp", "ring_mcp", "little_mcp"}) {
+    const double scale =
+        r.shape[layout.JointOffset(FindJoint(joint)) + kDofScale];
+    std::printf("%s %.3f\n", joint, scale);
+    if (std::string(joint) == "index_mcp") {
+      EXPECT_GT(scale, 1.05);
+    } else {
+      EXPECT_NEAR(scale, 1.0, 0.07) << joint;
+    }
+  }
+}
+
 TEST(CalibrateShape, RejectsFramesWithoutAHand) {
   GeneratorInputs in = TestGeneratorInputs(0, true);
   TrackerOptions to;
