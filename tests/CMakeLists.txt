@@ -390,6 +390,12 @@ foreign_test(foreign_sized ok "sphere_160 +combined +sized size \\+0\\.0% from t
      --sequences combined --particles 16 --generations 4 --backend cpu --quiet && \
    grep -q '\"hand\": \"sized\"' ${WORK}/foreign_sized/res/results.json && \
    test -s ${WORK}/foreign_sized/res/summary.md")
+foreign_test(foreign_seeds ok "random_15001 +combined +adult_medium s2 +mean joint error" sh -c
+  "${RBENCH} foreign --input ${GI}/f --out ${WORK}/foreign_seeds/res --modes given --seeds 1,2 \
+     --subjects random_15001 --sequences combined --particles 16 --generations 4 --backend cpu --quiet && \
+   test $(grep -c '\"seed\": 2' ${WORK}/foreign_seeds/res/results.json) -eq 1")
+foreign_test(foreign_bad_seeds fail "--seeds: 'two' is not a non-negative integer" ${RBENCH} foreign
+  --input ${GI}/f --out ${WORK}/foreign_bad_seeds/res --seeds 1,two)
 foreign_test(foreign_bad_mode fail "--modes: 'guessed' is not given, true, calibrated or sized"
   ${RBENCH} foreign --input ${GI}/f --out ${WORK}/foreign_bad_mode/res --modes given,guessed)
 foreign_test(foreign_unknown_subject fail "--subjects: 'octopus' is not in" ${RBENCH} foreign

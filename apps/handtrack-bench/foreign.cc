@@ -5,9 +5,11 @@
 // reports mean joint error, frames under --good and frames with a hand
 // found, per subject and sequence and summed per sequence kind.
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -116,6 +118,10 @@ void Foreign(int argc, char** argv) {
        cxxopts::value<std::string>())
       ("frames", "Track only the first N frames of each sequence",
        cxxopts::value<int>())
+      ("seeds", "Run every sequence and mode once per fitter seed, comma-separated "
+       "(the tallies are over all of them: single runs move by millimetres "
+       "with the seed); default: --seed",
+       cxxopts::value<std::string>())
       ("good", "A frame is good when its mean joint error is below this, metres",
        cxxopts::value<double>()->default_value("0.03"));
   // clang-format on
@@ -163,6 +169,22 @@ void Foreign(int argc, char** argv) {
     }
   }
   if (modes.empty()) HT_THROW("--modes names no run");
+  std::vector<uint64_t> seeds;
+  if (args.count("seeds")) {
+    for (const std::string& t : SplitList(args["seeds"].as<std::string>())) {
+      char* end = nullptr;
+      errno = 0;
+      const unsigned long long v = std::strtoull(t.c_str(), &end, 10);
+      if (t.empty() || t[0] == '-' || *end != '\0' || errno != 0) {
+        HT_THROW("--seeds: '", t, "' is not a non-negative integer");
+      }
+      if (std::find(seeds.begin(), seeds.end(), uint64_t(v)) != seeds.end()) {
+        HT_THROW("--seeds: ", t, " is given twice");
+      }
+      seeds.push_back(uint64_t(v));
+    }
+    if (seeds.empty()) HT_THROW("--seeds names no seed");
+  }
   auto has_mode = [&](const char* m) {
     return std::find(modes.begin(), modes.end(), m) != modes.end();
   };
@@ -213,6 +235,7 @@ void Foreign(int argc, char** argv) {
       std::make_shared<const ReinitModel>(ReinitModel::Load(model_path));
   TrackerOptions options = TrackerOptionsFromFlags(args);
   options.render.background_depth = model->background_depth();
+  if (seeds.empty()) seeds = {options.seed};  // no --seeds: --seed
   const float z_bg = model->background_depth();
   const ResultsFolder folder(args["out"].as<std::string>(), false);
 
@@ -236,16 +259,19 @@ void Foreign(int argc, char** argv) {
                          {"sequences", kinds},
                          {"frames_per_sequence", frames},
                          {"good", good},
+                         {"seeds", seeds},
                          {"tracker", TrackerJson(options)}};
     folder.WriteConfig(config);
     const ProgressFn progress =
         args.count("quiet") ? ProgressFn() : MakeConsoleProgress("foreign");
-    const long total = long(sequences.size() * modes.size()) * frames;
+    const long total =
+        long(sequences.size() * modes.size() * seeds.size()) * frames;
     long done = 0;
     json results = json::array();
     std::string csv =
         "subject,sequence,hand,frames,mean_mm,median_mm,good_pct,found_pct,"
-        "lost,ms_per_frame,size_error_pct,bone_error_mm,max_bone_error_mm\n";
+        "lost,ms_per_frame,size_error_pct,bone_error_mm,max_bone_error_mm,"
+        "seed\n";
     // (mode, group) -> tally; groups: each kind, "all", each subject.
     std::map<std::pair<std::string, std::string>, Tally> tallies;
     const auto start = std::chrono::steady_clock::now();
@@ -263,110 +289,121 @@ void Foreign(int argc, char** argv) {
         for (Eigen::Matrix3Xd& t : truth) t.row(0) *= -1.0;
       }
       for (const std::string& mode : modes) {
-        const HandModel& hand =
-            mode == "true" ? truth_models.at(seq.subject) : given;
-        Tracker tracker(model, hand, manifest.camera, options);
-        double size_error = NAN, bone_error = NAN, max_bone_error = NAN;
-        nlohmann::json bones;  // calibrated runs: per-bone lengths, mm
-        // A run with a shape (calibrated or sized): its size and digit bones
-        // against the truth.
-        auto shape_errors = [&](const Eigen::VectorXd& shape) {
-          const HandModel& truth_model = truth_models.at(seq.subject);
-          size_error =
-              100.0 *
-              (HandSizeRatio(hand, shape) / HandSizeRatio(truth_model) - 1);
-          const std::vector<double> want = DigitBoneLengths(truth_model);
-          const std::vector<double> got =
-              DigitBoneLengths(BakeShape(hand, shape));
-          bone_error = max_bone_error = 0;
-          for (size_t b = 0; b < want.size(); ++b) {
-            const double e = std::abs(want[b] - got[b]) * 1e3;
-            bone_error += e / double(want.size());
-            max_bone_error = std::max(max_bone_error, e);
-          }
-          return std::make_pair(want, got);
-        };
-        if (mode == "sized") {
-          // The given hand uniformly scaled to the truth's size
-          // (HandSizeRatio is linear in the global scale).
-          Eigen::VectorXd shape = hand.layout().RestPose();
-          shape.segment<3>(PoseLayout::kGlobalScale)
-              .setConstant(HandSizeRatio(truth_models.at(seq.subject)) /
-                           HandSizeRatio(hand));
-          tracker.SetShape(shape);
-          shape_errors(shape);
-        }
-        if (mode == "calibrated") {
-          const long n = std::min<long>(calibrate_frames, long(depth.size()));
-          const CalibrationResult c = CalibrateShape(
-              &tracker, [&](long i) { return depth[i]; }, n, calibration);
-          const HandModel& truth_model = truth_models.at(seq.subject);
-          const auto [want, got] = shape_errors(c.shape);
-          // What calibrating the size alone would give: the given hand's
-          // bones scaled by the true size ratio.
-          const double true_ratio =
-              HandSizeRatio(truth_model) / HandSizeRatio(hand);
-          std::vector<double> size_only = DigitBoneLengths(hand);
-          for (double& b : size_only) b *= true_ratio;
-          auto mm = [](std::vector<double> v) {
-            for (double& x : v) x = std::round(x * 1e4) / 10.0;
-            return v;
+        for (const uint64_t seed : seeds) {
+          const HandModel& hand =
+              mode == "true" ? truth_models.at(seq.subject) : given;
+          TrackerOptions seeded = options;
+          seeded.seed = seeded.fitter.pso.seed = seed;
+          CalibrationOptions calibration_seeded = calibration;
+          calibration_seeded.seed = seed;
+          Tracker tracker(model, hand, manifest.camera, seeded);
+          double size_error = NAN, bone_error = NAN, max_bone_error = NAN;
+          nlohmann::json bones;  // calibrated runs: per-bone lengths, mm
+          // A run with a shape (calibrated or sized): its size and digit bones
+          // against the truth.
+          auto shape_errors = [&](const Eigen::VectorXd& shape) {
+            const HandModel& truth_model = truth_models.at(seq.subject);
+            size_error =
+                100.0 *
+                (HandSizeRatio(hand, shape) / HandSizeRatio(truth_model) - 1);
+            const std::vector<double> want = DigitBoneLengths(truth_model);
+            const std::vector<double> got =
+                DigitBoneLengths(BakeShape(hand, shape));
+            bone_error = max_bone_error = 0;
+            for (size_t b = 0; b < want.size(); ++b) {
+              const double e = std::abs(want[b] - got[b]) * 1e3;
+              bone_error += e / double(want.size());
+              max_bone_error = std::max(max_bone_error, e);
+            }
+            return std::make_pair(want, got);
           };
-          bones = {
-              {"true", mm(want)},
-              {"calibrated", mm(got)},
-              {"given_at_true_size", mm(size_only)},
-              {"shape", std::vector<double>(c.shape.data(),
-                                            c.shape.data() + c.shape.size())}};
-        }
-        SequenceEvalOptions eval;
-        eval.good = good;
-        const SequenceEvalResult r = EvaluateSequence(
-            &tracker, depth, truth, eval, [&](int, const TrackResult&, double) {
-              if (progress) progress(++done, total);
-            });
-        const std::string hand_name = mode == "given" ? hand.name : mode;
-        const double n = double(seq.frames);
-        const double found = 100.0 * double(r.FramesWithHand()) / n;
-        const double ms = r.sum.total_ms / n;
-        results.push_back({{"subject", seq.subject},
-                           {"sequence", seq.name},
-                           {"hand", hand_name},
-                           {"frames", seq.frames},
-                           {"mean_mm", r.MeanError() * 1e3},
-                           {"median_mm", r.MedianError() * 1e3},
-                           {"good_pct", 100.0 * double(r.good) / n},
-                           {"found_pct", found},
-                           {"lost", r.lost},
-                           {"ms_per_frame", ms},
-                           {"size_error_pct", size_error},
-                           {"bone_error_mm", bone_error},
-                           {"max_bone_error_mm", max_bone_error}});
-        if (!bones.is_null()) results.back()["bone_lengths_mm"] = bones;
-        csv +=
-            StrCat(seq.subject, ",", seq.name, ",", hand_name, ",", seq.frames,
-                   ",", r.MeanError() * 1e3, ",", r.MedianError() * 1e3, ",",
-                   100.0 * double(r.good) / n, ",", found, ",", r.lost, ",", ms,
-                   ",", size_error, ",", bone_error, ",", max_bone_error, "\n");
-        for (const std::string& group :
-             {seq.name, std::string("all"), "subject " + seq.subject}) {
-          tallies[{mode, group}].Add(r);
-        }
-        if (args.count("quiet") == 0) std::fprintf(stderr, "\n");
-        std::printf(
-            "%-14s %-9s %-13s mean joint error %6.1f mm, %5.1f%% of frames "
-            "under %.0f mm, hand found in %5.1f%%, %.1f ms per frame\n",
-            seq.subject.c_str(), seq.name.c_str(), hand_name.c_str(),
-            r.MeanError() * 1e3, 100.0 * double(r.good) / n, good * 1e3, found,
-            ms);
-        if (mode == "calibrated" || mode == "sized") {
+          if (mode == "sized") {
+            // The given hand uniformly scaled to the truth's size
+            // (HandSizeRatio is linear in the global scale).
+            Eigen::VectorXd shape = hand.layout().RestPose();
+            shape.segment<3>(PoseLayout::kGlobalScale)
+                .setConstant(HandSizeRatio(truth_models.at(seq.subject)) /
+                             HandSizeRatio(hand));
+            tracker.SetShape(shape);
+            shape_errors(shape);
+          }
+          if (mode == "calibrated") {
+            const long n = std::min<long>(calibrate_frames, long(depth.size()));
+            const CalibrationResult c = CalibrateShape(
+                &tracker, [&](long i) { return depth[i]; }, n,
+                calibration_seeded);
+            const HandModel& truth_model = truth_models.at(seq.subject);
+            const auto [want, got] = shape_errors(c.shape);
+            // What calibrating the size alone would give: the given hand's
+            // bones scaled by the true size ratio.
+            const double true_ratio =
+                HandSizeRatio(truth_model) / HandSizeRatio(hand);
+            std::vector<double> size_only = DigitBoneLengths(hand);
+            for (double& b : size_only) b *= true_ratio;
+            auto mm = [](std::vector<double> v) {
+              for (double& x : v) x = std::round(x * 1e4) / 10.0;
+              return v;
+            };
+            bones = {{"true", mm(want)},
+                     {"calibrated", mm(got)},
+                     {"given_at_true_size", mm(size_only)},
+                     {"shape",
+                      std::vector<double>(c.shape.data(),
+                                          c.shape.data() + c.shape.size())}};
+          }
+          SequenceEvalOptions eval;
+          eval.good = good;
+          const SequenceEvalResult r =
+              EvaluateSequence(&tracker, depth, truth, eval,
+                               [&](int, const TrackResult&, double) {
+                                 if (progress) progress(++done, total);
+                               });
+          const std::string hand_name = mode == "given" ? hand.name : mode;
+          const double n = double(seq.frames);
+          const double found = 100.0 * double(r.FramesWithHand()) / n;
+          const double ms = r.sum.total_ms / n;
+          results.push_back({{"subject", seq.subject},
+                             {"sequence", seq.name},
+                             {"hand", hand_name},
+                             {"frames", seq.frames},
+                             {"mean_mm", r.MeanError() * 1e3},
+                             {"median_mm", r.MedianError() * 1e3},
+                             {"good_pct", 100.0 * double(r.good) / n},
+                             {"found_pct", found},
+                             {"lost", r.lost},
+                             {"ms_per_frame", ms},
+                             {"size_error_pct", size_error},
+                             {"bone_error_mm", bone_error},
+                             {"max_bone_error_mm", max_bone_error},
+                             {"seed", seed}});
+          if (!bones.is_null()) results.back()["bone_lengths_mm"] = bones;
+          csv += StrCat(seq.subject, ",", seq.name, ",", hand_name, ",",
+                        seq.frames, ",", r.MeanError() * 1e3, ",",
+                        r.MedianError() * 1e3, ",", 100.0 * double(r.good) / n,
+                        ",", found, ",", r.lost, ",", ms, ",", size_error, ",",
+                        bone_error, ",", max_bone_error, ",", seed, "\n");
+          for (const std::string& group :
+               {seq.name, std::string("all"), "subject " + seq.subject}) {
+            tallies[{mode, group}].Add(r);
+          }
+          if (args.count("quiet") == 0) std::fprintf(stderr, "\n");
+          const std::string label =
+              seeds.size() > 1 ? StrCat(hand_name, " s", seed) : hand_name;
           std::printf(
-              "%-14s %-9s %s size %+.1f%% from the truth, bones off "
-              "by %.1f mm on average (at most %.1f mm)\n",
-              seq.subject.c_str(), seq.name.c_str(), mode.c_str(), size_error,
-              bone_error, max_bone_error);
+              "%-14s %-9s %-13s mean joint error %6.1f mm, %5.1f%% of frames "
+              "under %.0f mm, hand found in %5.1f%%, %.1f ms per frame\n",
+              seq.subject.c_str(), seq.name.c_str(), label.c_str(),
+              r.MeanError() * 1e3, 100.0 * double(r.good) / n, good * 1e3,
+              found, ms);
+          if (mode == "calibrated" || mode == "sized") {
+            std::printf(
+                "%-14s %-9s %s size %+.1f%% from the truth, bones off "
+                "by %.1f mm on average (at most %.1f mm)\n",
+                seq.subject.c_str(), seq.name.c_str(), label.c_str(),
+                size_error, bone_error, max_bone_error);
+          }
+          std::fflush(stdout);
         }
-        std::fflush(stdout);
       }
     }
     // summary.md: per group, each mode's cells.
