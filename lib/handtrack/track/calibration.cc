@@ -119,6 +119,18 @@ class ShapeParams {
   std::vector<int> digit_of_;
 };
 
+// One plain swarm (no ages, mutation or re-randomization): the shape and
+// local digit searches are small, smooth problems.
+PsoOptions PlainSwarm(int particles, int generations) {
+  PsoOptions pso;
+  pso.particles = particles;
+  pso.generations = generations;
+  pso.use_ages = false;
+  pso.mutate_fraction = 0;
+  pso.rerandomize_every = 0;
+  return pso;
+}
+
 // A free angle of the pose vector and its joint limits.
 struct LocalDof {
   int offset = 0;
@@ -454,12 +466,7 @@ CalibrationResult CalibrateShape(Tracker* tracker,
   // local swarms let candidates be compared on the same frames with
   // little search noise. Then the overall size again about the result.
   if (o.local_rounds > 0) {
-    PsoOptions local;
-    local.particles = o.local_particles;
-    local.generations = o.local_generations;
-    local.use_ages = false;
-    local.mutate_fraction = 0;
-    local.rerandomize_every = 0;
+    const PsoOptions local = PlainSwarm(o.local_particles, o.local_generations);
     for (int round = 0; round < o.local_rounds; ++round) {
       const std::vector<int>& digits = params.DigitParams();
       for (size_t k = 0; k < digits.size(); ++k) {
@@ -493,12 +500,7 @@ CalibrationResult CalibrateShape(Tracker* tracker,
     refit(current, &samples);
   }
 
-  PsoOptions pso;
-  pso.particles = o.particles;
-  pso.generations = o.generations;
-  pso.use_ages = false;
-  pso.mutate_fraction = 0;
-  pso.rerandomize_every = 0;
+  PsoOptions pso = PlainSwarm(o.particles, o.generations);
   for (int round = 0; round < o.rounds; ++round) {
     // 3a. Shape step: the poses held (reshaped about their middle).
     PsoProblem shape;
