@@ -109,6 +109,10 @@ void Foreign(int argc, char** argv) {
        "step 2c; 0 = off)",
        cxxopts::value<int>()->default_value(
            std::to_string(CalibrationOptions().local_rounds)))
+      ("calibration-width-rounds", "Calibrated runs: rounds of the width "
+       "search with refits (docs/calibration.md, step 2d; 0 = off)",
+       cxxopts::value<int>()->default_value(
+           std::to_string(CalibrationOptions().width_rounds)))
       ("no-hand-scale", "Calibrated runs: no wrist scale (hand against forearm)")
       ("no-digit-scales", "Calibrated runs: no per-digit scales")
       ("no-segment-scales", "Calibrated runs: no second-joint scales")
@@ -197,6 +201,7 @@ void Foreign(int argc, char** argv) {
   calibration.rounds = args["calibration-rounds"].as<int>();
   calibration.digit_rounds = args["calibration-digit-rounds"].as<int>();
   calibration.local_rounds = args["calibration-local-rounds"].as<int>();
+  calibration.width_rounds = args["calibration-width-rounds"].as<int>();
   calibration.hand_scale = !args.count("no-hand-scale");
   calibration.digit_scales = !args.count("no-digit-scales");
   calibration.segment_scales = !args.count("no-segment-scales");
@@ -252,6 +257,7 @@ void Foreign(int argc, char** argv) {
                          {"calibration_rounds", calibration.rounds},
                          {"calibration_digit_rounds", calibration.digit_rounds},
                          {"calibration_local_rounds", calibration.local_rounds},
+                         {"calibration_width_rounds", calibration.width_rounds},
                          {"hand_scale", calibration.hand_scale},
                          {"digit_scales", calibration.digit_scales},
                          {"segment_scales", calibration.segment_scales},

@@ -89,6 +89,9 @@ int main(int argc, char** argv) {
         ("local-rounds", "Rounds of the digit-length search with each digit's "
          "own angles refitted (0 = off)",
          cxxopts::value<int>()->default_value(std::to_string(co.local_rounds)))
+        ("width-rounds", "Rounds of the width search (palm width against "
+         "length), every pose refitted (0 = off)",
+         cxxopts::value<int>()->default_value(std::to_string(co.width_rounds)))
         ("calibration-confidence", "First pass: use frames tracked at least this well",
          cxxopts::value<double>()->default_value(std::to_string(co.min_confidence)))
         ("quiet", "No progress output");
@@ -105,6 +108,7 @@ int main(int argc, char** argv) {
     co.frames = args["samples"].as<int>();
     co.rounds = args["rounds"].as<int>();
     co.local_rounds = args["local-rounds"].as<int>();
+    co.width_rounds = args["width-rounds"].as<int>();
     co.min_confidence = args["calibration-confidence"].as<double>();
     const std::string bad = co.Validate();
     if (!bad.empty()) HT_THROW(bad);

@@ -100,6 +100,16 @@ class ShapeParams {
     }
     return out;
   }
+  // `p` with its global x scale (the width: palm and everything across
+  // the hand) multiplied by `g` (within bounds); the length held.
+  Eigen::VectorXd ScaledWidth(const Eigen::VectorXd& p, double g) const {
+    Eigen::VectorXd out = p;
+    for (int i = 0; i < Dim(); ++i) {
+      if (offsets_[i] == -1)
+        out[i] = std::clamp(p[i] * g, lower_[i], upper_[i]);
+    }
+    return out;
+  }
   // The parameters of `theta`'s scales.
   Eigen::VectorXd Read(const Eigen::VectorXd& theta) const {
     Eigen::VectorXd p(Dim());
@@ -285,6 +295,12 @@ std::string CalibrationOptions::Validate() const {
   for (double g : local_factors) {
     if (!(g > 0)) return StrCat("local factors must be positive, got ", g);
   }
+  if (width_rounds < 0) {
+    return StrCat("width_rounds must be >= 0, got ", width_rounds);
+  }
+  for (double g : width_factors) {
+    if (!(g > 0)) return StrCat("width factors must be positive, got ", g);
+  }
   for (double g : digit_factors) {
     if (!(g > 0)) return StrCat("digit factors must be positive, got ", g);
   }
@@ -324,7 +340,7 @@ CalibrationResult CalibrateShape(Tracker* tracker,
   double start_scale = 1.0, best_confidence = -1;
   const long work = count * long(o.start_scales.size()) + 2 +
                     long(o.digit_rounds) + long(o.local_rounds) +
-                    long(o.rounds) * 2;
+                    long(o.width_rounds) + long(o.rounds) * 2;
   long done = 0;
   for (const double scale : o.start_scales) {
     Eigen::VectorXd theta = layout.RestPose();
@@ -441,6 +457,23 @@ CalibrationResult CalibrateShape(Tracker* tracker,
   current = params.ScaledGlobal(current, best_factor);
   refit(current, &samples);
   if (progress) progress(++done, work);
+
+  // 2d. The width against the length (`width_rounds`): the size step
+  // scales both together; the width alone, every pose refitted per
+  // candidate, the best kept.
+  for (int round = 0; round < o.width_rounds; ++round) {
+    double best = refit(current, nullptr);
+    Eigen::VectorXd best_p = current;
+    for (const double g : o.width_factors) {
+      const Eigen::VectorXd p = params.ScaledWidth(current, g);
+      if (p == current) continue;
+      const double e = refit(p, nullptr);
+      if (e < best) best = e, best_p = p;
+    }
+    current = best_p;
+    refit(current, &samples);
+    if (progress) progress(++done, work);
+  }
 
   // 2b. Each digit's length, as the size: held poses cannot tell it either
   // (a finger fitted too short straightens, one too long curls), so each

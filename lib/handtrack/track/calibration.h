@@ -14,6 +14,7 @@
 //      pose refitted with it (a pose fitted with a hand of the wrong size
 //      compensates with depth and curl, so held poses cannot tell the
 //      size); the best, refined on a finer grid;
+//   2d. the width (global x scale) against the length, the same way;
 //   2b. each digit's length in turn, the same way: candidate factors, every
 //      pose refitted, the best kept;
 //   2c. each digit's length in turn, with only that digit's angles refitted
@@ -45,6 +46,12 @@ struct CalibrationOptions {
   int frames = 24;              // frames the shape is fitted to
   double min_confidence = 0.6;  // first pass: frames tracked at least so
   int rounds = 4;               // shape step + pose step
+  // Rounds of the width search (step 2d, after the size): the global x
+  // scale (palm width, and the digits' widths across the hand) times each
+  // of `width_factors`, the length held, every pose refitted; the best
+  // kept.
+  int width_rounds = 0;
+  std::vector<double> width_factors = {0.92, 0.96, 1.04, 1.08};
   // Rounds of the digit search (step 2b): each digit's length times each
   // of `digit_factors`, every pose refitted; the best kept.
   int digit_rounds = 0;

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "handtrack/dataset/fingerpaint_benchmark.h"
@@ -140,6 +141,43 @@ TEST(CalibrateShape, LocalDigitSearchFindsALongerIndexFinger) {
       EXPECT_NEAR(scale, 1.0, 0.07) << joint;
     }
   }
+}
+
+// Step 2d alone (no shape steps): a hand 8 % wider than long (against
+// the tracker's) comes back wider; without the step it cannot (the size
+// step scales width and length together).
+TEST(CalibrateShape, WidthSearchFindsAWiderHand) {
+  GeneratorInputs in = TestGeneratorInputs(0, true);
+  in.model.limits = in.limits;
+  Eigen::VectorXd shape = PoseLayout::Hand().RestPose();
+  shape.segment<3>(PoseLayout::kGlobalScale) << 0.85 * 1.08, 0.85,
+      0.85 * std::sqrt(1.08);
+  const HandModel truth = BakeShape(in.model, shape);
+  FingerpaintOptions o;
+  o.frames = 12;
+  const auto poses = FingerpaintSequencePoses(in, truth, o, 2, 0);
+  const auto frames = RenderSequenceFrames(in, truth, poses, 7, 0);
+  TrackerOptions to;
+  to.render.backend = RenderBackend::kCpu;
+  to.fitter.pso.particles = 48;
+  to.fitter.pso.generations = 15;
+  Tracker tracker(ShippedModel(), in.model, in.camera, to);
+  CalibrationOptions co;
+  co.start_scales = {0.85};
+  co.global_scale_min = 0.8;
+  co.global_scale_max = 0.95;
+  co.scale_step = 0.05;
+  co.frames = 8;
+  co.rounds = 0;
+  co.width_rounds = 1;
+  const CalibrationResult r = CalibrateShape(
+      &tracker, [&](long i) { return frames[i]; }, long(frames.size()), co);
+  const double aspect =
+      r.shape[PoseLayout::kGlobalScale] / r.shape[PoseLayout::kGlobalScale + 1];
+  std::printf("width %.3f length %.3f (truth %.3f %.3f)\n",
+              r.shape[PoseLayout::kGlobalScale],
+              r.shape[PoseLayout::kGlobalScale + 1], shape[0], shape[1]);
+  EXPECT_GT(aspect, 1.03);
 }
 
 TEST(CalibrateShape, RejectsFramesWithoutAHand) {
