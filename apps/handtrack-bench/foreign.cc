@@ -113,6 +113,11 @@ void Foreign(int argc, char** argv) {
        "search with refits (docs/calibration.md, step 2d; 0 = off)",
        cxxopts::value<int>()->default_value(
            std::to_string(CalibrationOptions().width_rounds)))
+      ("calibration-radius-rounds", "Calibrated runs: rounds of the "
+       "digit-radius search with refits (docs/calibration.md, step 2e; 0 = "
+       "off)",
+       cxxopts::value<int>()->default_value(
+           std::to_string(CalibrationOptions().radius_rounds)))
       ("no-hand-scale", "Calibrated runs: no wrist scale (hand against forearm)")
       ("no-digit-scales", "Calibrated runs: no per-digit scales")
       ("no-segment-scales", "Calibrated runs: no second-joint scales")
@@ -202,6 +207,7 @@ void Foreign(int argc, char** argv) {
   calibration.digit_rounds = args["calibration-digit-rounds"].as<int>();
   calibration.local_rounds = args["calibration-local-rounds"].as<int>();
   calibration.width_rounds = args["calibration-width-rounds"].as<int>();
+  calibration.radius_rounds = args["calibration-radius-rounds"].as<int>();
   calibration.hand_scale = !args.count("no-hand-scale");
   calibration.digit_scales = !args.count("no-digit-scales");
   calibration.segment_scales = !args.count("no-segment-scales");
@@ -258,6 +264,7 @@ void Foreign(int argc, char** argv) {
                          {"calibration_digit_rounds", calibration.digit_rounds},
                          {"calibration_local_rounds", calibration.local_rounds},
                          {"calibration_width_rounds", calibration.width_rounds},
+                         {"calibration_radius_rounds", calibration.radius_rounds},
                          {"hand_scale", calibration.hand_scale},
                          {"digit_scales", calibration.digit_scales},
                          {"segment_scales", calibration.segment_scales},
@@ -355,7 +362,8 @@ void Foreign(int argc, char** argv) {
                      {"given_at_true_size", mm(size_only)},
                      {"shape",
                       std::vector<double>(c.shape.data(),
-                                          c.shape.data() + c.shape.size())}};
+                                          c.shape.data() + c.shape.size())},
+                     {"digit_radii", c.digit_radii}};
           }
           SequenceEvalOptions eval;
           eval.good = good;

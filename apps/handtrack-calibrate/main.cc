@@ -45,7 +45,11 @@ std::string Yaml(const std::string& name, const fs::path& mesh,
       << r.shape[offset + kDofScale];
     first = false;
   }
-  y << "}\nsize_ratio: " << r.size_ratio << "\nframes: [";
+  y << "}\ndigit_radii: [";
+  for (size_t d = 0; d < r.digit_radii.size(); ++d) {
+    y << (d ? ", " : "") << r.digit_radii[d];
+  }
+  y << "]\nsize_ratio: " << r.size_ratio << "\nframes: [";
   for (size_t i = 0; i < r.frames.size(); ++i) {
     y << (i ? ", " : "") << r.frames[i];
   }
@@ -92,6 +96,9 @@ int main(int argc, char** argv) {
         ("width-rounds", "Rounds of the width search (palm width against "
          "length), every pose refitted (0 = off)",
          cxxopts::value<int>()->default_value(std::to_string(co.width_rounds)))
+        ("radius-rounds", "Rounds of the digit-radius search, every pose "
+         "refitted (0 = off)",
+         cxxopts::value<int>()->default_value(std::to_string(co.radius_rounds)))
         ("calibration-confidence", "First pass: use frames tracked at least this well",
          cxxopts::value<double>()->default_value(std::to_string(co.min_confidence)))
         ("quiet", "No progress output");
@@ -109,6 +116,7 @@ int main(int argc, char** argv) {
     co.rounds = args["rounds"].as<int>();
     co.local_rounds = args["local-rounds"].as<int>();
     co.width_rounds = args["width-rounds"].as<int>();
+    co.radius_rounds = args["radius-rounds"].as<int>();
     co.min_confidence = args["calibration-confidence"].as<double>();
     const std::string bad = co.Validate();
     if (!bad.empty()) HT_THROW(bad);
@@ -150,7 +158,8 @@ int main(int argc, char** argv) {
         args.count("quiet") ? ProgressFn() : MakeConsoleProgress("calibrate");
     const CalibrationResult r = CalibrateShape(
         &tracker, [&](long i) { return frames.Read(i); }, count, co, progress);
-    HandModel baked = BakeShape(hand, r.shape);
+    // The tracker's hand: the given one, with calibrated radii if any.
+    HandModel baked = BakeShape(tracker.hand(), r.shape);
     baked.name = out.stem().string();
     // ExportGlb needs a root name that no joint (nor "hand_mesh") has.
     for (const JointDef& def : HandJointDefs()) {

@@ -292,7 +292,8 @@ void RunTrackJob(const TrackJob& job) {
         {"frames", calibration->frames},
         {"shape",
          std::vector<double>(shape.data(), shape.data() + shape.size())},
-        {"size_ratio", calibration->size_ratio}};
+        {"size_ratio", calibration->size_ratio},
+        {"digit_radii", calibration->digit_radii}};
   }
   const ProgressFn progress =
       job.quiet ? ProgressFn() : MakeConsoleProgress("track");

@@ -322,6 +322,7 @@ HandModel LoadHandModel(const fs::path& glb_path) {
                             "size_ratio", "frames", "calibration"}) {
       map.Raw(key);
     }
+    if (map.Has("digit_radii")) map.Raw("digit_radii");  // since 2026-12-22
     map.Finish();
     const fs::path mesh_path =
         mesh.is_absolute() ? mesh : glb_path.parent_path() / mesh;

@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "handtrack/hand/kinematics.h"
+#include "handtrack/hand/skeleton.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/random.h"
 
@@ -298,6 +299,12 @@ std::string CalibrationOptions::Validate() const {
   if (width_rounds < 0) {
     return StrCat("width_rounds must be >= 0, got ", width_rounds);
   }
+  if (radius_rounds < 0) {
+    return StrCat("radius_rounds must be >= 0, got ", radius_rounds);
+  }
+  for (double g : radius_factors) {
+    if (!(g > 0)) return StrCat("radius factors must be positive, got ", g);
+  }
   for (double g : width_factors) {
     if (!(g > 0)) return StrCat("width factors must be positive, got ", g);
   }
@@ -328,6 +335,9 @@ CalibrationResult CalibrateShape(Tracker* tracker,
   const std::string problem = o.Validate();
   HT_CHECK(problem.empty(), "calibration: ", problem);
   HT_CHECK(count > 0, "calibration: no frames");
+  // The tracker's hand; a radius search (step 2e) replaces it by `given`
+  // with other radii (the same skeleton).
+  const HandModel given = tracker->hand();
   const HandModel& hand = tracker->hand();
   const PoseLayout& layout = hand.layout();
   const ShapeParams params(hand, o);
@@ -340,7 +350,8 @@ CalibrationResult CalibrateShape(Tracker* tracker,
   double start_scale = 1.0, best_confidence = -1;
   const long work = count * long(o.start_scales.size()) + 2 +
                     long(o.digit_rounds) + long(o.local_rounds) +
-                    long(o.width_rounds) + long(o.rounds) * 2;
+                    long(o.width_rounds) + long(o.radius_rounds) +
+                    long(o.rounds) * 2;
   long done = 0;
   for (const double scale : o.start_scales) {
     Eigen::VectorXd theta = layout.RestPose();
@@ -475,6 +486,25 @@ CalibrationResult CalibrateShape(Tracker* tracker,
     if (progress) progress(++done, work);
   }
 
+  // 2e. The digits' radii together (`radius_rounds`): a mesh change
+  // (ScaleDigitRadii of the given hand), every pose refitted per
+  // candidate, the best kept; the tracker keeps that hand.
+  double radius = 1.0;
+  for (int round = 0; round < o.radius_rounds; ++round) {
+    double best = refit(current, nullptr), best_radius = radius;
+    for (const double g : o.radius_factors) {
+      tracker->SetHand(ScaleDigitRadii(
+          given, std::vector<double>(DigitNames().size(), radius * g)));
+      const double e = refit(current, nullptr);
+      if (e < best) best = e, best_radius = radius * g;
+    }
+    radius = best_radius;
+    tracker->SetHand(ScaleDigitRadii(
+        given, std::vector<double>(DigitNames().size(), radius)));
+    refit(current, &samples);
+    if (progress) progress(++done, work);
+  }
+
   // 2b. Each digit's length, as the size: held poses cannot tell it either
   // (a finger fitted too short straightens, one too long curls), so each
   // candidate refits every pose; one digit at a time, the others at their
@@ -566,9 +596,53 @@ CalibrationResult CalibrateShape(Tracker* tracker,
   result.shape = layout.RestPose();
   params.Apply(current, &result.shape);
   result.size_ratio = HandSizeRatio(hand, result.shape);
+  result.digit_radii.assign(DigitNames().size(), radius);
   tracker->SetShape(result.shape);
   tracker->Reset();
   return result;
+}
+
+HandModel ScaleDigitRadii(const HandModel& hand,
+                          const std::vector<double>& factors) {
+  HT_CHECK(factors.size() == DigitNames().size(),
+           "ScaleDigitRadii: ", factors.size(), " factors for ",
+           DigitNames().size(), " digits");
+  for (double f : factors) {
+    HT_CHECK(f > 0, "ScaleDigitRadii: factors must be positive, got ", f);
+  }
+  const Skeleton& skeleton = hand.skeleton;
+  const int n = skeleton.NumJoints();
+  // The bone of each digit joint: from it to its child in the same digit.
+  std::vector<int> child(size_t(n), -1);
+  for (int j = 0; j < n; ++j) {
+    const int parent = skeleton.joints[j].parent;
+    if (parent >= 0 && skeleton.joints[j].digit >= 0 &&
+        skeleton.joints[parent].digit == skeleton.joints[j].digit) {
+      child[size_t(parent)] = j;
+    }
+  }
+  HandModel out = hand;
+  const HandMesh& mesh = hand.mesh;
+  for (int i = 0; i < mesh.NumVertices(); ++i) {
+    const Eigen::Vector3d v = mesh.rest_vertices.col(i).cast<double>();
+    Eigen::Vector3d move = Eigen::Vector3d::Zero();
+    for (int k = 0; k < kMaxInfluences; ++k) {
+      const double w = mesh.weights(k, i);
+      const int j = mesh.joints(k, i);
+      if (w <= 0 || child[size_t(j)] < 0) continue;
+      const double f = factors[size_t(skeleton.joints[j].digit)];
+      const Eigen::Vector3d a = skeleton.RestPosition(j);
+      const Eigen::Vector3d axis =
+          (skeleton.RestPosition(child[size_t(j)]) - a).normalized();
+      // The part of v off the bone's line (the line, not the segment: the
+      // length stays).
+      Eigen::Vector3d off = v - a;
+      off -= off.dot(axis) * axis;
+      move += w * (f - 1) * off;
+    }
+    out.mesh.rest_vertices.col(i) = (v + move).cast<float>();
+  }
+  return out;
 }
 
 HandModel BakeShape(const HandModel& hand, const Eigen::VectorXd& shape) {

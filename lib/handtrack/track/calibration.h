@@ -15,6 +15,8 @@
 //      compensates with depth and curl, so held poses cannot tell the
 //      size); the best, refined on a finer grid;
 //   2d. the width (global x scale) against the length, the same way;
+//   2e. the digits' radii together (a mesh change, not a scale), the
+//      same way;
 //   2b. each digit's length in turn, the same way: candidate factors, every
 //      pose refitted, the best kept;
 //   2c. each digit's length in turn, with only that digit's angles refitted
@@ -52,6 +54,12 @@ struct CalibrationOptions {
   // kept.
   int width_rounds = 0;
   std::vector<double> width_factors = {0.92, 0.96, 1.04, 1.08};
+  // Rounds of the radius search (step 2e, after the size and width): the
+  // digits' radii together (ScaleDigitRadii) times each of
+  // `radius_factors`, every pose refitted; the best kept. The tracker
+  // then tracks the hand with those radii (Tracker::SetHand).
+  int radius_rounds = 0;
+  std::vector<double> radius_factors = {0.88, 0.94, 1.06, 1.12};
   // Rounds of the digit search (step 2b): each digit's length times each
   // of `digit_factors`, every pose refitted; the best kept.
   int digit_rounds = 0;
@@ -96,6 +104,9 @@ struct CalibrationResult {
   double energy_start = 0;   // summed golden energy at the starting size
   std::vector<double> round_energy;  // after each round's pose step
   double size_ratio = 1;             // HandSizeRatio of the result
+  // The digits' radius factors (thumb .. little) of the hand the tracker
+  // is left with, against the given hand (ScaleDigitRadii).
+  std::vector<double> digit_radii = std::vector<double>(5, 1.0);
 };
 
 // Calibrates `tracker`'s hand on frames 0 .. count - 1 (`frame(i)` gives
@@ -107,6 +118,14 @@ CalibrationResult CalibrateShape(Tracker* tracker,
                                  const std::function<DepthImage(long)>& frame,
                                  long count, const CalibrationOptions& options,
                                  const ProgressFn& progress = nullptr);
+
+// `hand` with each digit's radius (its mesh's distance from the bones'
+// axes) times factors[digit] (thumb .. little; 1 keeps it), its length
+// kept: every vertex moves away from or toward each digit bone it is
+// skinned to, by its skinning weight, so the digits' bases blend into the
+// palm. The skeleton is unchanged.
+HandModel ScaleDigitRadii(const HandModel& hand,
+                          const std::vector<double>& factors);
 
 // `hand` with `shape`'s scales baked into its rest pose: joints moved as
 // the scaled rest pose puts them (rest rotations kept, so the frames stay

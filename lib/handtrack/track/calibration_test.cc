@@ -51,6 +51,53 @@ TEST(BakeShape, TrackingTheBakedHandEqualsTrackingWithTheShape) {
   EXPECT_NEAR(HandSizeRatio(hand, shape), HandSizeRatio(baked), 1e-9);
 }
 
+// A digit's radius: each vertex moves off its bones' axes by its weights,
+// lengths and the palm kept. Two vertices set by hand: 8 mm off the index
+// PIP bone, skinned to it alone and half to it, half to the wrist.
+TEST(ScaleDigitRadii, ScalesTheDistanceFromTheBoneAxisOnly) {
+  HandModel hand = CoarseTestHand();
+  const int pip = FindJoint("index_pip"), dip = FindJoint("index_dip");
+  const Eigen::Vector3d a = hand.skeleton.RestPosition(pip);
+  const Eigen::Vector3d axis =
+      (hand.skeleton.RestPosition(dip) - a).normalized();
+  const Eigen::Vector3d perp = axis.unitOrthogonal();
+  for (int i : {0, 1}) {
+    hand.mesh.rest_vertices.col(i) =
+        (a + 0.01 * axis + 0.008 * perp).cast<float>();
+    hand.mesh.joints.col(i) << pip, FindJoint("wrist"), 0, 0;
+    hand.mesh.weights.col(i) << (i == 0 ? 1.0f : 0.5f), (i == 0 ? 0.0f : 0.5f),
+        0, 0;
+  }
+  std::vector<double> factors(5, 1.0);
+  factors[1] = 1.2;  // index
+  const HandModel out = ScaleDigitRadii(hand, factors);
+  const Eigen::Vector3d want0 = a + 0.01 * axis + 0.0096 * perp;
+  const Eigen::Vector3d want1 = a + 0.01 * axis + 0.0088 * perp;
+  EXPECT_LT((out.mesh.rest_vertices.col(0).cast<double>() - want0).norm(),
+            1e-6);
+  EXPECT_LT((out.mesh.rest_vertices.col(1).cast<double>() - want1).norm(),
+            1e-6);
+  // Vertices skinned to no index bone stay; the skeleton stays.
+  int unaffected = 0;
+  for (int i = 2; i < hand.mesh.NumVertices(); ++i) {
+    bool index = false;
+    for (int k = 0; k < kMaxInfluences; ++k) {
+      const int j = hand.mesh.joints(k, i);
+      index |= hand.mesh.weights(k, i) > 0 &&
+               hand.skeleton.joints[j].digit == 1 &&
+               hand.skeleton.joints[j].segment < 3;
+    }
+    if (index) continue;
+    EXPECT_EQ(out.mesh.rest_vertices.col(i), hand.mesh.rest_vertices.col(i));
+    ++unaffected;
+  }
+  EXPECT_GT(unaffected, hand.mesh.NumVertices() / 2);
+  for (int j = 0; j < hand.skeleton.NumJoints(); ++j) {
+    EXPECT_EQ(out.skeleton.RestPosition(j), hand.skeleton.RestPosition(j));
+  }
+  EXPECT_THROW(ScaleDigitRadii(hand, {1.0, 1.0}), std::exception);
+}
+
 // A short rendered sequence of a hand 0.85 times the tracker's size with a
 // longer index finger: calibration finds the scale within 3 % and every
 // bone within 5 mm.
@@ -178,6 +225,41 @@ TEST(CalibrateShape, WidthSearchFindsAWiderHand) {
               r.shape[PoseLayout::kGlobalScale],
               r.shape[PoseLayout::kGlobalScale + 1], shape[0], shape[1]);
   EXPECT_GT(aspect, 1.03);
+}
+
+// Step 2e alone: digits 12 % thicker than the tracker's come back thicker,
+// and the tracker is left tracking that hand.
+TEST(CalibrateShape, RadiusSearchFindsThickerDigits) {
+  GeneratorInputs in = TestGeneratorInputs(0, true);
+  in.model.limits = in.limits;
+  Eigen::VectorXd shape = PoseLayout::Hand().RestPose();
+  shape.segment<3>(PoseLayout::kGlobalScale).setConstant(0.85);
+  const HandModel truth =
+      BakeShape(ScaleDigitRadii(in.model, std::vector<double>(5, 1.12)), shape);
+  FingerpaintOptions o;
+  o.frames = 12;
+  const auto poses = FingerpaintSequencePoses(in, truth, o, 2, 0);
+  const auto frames = RenderSequenceFrames(in, truth, poses, 7, 0);
+  TrackerOptions to;
+  to.render.backend = RenderBackend::kCpu;
+  to.fitter.pso.particles = 48;
+  to.fitter.pso.generations = 15;
+  Tracker tracker(ShippedModel(), in.model, in.camera, to);
+  CalibrationOptions co;
+  co.start_scales = {0.85};
+  co.global_scale_min = 0.8;
+  co.global_scale_max = 0.95;
+  co.scale_step = 0.05;
+  co.frames = 8;
+  co.rounds = 0;
+  co.radius_rounds = 1;
+  const CalibrationResult r = CalibrateShape(
+      &tracker, [&](long i) { return frames[i]; }, long(frames.size()), co);
+  std::printf("radius %.3f (truth 1.12), size %.3f\n", r.digit_radii[0],
+              r.shape[PoseLayout::kGlobalScale]);
+  EXPECT_GT(r.digit_radii[0], 1.03);
+  const HandModel want = ScaleDigitRadii(in.model, r.digit_radii);
+  EXPECT_EQ(tracker.hand().mesh.rest_vertices, want.mesh.rest_vertices);
 }
 
 TEST(CalibrateShape, RejectsFramesWithoutAHand) {

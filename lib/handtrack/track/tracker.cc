@@ -86,6 +86,16 @@ double HandSizeRatio(const HandModel& hand, const Eigen::VectorXd& shape) {
          reference;
 }
 
+void Tracker::SetHand(const HandModel& hand) {
+  HT_CHECK(hand.skeleton.NumJoints() == hand_.skeleton.NumJoints(),
+           "tracker: a hand with ", hand.skeleton.NumJoints(),
+           " joints cannot replace one with ", hand_.skeleton.NumJoints());
+  hand_ = hand;
+  output_hand_ =
+      options_.side == HandSide::kLeft ? MirrorHandModel(hand) : hand;
+  SetShape(Eigen::VectorXd(shape_));
+}
+
 void Tracker::SetShape(const Eigen::VectorXd& shape) {
   const std::string bad = hand_.layout().Validate(shape);
   HT_CHECK(bad.empty(), "tracker shape: ", bad);

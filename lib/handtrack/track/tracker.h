@@ -117,6 +117,10 @@ class Tracker {
   // scale_with_hand). The previous pose keeps its
   // angles and takes the new scales.
   void SetShape(const Eigen::VectorXd& shape);
+  // Tracks from now on with `hand` (the same skeleton topology; e.g. the
+  // given hand with calibrated digit radii, ScaleDigitRadii), keeping the
+  // shape and the previous pose.
+  void SetHand(const HandModel& hand);
   // The shape tracked with: the rest pose's unit scales unless SetShape.
   const Eigen::VectorXd& shape() const { return shape_; }
   // The index the next frame gets (its seed is drawn from (seed, index)),
