@@ -40,6 +40,11 @@ void AddTrackerFlags(cxxopts::Options& cli, const TrackerOptions& d) {
       ("social", "PSO pull towards the swarm's best, c2 (the standard "
        "constriction value: 1.4962)",
        cxxopts::value<double>()->default_value(Text(pso.social)))
+      ("refine", "After the swarm: none, or lm (Levenberg-Marquardt on the "
+       "truncated depth residuals; docs/fitter.md)",
+       cxxopts::value<std::string>()->default_value(RefinementName(d.fitter.refine)))
+      ("refine-iterations", "Refinement steps tried per frame",
+       cxxopts::value<int>()->default_value(std::to_string(d.fitter.lm.max_iterations)))
       ("no-rerandomize", "Fitter: no every-third-generation "
        "re-randomization (an ablation; docs/performance.md)")
       ("no-swarm-per-bin", "Fitter: reinitializer draws of all bins in "
@@ -92,6 +97,12 @@ TrackerOptions TrackerOptionsFromFlags(const cxxopts::ParseResult& args,
     const double v = args[name].as<double>();
     if (!(v >= 0)) HT_THROW("--", name, " must be >= 0, got ", v);
     *field = v;
+  }
+  if (given("refine")) {
+    o.fitter.refine = ParseRefinement(args["refine"].as<std::string>());
+  }
+  if (given("refine-iterations")) {
+    o.fitter.lm.max_iterations = args["refine-iterations"].as<int>();
   }
   if (given("no-rerandomize")) o.fitter.rerandomize = false;
   if (given("no-swarm-per-bin")) o.fitter.swarm_per_bin = false;

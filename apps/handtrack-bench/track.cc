@@ -143,10 +143,11 @@ void PrintSummary(const cxxopts::ParseResult& args, const std::string& kind,
   }
   const TrackTimings& t = s.sum;
   std::printf(
-      "ms per frame: roi %.2f, reinit %.2f, fit %.2f, total %.2f (%.1f fps; "
-      "wall %.1f s)\n",
-      t.roi_ms / n, t.reinit_ms / n, t.fit_ms / n, t.total_ms / n,
-      1000.0 * n / t.total_ms, s.wall_s);
+      "ms per frame: roi %.2f, reinit %.2f, fit %.2f (of it refine %.2f, "
+      "%.1f steps), total %.2f (%.1f fps; wall %.1f s)\n",
+      t.roi_ms / n, t.reinit_ms / n, t.fit_ms / n, t.refine_ms / n,
+      double(t.refine_iterations) / n, t.total_ms / n, 1000.0 * n / t.total_ms,
+      s.wall_s);
 }
 
 void AppendCsv(const cxxopts::ParseResult& args, const std::string& kind,

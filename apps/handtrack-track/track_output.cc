@@ -184,6 +184,7 @@ json TrackResultJson(long frame, const std::string& id, const TrackResult& r) {
   j["timings_ms"] = {{"roi", r.timings.roi_ms},
                      {"reinit", r.timings.reinit_ms},
                      {"fit", r.timings.fit_ms},
+                     {"refine", r.timings.refine_ms},
                      {"total", r.timings.total_ms}};
   return j;
 }

@@ -30,6 +30,8 @@ void AddTimings(const TrackTimings& t, TrackTimings* sum) {
   sum->roi_ms += t.roi_ms;
   sum->reinit_ms += t.reinit_ms;
   sum->fit_ms += t.fit_ms;
+  sum->refine_ms += t.refine_ms;
+  sum->refine_iterations += t.refine_iterations;
   sum->total_ms += t.total_ms;
 }
 

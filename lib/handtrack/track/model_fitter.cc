@@ -20,6 +20,23 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 
 }  // namespace
 
+Refinement ParseRefinement(const std::string& name) {
+  if (name == "none") return Refinement::kNone;
+  if (name == "lm") return Refinement::kLm;
+  HT_THROW("unknown refinement '", name, "' (none or lm)");
+}
+
+std::string RefinementName(Refinement refinement) {
+  return refinement == Refinement::kLm ? "lm" : "none";
+}
+
+LmOptions FitterOptions::DefaultLm() {
+  LmOptions lm;
+  lm.max_iterations = 10;
+  lm.central_differences = true;
+  return lm;
+}
+
 PsoOptions FitterOptions::DefaultPso() {
   PsoOptions pso;
   pso.inertia = 0.8;
@@ -41,6 +58,11 @@ std::string FitterOptions::Validate() const {
     return "re-randomization shares must be >= 0 and not all zero";
   }
   if (!(translation_range > 0)) return "translation_range must be > 0";
+  const std::string lm_problem = lm.Validate();
+  if (!lm_problem.empty()) return "lm: " + lm_problem;
+  if (!(refine_translation_step > 0 && refine_angle_step_deg > 0)) {
+    return "refinement steps must be > 0";
+  }
   return perturbation.Validate();
 }
 
@@ -117,9 +139,8 @@ void ModelFitter::Splice(const Eigen::VectorXd& donor, Eigen::VectorXd* theta,
   for (int i : part) (*theta)[i] = donor[i];
 }
 
-std::vector<double> ModelFitter::Energies(
-    const std::vector<const Eigen::VectorXd*>& poses, const RenderView& view,
-    const DepthImage& observed) const {
+PoseBatch ModelFitter::Batch(
+    const std::vector<const Eigen::VectorXd*>& poses) const {
   const int n = int(poses.size());
   const int num_joints = model_.skeleton.NumJoints();
   PoseBatch batch;
@@ -136,9 +157,118 @@ std::vector<double> ModelFitter::Energies(
                   batch.matrices.begin() + size_t(p) * num_joints);
       },
       8);
+  return batch;
+}
+
+std::vector<double> ModelFitter::Energies(
+    const std::vector<const Eigen::VectorXd*>& poses, const RenderView& view,
+    const DepthImage& observed) const {
   std::vector<float> energies;
-  renderer_->Energies(view, batch, observed, &energies);
+  renderer_->Energies(view, Batch(poses), observed, &energies);
   return std::vector<double>(energies.begin(), energies.end());
+}
+
+std::vector<Eigen::VectorXd> ModelFitter::Residuals(
+    const std::vector<const Eigen::VectorXd*>& poses, const RenderView& view,
+    const DepthImage& observed) const {
+  std::vector<DepthImage> depths;
+  renderer_->Render(view, Batch(poses), &depths, nullptr);
+  const float tau = renderer_->options().truncation;
+  std::vector<Eigen::VectorXd> out(depths.size());
+  for (size_t p = 0; p < depths.size(); ++p) {
+    const std::vector<float>& rendered = depths[p].pixels();
+    const std::vector<float>& seen = observed.pixels();
+    HT_CHECK(rendered.size() == seen.size(),
+             "model fitter: rendered and observed tiles differ in size");
+    out[p].resize(Eigen::Index(seen.size()));
+    for (size_t i = 0; i < seen.size(); ++i) {
+      out[p][Eigen::Index(i)] = std::clamp(rendered[i] - seen[i], -tau, tau);
+    }
+  }
+  return out;
+}
+
+void ModelFitter::Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
+                         double start_energy, FitSummary* summary) const {
+  const auto begin = std::chrono::steady_clock::now();
+  const PoseLayout& layout = model_.layout();
+  PsoProblem box;
+  SetBounds(inputs.roi_centre, &box);
+  // The coordinates: the translation, a rotation increment (a rotation
+  // vector applied after the start's rotation) and every free angle.
+  std::vector<int> angles;
+  for (int i = 0; i < layout.Size(); ++i) {
+    const bool global = i < layout.kRotation + 4;
+    if (!global && box.lower[i] < box.upper[i]) angles.push_back(i);
+  }
+  LmProblem problem;
+  problem.dim = 6 + int(angles.size());
+  problem.residuals = inputs.observed.width() * inputs.observed.height();
+  problem.lower.resize(problem.dim);
+  problem.upper.resize(problem.dim);
+  problem.steps.resize(problem.dim);
+  Eigen::VectorXd x0(problem.dim);
+  const double angle_step = options_.refine_angle_step_deg * kDeg;
+  for (int i = 0; i < 3; ++i) {
+    problem.lower[i] = box.lower[layout.kTranslation + i];
+    problem.upper[i] = box.upper[layout.kTranslation + i];
+    problem.steps[i] = options_.refine_translation_step;
+    x0[i] = start[layout.kTranslation + i];
+    problem.lower[3 + i] = -M_PI / 2;
+    problem.upper[3 + i] = M_PI / 2;
+    problem.steps[3 + i] = angle_step;
+    x0[3 + i] = 0;
+  }
+  for (size_t k = 0; k < angles.size(); ++k) {
+    const int d = 6 + int(k);
+    problem.lower[d] = box.lower[angles[k]];
+    problem.upper[d] = box.upper[angles[k]];
+    problem.steps[d] = angle_step;
+    x0[d] = start[angles[k]];
+  }
+  Eigen::Quaterniond q0 = layout.Rotation(start);
+  q0 = q0.norm() < 1e-12 ? Eigen::Quaterniond::Identity() : q0.normalized();
+  auto pose_of = [&](const Eigen::VectorXd& x) {
+    Eigen::VectorXd theta = start;
+    theta.segment<3>(layout.kTranslation) = x.head<3>();
+    const Eigen::Vector3d w = x.segment<3>(3);
+    const double a = w.norm();
+    const Eigen::Quaterniond dq =
+        a > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(a, w / a))
+              : Eigen::Quaterniond::Identity();
+    layout.SetRotation((q0 * dq).normalized(), &theta);
+    for (size_t k = 0; k < angles.size(); ++k) {
+      theta[angles[k]] = x[6 + Eigen::Index(k)];
+    }
+    return theta;
+  };
+  double render_seconds = 0;
+  problem.evaluate = [&](const std::vector<const Eigen::VectorXd*>& x,
+                         std::vector<Eigen::VectorXd>* r) {
+    std::vector<Eigen::VectorXd> poses;
+    for (const Eigen::VectorXd* xi : x) poses.push_back(pose_of(*xi));
+    std::vector<const Eigen::VectorXd*> ptrs;
+    for (const Eigen::VectorXd& pose : poses) ptrs.push_back(&pose);
+    *r = Residuals(ptrs, inputs.view, inputs.observed);
+  };
+  const LmSummary lm = MinimizeLm(problem, x0, options_.lm);
+  const Eigen::VectorXd refined = pose_of(lm.x);
+  const auto energy_start = std::chrono::steady_clock::now();
+  const double energy =
+      Energies({&refined}, inputs.view, inputs.observed).front();
+  render_seconds = lm.evaluate_seconds + Seconds(energy_start);
+  summary->swarm_energy = start_energy;
+  summary->refine_iterations = lm.iterations;
+  summary->refine_accepted_steps = lm.accepted;
+  summary->refine_evaluations = lm.evaluations + 1;
+  summary->refined = energy < start_energy;
+  if (summary->refined) {
+    summary->pose = refined;
+    summary->energy = energy;
+  }
+  summary->evaluations += summary->refine_evaluations;
+  summary->render_seconds += render_seconds;
+  summary->refine_seconds = Seconds(begin);
 }
 
 void ModelFitter::SetBounds(const Eigen::Vector3d& roi_centre,
@@ -364,6 +494,10 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
   out.generation_best_pose = s.generation_best_x;
   out.evaluations = s.evaluations;
   out.render_seconds = s.evaluate_seconds;
+  out.swarm_energy = s.best_f;
+  if (options_.refine == Refinement::kLm) {
+    Refine(inputs, s.best_x, s.best_f, &out);
+  }
   out.total_seconds = Seconds(start);
   return out;
 }

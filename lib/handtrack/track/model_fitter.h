@@ -9,11 +9,20 @@
 #include "handtrack/hand/hand_model.h"
 #include "handtrack/hand/pose_perturbation.h"
 #include "handtrack/image/image.h"
+#include "handtrack/optim/levenberg_marquardt.h"
 #include "handtrack/optim/pso.h"
 #include "handtrack/reinit/reinit_model.h"
 #include "handtrack/render/depth_renderer.h"
 
 namespace handtrack {
+
+// The local refinement after the swarm (issue 16; docs/fitter.md).
+enum class Refinement {
+  kNone,  // the swarm's best, as the paper
+  kLm,    // Levenberg-Marquardt on the truncated depth residuals
+};
+Refinement ParseRefinement(const std::string& name);  // "none", "lm"
+std::string RefinementName(Refinement refinement);
 
 // The paper's model fitter: PSO over the golden energy of the RoI, with
 // per-generation finger adjustments, every-third-generation
@@ -51,7 +60,21 @@ struct FitterOptions {
   // centre.
   double translation_range = 0.35;
 
+  // After the swarm, `refine` polishes its best pose: with kLm,
+  // Levenberg-Marquardt over the translation, a rotation increment and
+  // every free joint angle, minimizing the squared depth residuals of the
+  // RoI tile truncated at the renderer's tau (half of sum min(e^2, tau^2));
+  // the Jacobian by finite differences with these steps. The refined pose
+  // replaces the swarm's only when its golden energy is lower.
+  Refinement refine = Refinement::kNone;
+  LmOptions lm = DefaultLm();
+  double refine_translation_step = 0.002;  // metres
+  double refine_angle_step_deg = 1.0;      // joint angles and rotation
+
   std::string Validate() const;
+
+  // 10 iterations, central differences; the rest LmOptions' defaults.
+  static LmOptions DefaultLm();
 
   // The paper's 100 x 30 with ages (A_max 3) and a gentler swarm than the
   // standard constriction coefficients (w 0.7298, c1 = c2 1.4962):
@@ -77,6 +100,10 @@ struct FitterOptions {
     v("swarm_per_bin", self.swarm_per_bin);
     v("perturbation", self.perturbation);
     v("translation_range", self.translation_range);
+    v("refine", self.refine, RefinementName, ParseRefinement);
+    v("lm", self.lm);
+    v("refine_translation_step", self.refine_translation_step);
+    v("refine_angle_step_deg", self.refine_angle_step_deg);
   }
 };
 
@@ -100,6 +127,15 @@ struct FitSummary {
   long evaluations = 0;
   double render_seconds = 0.0;  // skinning + rendering + energies
   double total_seconds = 0.0;
+  // The refinement (FitterOptions::refine), when it ran: the swarm's best
+  // energy, the steps tried and taken, whether the refined pose replaced
+  // the swarm's, its renders and time (also in the totals above).
+  double swarm_energy = 0.0;
+  int refine_iterations = 0;
+  int refine_accepted_steps = 0;
+  bool refined = false;
+  long refine_evaluations = 0;
+  double refine_seconds = 0.0;
 };
 
 class ModelFitter {
@@ -120,6 +156,19 @@ class ModelFitter {
   // for (options.pso.seed, seed).
   FitSummary Fit(const FitInputs& inputs, uint64_t seed) const;
 
+  // From `start` (within the search box), the refinement of
+  // options().refine (kLm whatever it says); fills the summary's pose,
+  // energy and refine_* fields, the pose only replaced when its golden
+  // energy is lower than `start_energy`.
+  void Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
+              double start_energy, FitSummary* summary) const;
+
+  // The truncated depth residuals (rendered - observed, clamped to
+  // +-tau, every pixel of the tile, row-major) of each pose.
+  std::vector<Eigen::VectorXd> Residuals(
+      const std::vector<const Eigen::VectorXd*>& poses, const RenderView& view,
+      const DepthImage& observed) const;
+
   // The golden energies of poses against a tile (as the fitter scores).
   std::vector<double> Energies(const std::vector<const Eigen::VectorXd*>& poses,
                                const RenderView& view,
@@ -133,6 +182,8 @@ class ModelFitter {
   void ApplyShape(Eigen::VectorXd* theta) const;
 
  private:
+  // The skinning matrices of poses, for the renderer.
+  PoseBatch Batch(const std::vector<const Eigen::VectorXd*>& poses) const;
   // A pose drawn from the reinitializer; *group receives its swarm.
   using Draw = std::function<Eigen::VectorXd(Rng& rng, int* group)>;
   // The search box: fixed scales, the wrist within translation_range of

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -228,6 +229,116 @@ TEST(ModelFitter, EveryExtensionCanBeSwitchedOff) {
   const std::vector<double> e =
       fitter.Energies({&start}, s.inputs.view, s.inputs.observed);
   EXPECT_LE(r.energy, e[0]);
+}
+
+// The residuals are the golden energy's terms: sum |r| = E.
+TEST(ModelFitterRefine, ResidualsSumToTheGoldenEnergy) {
+  Scene s;
+  ModelFitter fitter(s.model, nullptr, s.renderer.get(), FitterOptions());
+  Rng rng(3);
+  const Eigen::VectorXd start =
+      PerturbPose(s.truth, PerturbationOptions(), s.model.limits, rng);
+  const auto r =
+      fitter.Residuals({&s.truth, &start}, s.inputs.view, s.inputs.observed);
+  const std::vector<double> e =
+      fitter.Energies({&s.truth, &start}, s.inputs.view, s.inputs.observed);
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_EQ(r[1].size(), 64 * 64);
+  EXPECT_NEAR(r[0].lpNorm<1>(), e[0], 1e-3);
+  EXPECT_NEAR(r[1].lpNorm<1>(), e[1], 1e-3 * e[1]);
+  const float tau = s.renderer->options().truncation;
+  EXPECT_LE(r[1].lpNorm<Eigen::Infinity>(), tau);
+}
+
+// The Jacobian the refinement uses, by hand: moving the hand 2 mm away
+// along the optical axis deepens every pixel the hand covers in both
+// renders by about 2 mm (d r / d t_z = 1; perspective shrinks the
+// silhouette by only 2 / 600 of its size).
+TEST(ModelFitterRefine, DepthResidualsFollowTheTranslationByHand) {
+  Scene s;
+  ModelFitter fitter(s.model, nullptr, s.renderer.get(), FitterOptions());
+  Eigen::VectorXd moved = s.truth;
+  moved[PoseLayout::kTranslation + 2] += 0.002;
+  const auto r =
+      fitter.Residuals({&s.truth, &moved}, s.inputs.view, s.inputs.observed);
+  const float tau = s.renderer->options().truncation;
+  std::vector<double> slope;
+  for (Eigen::Index i = 0; i < r[1].size(); ++i) {
+    if (s.inputs.observed.pixels()[size_t(i)] < 1.0f &&
+        std::abs(r[1][i]) < tau) {
+      slope.push_back((r[1][i] - r[0][i]) / 0.002);
+    }
+  }
+  ASSERT_GT(slope.size(), 200u);
+  std::sort(slope.begin(), slope.end());
+  EXPECT_NEAR(slope[slope.size() / 2], 1.0, 0.05);
+}
+
+// From a start 5 mm and a few degrees off, the refinement lowers the
+// energy and moves the joints toward the truth; the swarm's pose is kept
+// when it cannot.
+TEST(ModelFitterRefine, LowersTheEnergyFromAPerturbedStart) {
+  Scene s;
+  FitterOptions o;
+  ModelFitter fitter(s.model, nullptr, s.renderer.get(), o);
+  Eigen::VectorXd start = s.truth;
+  const PoseLayout& layout = s.model.layout();
+  start.segment<3>(layout.kTranslation) +=
+      Eigen::Vector3d(0.004, -0.003, 0.002);
+  for (const char* j : {"index_pip", "middle_mcp", "ring_mcp", "thumb_mcp"}) {
+    start[layout.JointOffset(FindJoint(j)) + kDofFlexion] += 8 * kDeg;
+  }
+  s.model.limits.Clamp(layout, &start);
+  const double e0 =
+      fitter.Energies({&start}, s.inputs.view, s.inputs.observed)[0];
+  FitSummary r;
+  r.pose = start;
+  r.energy = e0;
+  fitter.Refine(s.inputs, start, e0, &r);
+  std::printf("energy %.1f -> %.1f, joints %.1f -> %.1f mm, %d/%d steps\n", e0,
+              r.energy, MeanJointError(s.model, start, s.truth) * 1e3,
+              MeanJointError(s.model, r.pose, s.truth) * 1e3,
+              r.refine_accepted_steps, r.refine_iterations);
+  EXPECT_TRUE(r.refined);
+  EXPECT_LT(r.energy, 0.7 * e0);
+  EXPECT_LT(MeanJointError(s.model, r.pose, s.truth),
+            0.7 * MeanJointError(s.model, start, s.truth));
+  EXPECT_GT(r.refine_evaluations, long(r.refine_iterations));
+  // At the truth there is nothing to gain: the pose stays.
+  FitSummary t;
+  t.pose = s.truth;
+  t.energy = 0;
+  fitter.Refine(s.inputs, s.truth, 0.0, &t);
+  EXPECT_FALSE(t.refined);
+  EXPECT_EQ(t.pose, s.truth);
+}
+
+// Refinement inside Fit: never worse than the swarm, and the same
+// whatever the renderer's threads.
+TEST(ModelFitterRefine, FitWithRefinementIsDeterministicAcrossThreads) {
+  FitterOptions o;
+  o.pso.particles = 16;
+  o.pso.generations = 6;
+  o.refine = Refinement::kLm;
+  std::vector<FitSummary> fits;
+  for (int threads : {1, 2}) {
+    Scene s;
+    s.renderer = CpuRenderer(threads);
+    s.renderer->SetMesh(s.model.mesh);
+    ModelFitter fitter(s.model, nullptr, s.renderer.get(), o);
+    Rng rng(4);
+    const Eigen::VectorXd start =
+        PerturbPose(s.truth, PerturbationOptions(), s.model.limits, rng);
+    FitInputs in = s.inputs;
+    in.previous = &start;
+    fits.push_back(fitter.Fit(in, 1));
+    EXPECT_LE(fits.back().energy, fits.back().swarm_energy);
+    EXPECT_GT(fits.back().refine_iterations, 0);
+  }
+  EXPECT_EQ(fits[0].pose, fits[1].pose);
+  EXPECT_EQ(fits[0].energy, fits[1].energy);
+  EXPECT_EQ(ParseRefinement("lm"), Refinement::kLm);
+  EXPECT_THROW(ParseRefinement("gauss"), Error);
 }
 
 TEST(ModelFitter, RejectsMissingStartsAndBadInputs) {

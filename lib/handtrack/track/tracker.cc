@@ -235,6 +235,8 @@ TrackResult Tracker::TrackWorking(const DepthImage& input) {
   }
   const FitSummary fit = fitter_->Fit(in, frame_seed);
   result.timings.fit_ms = Ms(fit_start);
+  result.timings.refine_ms = fit.refine_seconds * 1e3;
+  result.timings.refine_iterations = fit.refine_iterations;
 
   result.pose = fit.pose;
   result.energy = fit.energy;

@@ -64,6 +64,10 @@ struct TrackerOptions {
 
 struct TrackTimings {
   double roi_ms = 0, reinit_ms = 0, fit_ms = 0, total_ms = 0;
+  // The part of fit_ms spent refining (FitterOptions::refine), and its
+  // steps tried.
+  double refine_ms = 0;
+  int refine_iterations = 0;
 };
 
 struct TrackResult {
