@@ -41,7 +41,7 @@ void AddTrackerFlags(cxxopts::Options& cli, const TrackerOptions& d) {
        "constriction value: 1.4962)",
        cxxopts::value<double>()->default_value(Text(pso.social)))
       ("refine", "After the swarm: none, or lm (Levenberg-Marquardt on the "
-       "truncated depth residuals; docs/fitter.md)",
+       "golden energy; docs/fitter.md)",
        cxxopts::value<std::string>()->default_value(RefinementName(d.fitter.refine)))
       ("refine-iterations", "Refinement steps tried per frame",
        cxxopts::value<int>()->default_value(std::to_string(d.fitter.lm.max_iterations)))

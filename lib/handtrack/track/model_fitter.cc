@@ -182,7 +182,8 @@ std::vector<Eigen::VectorXd> ModelFitter::Residuals(
              "model fitter: rendered and observed tiles differ in size");
     out[p].resize(Eigen::Index(seen.size()));
     for (size_t i = 0; i < seen.size(); ++i) {
-      out[p][Eigen::Index(i)] = std::clamp(rendered[i] - seen[i], -tau, tau);
+      const float e = std::clamp(rendered[i] - seen[i], -tau, tau);
+      out[p][Eigen::Index(i)] = std::copysign(std::sqrt(2 * std::abs(e)), e);
     }
   }
   return out;

@@ -62,10 +62,12 @@ struct FitterOptions {
 
   // After the swarm, `refine` polishes its best pose: with kLm,
   // Levenberg-Marquardt over the translation, a rotation increment and
-  // every free joint angle, minimizing the squared depth residuals of the
-  // RoI tile truncated at the renderer's tau (half of sum min(e^2, tau^2));
-  // the Jacobian by finite differences with these steps. The refined pose
-  // replaces the swarm's only when its golden energy is lower.
+  // every free joint angle, minimizing the golden energy itself written as
+  // least squares (Residuals: r_i = sign(e_i) sqrt(2 min(|e_i|, tau)) per
+  // pixel of the RoI tile, so 1/2 |r|^2 = E); the Jacobian by finite
+  // differences with these steps, which also smooth the rasterization's
+  // steps. The refined pose replaces the swarm's only when its golden
+  // energy is lower.
   Refinement refine = Refinement::kNone;
   LmOptions lm = DefaultLm();
   double refine_translation_step = 0.002;  // metres
@@ -163,8 +165,9 @@ class ModelFitter {
   void Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
               double start_energy, FitSummary* summary) const;
 
-  // The truncated depth residuals (rendered - observed, clamped to
-  // +-tau, every pixel of the tile, row-major) of each pose.
+  // The golden energy's residuals of each pose: per pixel of the tile
+  // (row-major), with e = rendered - observed depth,
+  // sign(e) sqrt(2 min(|e|, tau)); half their squared norm is E.
   std::vector<Eigen::VectorXd> Residuals(
       const std::vector<const Eigen::VectorXd*>& poses, const RenderView& view,
       const DepthImage& observed) const;

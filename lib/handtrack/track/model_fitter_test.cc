@@ -231,8 +231,9 @@ TEST(ModelFitter, EveryExtensionCanBeSwitchedOff) {
   EXPECT_LE(r.energy, e[0]);
 }
 
-// The residuals are the golden energy's terms: sum |r| = E.
-TEST(ModelFitterRefine, ResidualsSumToTheGoldenEnergy) {
+// The residuals are the golden energy written as least squares:
+// 1/2 |r|^2 = E.
+TEST(ModelFitterRefine, ResidualsAreTheGoldenEnergy) {
   Scene s;
   ModelFitter fitter(s.model, nullptr, s.renderer.get(), FitterOptions());
   Rng rng(3);
@@ -244,34 +245,32 @@ TEST(ModelFitterRefine, ResidualsSumToTheGoldenEnergy) {
       fitter.Energies({&s.truth, &start}, s.inputs.view, s.inputs.observed);
   ASSERT_EQ(r.size(), 2u);
   EXPECT_EQ(r[1].size(), 64 * 64);
-  EXPECT_NEAR(r[0].lpNorm<1>(), e[0], 1e-3);
-  EXPECT_NEAR(r[1].lpNorm<1>(), e[1], 1e-3 * e[1]);
+  EXPECT_NEAR(0.5 * r[0].squaredNorm(), e[0], 1e-3);
+  EXPECT_NEAR(0.5 * r[1].squaredNorm(), e[1], 1e-3 * e[1]);
   const float tau = s.renderer->options().truncation;
-  EXPECT_LE(r[1].lpNorm<Eigen::Infinity>(), tau);
+  EXPECT_LE(r[1].lpNorm<Eigen::Infinity>(), std::sqrt(2 * tau) + 1e-6);
 }
 
-// The Jacobian the refinement uses, by hand: moving the hand 2 mm away
-// along the optical axis deepens every pixel the hand covers in both
-// renders by about 2 mm (d r / d t_z = 1; perspective shrinks the
-// silhouette by only 2 / 600 of its size).
+// The residuals by hand: moved 2 mm away along the optical axis, every
+// pixel the hand covers in both renders is about 2 mm deeper
+// (perspective shrinks the silhouette by only 2 / 600 of its size), so
+// its residual is sqrt(2 * 0.002).
 TEST(ModelFitterRefine, DepthResidualsFollowTheTranslationByHand) {
   Scene s;
   ModelFitter fitter(s.model, nullptr, s.renderer.get(), FitterOptions());
   Eigen::VectorXd moved = s.truth;
   moved[PoseLayout::kTranslation + 2] += 0.002;
-  const auto r =
-      fitter.Residuals({&s.truth, &moved}, s.inputs.view, s.inputs.observed);
-  const float tau = s.renderer->options().truncation;
-  std::vector<double> slope;
-  for (Eigen::Index i = 0; i < r[1].size(); ++i) {
-    if (s.inputs.observed.pixels()[size_t(i)] < 1.0f &&
-        std::abs(r[1][i]) < tau) {
-      slope.push_back((r[1][i] - r[0][i]) / 0.002);
+  const auto r = fitter.Residuals({&moved}, s.inputs.view, s.inputs.observed);
+  std::vector<double> inside;
+  for (Eigen::Index i = 0; i < r[0].size(); ++i) {
+    if (s.inputs.observed.pixels()[size_t(i)] < 1.0f && r[0][i] > 0 &&
+        r[0][i] < 0.2) {
+      inside.push_back(r[0][i]);
     }
   }
-  ASSERT_GT(slope.size(), 200u);
-  std::sort(slope.begin(), slope.end());
-  EXPECT_NEAR(slope[slope.size() / 2], 1.0, 0.05);
+  ASSERT_GT(inside.size(), 200u);
+  std::sort(inside.begin(), inside.end());
+  EXPECT_NEAR(inside[inside.size() / 2], std::sqrt(2 * 0.002), 0.002);
 }
 
 // From a start 5 mm and a few degrees off, the refinement lowers the
@@ -300,9 +299,9 @@ TEST(ModelFitterRefine, LowersTheEnergyFromAPerturbedStart) {
               MeanJointError(s.model, r.pose, s.truth) * 1e3,
               r.refine_accepted_steps, r.refine_iterations);
   EXPECT_TRUE(r.refined);
-  EXPECT_LT(r.energy, 0.7 * e0);
+  EXPECT_LT(r.energy, 0.2 * e0);
   EXPECT_LT(MeanJointError(s.model, r.pose, s.truth),
-            0.7 * MeanJointError(s.model, start, s.truth));
+            0.4 * MeanJointError(s.model, start, s.truth));
   EXPECT_GT(r.refine_evaluations, long(r.refine_iterations));
   // At the truth there is nothing to gain: the pose stays.
   FitSummary t;
