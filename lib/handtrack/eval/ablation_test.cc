@@ -25,7 +25,15 @@ TEST(AblationVariants, NamesAndSettings) {
   EXPECT_FALSE(particles[2].options.use_reinitializer);
   EXPECT_EQ(AblationVariants("particles", false, base).size(), 10u);
   const auto optimizer = AblationVariants("optimizer", false, base);
-  ASSERT_EQ(optimizer.size(), 4u);
+  ASSERT_EQ(optimizer.size(), 5u);
+  EXPECT_EQ(optimizer[4].name, "refine_lm");
+  EXPECT_EQ(optimizer[4].options.fitter.refine, Refinement::kLm);
+  EXPECT_TRUE(optimizer[4].options.fitter.pso.use_ages);
+  TrackerOptions refining;
+  refining.fitter.refine = Refinement::kLm;
+  const auto without = AblationVariants("optimizer", false, refining);
+  EXPECT_EQ(without[4].name, "no_refine");
+  EXPECT_EQ(without[4].options.fitter.refine, Refinement::kNone);
   EXPECT_EQ(optimizer[1].options.fitter.splice_share, 0.0);
   EXPECT_FALSE(optimizer[3].options.fitter.pso.use_ages);
   EXPECT_FALSE(optimizer[3].options.fitter.rerandomize);
