@@ -43,6 +43,9 @@ void AddTrackerFlags(cxxopts::Options& cli, const TrackerOptions& d) {
       ("refine", "After the swarm: none, or lm (Levenberg-Marquardt on the "
        "golden energy; docs/fitter.md)",
        cxxopts::value<std::string>()->default_value(RefinementName(d.fitter.refine)))
+      ("refine-candidates", "Refine the bests of this many swarms; the "
+       "lowest energy wins",
+       cxxopts::value<int>()->default_value(std::to_string(d.fitter.refine_candidates)))
       ("refine-iterations", "Refinement steps tried per frame",
        cxxopts::value<int>()->default_value(std::to_string(d.fitter.lm.max_iterations)))
       ("no-rerandomize", "Fitter: no every-third-generation "
@@ -100,6 +103,9 @@ TrackerOptions TrackerOptionsFromFlags(const cxxopts::ParseResult& args,
   }
   if (given("refine")) {
     o.fitter.refine = ParseRefinement(args["refine"].as<std::string>());
+  }
+  if (given("refine-candidates")) {
+    o.fitter.refine_candidates = args["refine-candidates"].as<int>();
   }
   if (given("refine-iterations")) {
     o.fitter.lm.max_iterations = args["refine-iterations"].as<int>();

@@ -213,6 +213,7 @@ PsoSummary MinimizePso(const PsoProblem& problem, const PsoOptions& options) {
     swarm.Mutate(rng);
     swarm.Evaluate(&summary);
   }
+  summary.particles = swarm.particles();
   summary.total_seconds = Seconds(start);
   return summary;
 }

@@ -115,6 +115,9 @@ struct PsoSummary {
   long evaluations = 0;
   double evaluate_seconds = 0.0;  // time inside problem.evaluate
   double total_seconds = 0.0;
+  // The swarm after the last generation (e.g. for the best of each
+  // swarm).
+  std::vector<Particle> particles;
 };
 
 // The swarm itself, for callers that drive generations by hand.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/util/error.h"
@@ -60,6 +61,7 @@ std::string FitterOptions::Validate() const {
   if (!(translation_range > 0)) return "translation_range must be > 0";
   const std::string lm_problem = lm.Validate();
   if (!lm_problem.empty()) return "lm: " + lm_problem;
+  if (refine_candidates < 1) return "refine_candidates must be >= 1";
   if (!(refine_translation_step > 0 && refine_angle_step_deg > 0)) {
     return "refinement steps must be > 0";
   }
@@ -497,7 +499,45 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
   out.render_seconds = s.evaluate_seconds;
   out.swarm_energy = s.best_f;
   if (options_.refine == Refinement::kLm) {
+    // The best personal best of each swarm (age, group), best first.
+    std::map<std::pair<int, int>, const Particle*> best_of;
+    for (const Particle& p : s.particles) {
+      const Particle*& b = best_of[{p.age, p.group}];
+      if (b == nullptr || p.best_f < b->best_f) b = &p;
+    }
+    std::vector<const Particle*> starts;
+    for (const auto& [swarm, p] : best_of) starts.push_back(p);
+    std::sort(starts.begin(), starts.end(),
+              [](const Particle* a, const Particle* b) {
+                return a->best_f < b->best_f;
+              });
     Refine(inputs, s.best_x, s.best_f, &out);
+    for (size_t k = 0;
+         k < starts.size() && int(k) + 1 < options_.refine_candidates; ++k) {
+      if (starts[k]->best_x == s.best_x) continue;
+      FitSummary other = out;
+      other.pose = starts[k]->best_x;
+      other.energy = starts[k]->best_f;
+      Refine(inputs, starts[k]->best_x, starts[k]->best_f, &other);
+      // Totals and the refinement's cost add up; the lower energy wins.
+      const bool better = other.energy < out.energy;
+      other.refine_iterations += out.refine_iterations;
+      other.refine_accepted_steps += out.refine_accepted_steps;
+      other.refine_evaluations += out.refine_evaluations;
+      other.refine_seconds += out.refine_seconds;
+      if (better) {
+        other.refined = true;
+        other.swarm_energy = out.swarm_energy;
+        out = other;
+      } else {
+        out.evaluations = other.evaluations;
+        out.render_seconds = other.render_seconds;
+        out.refine_iterations = other.refine_iterations;
+        out.refine_accepted_steps = other.refine_accepted_steps;
+        out.refine_evaluations = other.refine_evaluations;
+        out.refine_seconds = other.refine_seconds;
+      }
+    }
   }
   out.total_seconds = Seconds(start);
   return out;

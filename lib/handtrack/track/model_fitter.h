@@ -69,6 +69,10 @@ struct FitterOptions {
   // steps. The refined pose replaces the swarm's only when its golden
   // energy is lower.
   Refinement refine = Refinement::kNone;
+  // Refined starts: the personal bests of the `refine_candidates` best
+  // swarms (by their best energy; the overall best first); the lowest
+  // golden energy after refinement wins.
+  int refine_candidates = 1;
   LmOptions lm = DefaultLm();
   double refine_translation_step = 0.002;  // metres
   double refine_angle_step_deg = 1.0;      // joint angles and rotation
@@ -103,6 +107,7 @@ struct FitterOptions {
     v("perturbation", self.perturbation);
     v("translation_range", self.translation_range);
     v("refine", self.refine, RefinementName, ParseRefinement);
+    v("refine_candidates", self.refine_candidates);
     v("lm", self.lm);
     v("refine_translation_step", self.refine_translation_step);
     v("refine_angle_step_deg", self.refine_angle_step_deg);

@@ -340,6 +340,32 @@ TEST(ModelFitterRefine, FitWithRefinementIsDeterministicAcrossThreads) {
   EXPECT_THROW(ParseRefinement("gauss"), Error);
 }
 
+// Refining the bests of more swarms: the lowest energy wins, so never
+// worse than refining the best alone; their cost adds up.
+TEST(ModelFitterRefine, MoreCandidatesNeverRaiseTheEnergy) {
+  Scene s;
+  FitterOptions o;
+  o.pso.particles = 24;
+  o.pso.generations = 6;
+  o.refine = Refinement::kLm;
+  o.lm.max_iterations = 3;
+  Rng rng(5);
+  const Eigen::VectorXd start =
+      PerturbPose(s.truth, PerturbationOptions(), s.model.limits, rng);
+  FitInputs in = s.inputs;
+  in.previous = &start;
+  ModelFitter one(s.model, nullptr, s.renderer.get(), o);
+  const FitSummary a = one.Fit(in, 1);
+  o.refine_candidates = 4;
+  ModelFitter four(s.model, nullptr, s.renderer.get(), o);
+  const FitSummary b = four.Fit(in, 1);
+  EXPECT_LE(b.energy, a.energy);
+  EXPECT_GT(b.refine_evaluations, a.refine_evaluations);
+  EXPECT_EQ(b.swarm_energy, a.swarm_energy);
+  o.refine_candidates = 0;
+  EXPECT_THROW(ModelFitter(s.model, nullptr, s.renderer.get(), o), Error);
+}
+
 TEST(ModelFitter, RejectsMissingStartsAndBadInputs) {
   Scene s;
   ModelFitter fitter(s.model, nullptr, s.renderer.get(), FitterOptions());
