@@ -245,7 +245,6 @@ void ModelFitter::Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
     }
     return theta;
   };
-  double render_seconds = 0;
   problem.evaluate = [&](const std::vector<const Eigen::VectorXd*>& x,
                          std::vector<Eigen::VectorXd>* r) {
     std::vector<Eigen::VectorXd> poses;
@@ -259,19 +258,17 @@ void ModelFitter::Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
   const auto energy_start = std::chrono::steady_clock::now();
   const double energy =
       Energies({&refined}, inputs.view, inputs.observed).front();
-  render_seconds = lm.evaluate_seconds + Seconds(energy_start);
-  summary->swarm_energy = start_energy;
-  summary->refine_iterations = lm.iterations;
-  summary->refine_accepted_steps = lm.accepted;
-  summary->refine_evaluations = lm.evaluations + 1;
-  summary->refined = energy < start_energy;
-  if (summary->refined) {
+  summary->refine_iterations += lm.iterations;
+  summary->refine_accepted_steps += lm.accepted;
+  summary->refine_evaluations += lm.evaluations + 1;
+  summary->evaluations += lm.evaluations + 1;
+  summary->render_seconds += lm.evaluate_seconds + Seconds(energy_start);
+  if (energy < start_energy) {
     summary->pose = refined;
     summary->energy = energy;
+    summary->refined = true;
   }
-  summary->evaluations += summary->refine_evaluations;
-  summary->render_seconds += render_seconds;
-  summary->refine_seconds = Seconds(begin);
+  summary->refine_seconds += Seconds(begin);
 }
 
 void ModelFitter::SetBounds(const Eigen::Vector3d& roi_centre,
@@ -512,23 +509,18 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
                 return a->best_f < b->best_f;
               });
     Refine(inputs, s.best_x, s.best_f, &out);
-    for (size_t k = 0;
-         k < starts.size() && int(k) + 1 < options_.refine_candidates; ++k) {
-      if (starts[k]->best_x == s.best_x) continue;
+    int refined = 1;
+    for (const Particle* p : starts) {
+      if (refined >= options_.refine_candidates) break;
+      if (p->best_x == s.best_x) continue;
+      ++refined;
+      // `other` carries the totals so far; Refine adds this start's.
       FitSummary other = out;
-      other.pose = starts[k]->best_x;
-      other.energy = starts[k]->best_f;
-      Refine(inputs, starts[k]->best_x, starts[k]->best_f, &other);
-      // Totals and the refinement's cost add up; the lower energy wins.
-      const bool better = other.energy < out.energy;
-      other.refine_iterations += out.refine_iterations;
-      other.refine_accepted_steps += out.refine_accepted_steps;
-      other.refine_evaluations += out.refine_evaluations;
-      other.refine_seconds += out.refine_seconds;
-      if (better) {
-        other.refined = true;
-        other.swarm_energy = out.swarm_energy;
-        out = other;
+      other.pose = p->best_x;
+      other.energy = p->best_f;
+      Refine(inputs, p->best_x, p->best_f, &other);
+      if (other.energy < out.energy) {
+        out = std::move(other);
       } else {
         out.evaluations = other.evaluations;
         out.render_seconds = other.render_seconds;

@@ -164,9 +164,10 @@ class ModelFitter {
   FitSummary Fit(const FitInputs& inputs, uint64_t seed) const;
 
   // From `start` (within the search box), the refinement of
-  // options().refine (kLm whatever it says); fills the summary's pose,
-  // energy and refine_* fields, the pose only replaced when its golden
-  // energy is lower than `start_energy`.
+  // options().refine (kLm whatever it says): adds its cost to the
+  // summary's evaluations, render_seconds and refine_* fields, and
+  // replaces its pose and energy (setting `refined`) only when the refined
+  // pose's golden energy is lower than `start_energy`.
   void Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
               double start_energy, FitSummary* summary) const;
 
