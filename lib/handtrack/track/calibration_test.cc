@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <functional>
+#include <memory>
 
 #include "handtrack/dataset/fingerpaint_benchmark.h"
 #include "handtrack/dataset/test_data.h"
@@ -150,32 +152,52 @@ TEST(CalibrateShape, RecoversAKnownScaleAndBoneLengths) {
   EXPECT_EQ(tracker.shape(), r.shape);
 }
 
-// Step 2c alone (no shape steps), from the right overall size: the digit
-// search with each digit's own angles refitted lengthens the index finger
-// (1.1 in truth) and leaves the other digits near 1.
-TEST(CalibrateShape, LocalDigitSearchFindsALongerIndexFinger) {
+// The given hand with the joint limits the truth is drawn within.
+GeneratorInputs StepInputs() {
   GeneratorInputs in = TestGeneratorInputs(0, true);
   in.model.limits = in.limits;
-  const HandModel truth = BakeShape(in.model, TestShape(0.85));
-  FingerpaintOptions o;
-  o.frames = 12;
-  const auto poses = FingerpaintSequencePoses(in, truth, o, 2, 0);
-  const auto frames = RenderSequenceFrames(in, truth, poses, 7, 0);
+  return in;
+}
+
+std::unique_ptr<Tracker> StepTracker(const GeneratorInputs& in) {
   TrackerOptions to;
   to.render.backend = RenderBackend::kCpu;
   to.fitter.pso.particles = 48;
   to.fitter.pso.generations = 15;
-  Tracker tracker(ShippedModel(), in.model, in.camera, to);
+  return std::make_unique<Tracker>(ShippedModel(), in.model, in.camera, to);
+}
+
+// One calibration step alone: `step` switches it on in options that run
+// no shape steps, fit 8 of 12 rendered frames of `truth` and search the
+// size about 0.85 within [0.8, max_scale].
+CalibrationResult CalibrateOneStep(
+    const GeneratorInputs& in, const HandModel& truth, Tracker* tracker,
+    double max_scale, const std::function<void(CalibrationOptions*)>& step) {
+  FingerpaintOptions o;
+  o.frames = 12;
+  const auto poses = FingerpaintSequencePoses(in, truth, o, 2, 0);
+  const auto frames = RenderSequenceFrames(in, truth, poses, 7, 0);
   CalibrationOptions co;
   co.start_scales = {0.85};
   co.global_scale_min = 0.8;
-  co.global_scale_max = 0.9;
+  co.global_scale_max = max_scale;
   co.scale_step = 0.05;
   co.frames = 8;
   co.rounds = 0;
-  co.local_rounds = 1;
-  const CalibrationResult r = CalibrateShape(
-      &tracker, [&](long i) { return frames[i]; }, long(frames.size()), co);
+  step(&co);
+  return CalibrateShape(
+      tracker, [&](long i) { return frames[i]; }, long(frames.size()), co);
+}
+
+// Step 2c alone (no shape steps), from the right overall size: the digit
+// search with each digit's own angles refitted lengthens the index finger
+// (1.1 in truth) and leaves the other digits near 1.
+TEST(CalibrateShape, LocalDigitSearchFindsALongerIndexFinger) {
+  const GeneratorInputs in = StepInputs();
+  const auto tracker = StepTracker(in);
+  const CalibrationResult r = CalibrateOneStep(
+      in, BakeShape(in.model, TestShape(0.85)), tracker.get(), 0.9,
+      [](CalibrationOptions* co) { co->local_rounds = 1; });
   const PoseLayout& layout = in.model.layout();
   for (const char* joint :
        {"thumb_cmc", "index_mcp", "middle_mcp", "ring_mcp", "little_mcp"}) {
@@ -194,31 +216,14 @@ TEST(CalibrateShape, LocalDigitSearchFindsALongerIndexFinger) {
 // the tracker's) comes back wider; without the step it cannot (the size
 // step scales width and length together).
 TEST(CalibrateShape, WidthSearchFindsAWiderHand) {
-  GeneratorInputs in = TestGeneratorInputs(0, true);
-  in.model.limits = in.limits;
+  const GeneratorInputs in = StepInputs();
   Eigen::VectorXd shape = PoseLayout::Hand().RestPose();
   shape.segment<3>(PoseLayout::kGlobalScale) << 0.85 * 1.08, 0.85,
       0.85 * std::sqrt(1.08);
-  const HandModel truth = BakeShape(in.model, shape);
-  FingerpaintOptions o;
-  o.frames = 12;
-  const auto poses = FingerpaintSequencePoses(in, truth, o, 2, 0);
-  const auto frames = RenderSequenceFrames(in, truth, poses, 7, 0);
-  TrackerOptions to;
-  to.render.backend = RenderBackend::kCpu;
-  to.fitter.pso.particles = 48;
-  to.fitter.pso.generations = 15;
-  Tracker tracker(ShippedModel(), in.model, in.camera, to);
-  CalibrationOptions co;
-  co.start_scales = {0.85};
-  co.global_scale_min = 0.8;
-  co.global_scale_max = 0.95;
-  co.scale_step = 0.05;
-  co.frames = 8;
-  co.rounds = 0;
-  co.width_rounds = 1;
-  const CalibrationResult r = CalibrateShape(
-      &tracker, [&](long i) { return frames[i]; }, long(frames.size()), co);
+  const auto tracker = StepTracker(in);
+  const CalibrationResult r =
+      CalibrateOneStep(in, BakeShape(in.model, shape), tracker.get(), 0.95,
+                       [](CalibrationOptions* co) { co->width_rounds = 1; });
   const double aspect =
       r.shape[PoseLayout::kGlobalScale] / r.shape[PoseLayout::kGlobalScale + 1];
   std::printf("width %.3f length %.3f (truth %.3f %.3f)\n",
@@ -230,36 +235,20 @@ TEST(CalibrateShape, WidthSearchFindsAWiderHand) {
 // Step 2e alone: digits 12 % thicker than the tracker's come back thicker,
 // and the tracker is left tracking that hand.
 TEST(CalibrateShape, RadiusSearchFindsThickerDigits) {
-  GeneratorInputs in = TestGeneratorInputs(0, true);
-  in.model.limits = in.limits;
+  const GeneratorInputs in = StepInputs();
   Eigen::VectorXd shape = PoseLayout::Hand().RestPose();
   shape.segment<3>(PoseLayout::kGlobalScale).setConstant(0.85);
   const HandModel truth =
       BakeShape(ScaleDigitRadii(in.model, std::vector<double>(5, 1.12)), shape);
-  FingerpaintOptions o;
-  o.frames = 12;
-  const auto poses = FingerpaintSequencePoses(in, truth, o, 2, 0);
-  const auto frames = RenderSequenceFrames(in, truth, poses, 7, 0);
-  TrackerOptions to;
-  to.render.backend = RenderBackend::kCpu;
-  to.fitter.pso.particles = 48;
-  to.fitter.pso.generations = 15;
-  Tracker tracker(ShippedModel(), in.model, in.camera, to);
-  CalibrationOptions co;
-  co.start_scales = {0.85};
-  co.global_scale_min = 0.8;
-  co.global_scale_max = 0.95;
-  co.scale_step = 0.05;
-  co.frames = 8;
-  co.rounds = 0;
-  co.radius_rounds = 1;
-  const CalibrationResult r = CalibrateShape(
-      &tracker, [&](long i) { return frames[i]; }, long(frames.size()), co);
+  const auto tracker = StepTracker(in);
+  const CalibrationResult r =
+      CalibrateOneStep(in, truth, tracker.get(), 0.95,
+                       [](CalibrationOptions* co) { co->radius_rounds = 1; });
   std::printf("radius %.3f (truth 1.12), size %.3f\n", r.digit_radii[0],
               r.shape[PoseLayout::kGlobalScale]);
   EXPECT_GT(r.digit_radii[0], 1.03);
   const HandModel want = ScaleDigitRadii(in.model, r.digit_radii);
-  EXPECT_EQ(tracker.hand().mesh.rest_vertices, want.mesh.rest_vertices);
+  EXPECT_EQ(tracker->hand().mesh.rest_vertices, want.mesh.rest_vertices);
 }
 
 TEST(CalibrateShape, RejectsFramesWithoutAHand) {
