@@ -18,7 +18,7 @@ if path.endswith(".jsonl"):
             "energy", "confidence", "roi", "timings_ms"]
     for i, r in enumerate(records):
         assert list(r.keys()) == keys, list(r.keys())
-        assert set(r["timings_ms"]) == {"roi", "reinit", "fit", "total"}
+        assert set(r["timings_ms"]) == {"roi", "reinit", "fit", "refine", "total"}
         if r["pose"] is not None:
             assert len(r["pose"]) == 74 and len(r["joints"]) == 21
             assert all(len(j) == 3 for j in r["joints"])
