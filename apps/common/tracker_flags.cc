@@ -46,6 +46,9 @@ void AddTrackerFlags(cxxopts::Options& cli, const TrackerOptions& d) {
       ("refine-candidates", "Refine the bests of this many swarms; the "
        "lowest energy wins",
        cxxopts::value<int>()->default_value(std::to_string(d.fitter.refine_candidates)))
+      ("refine-every", "Also refine the swarm's best every N generations "
+       "(0 = only after the swarm)",
+       cxxopts::value<int>()->default_value(std::to_string(d.fitter.refine_every)))
       ("refine-iterations", "Refinement steps tried per frame",
        cxxopts::value<int>()->default_value(std::to_string(d.fitter.lm.max_iterations)))
       ("no-rerandomize", "Fitter: no every-third-generation "
@@ -106,6 +109,9 @@ TrackerOptions TrackerOptionsFromFlags(const cxxopts::ParseResult& args,
   }
   if (given("refine-candidates")) {
     o.fitter.refine_candidates = args["refine-candidates"].as<int>();
+  }
+  if (given("refine-every")) {
+    o.fitter.refine_every = args["refine-every"].as<int>();
   }
   if (given("refine-iterations")) {
     o.fitter.lm.max_iterations = args["refine-iterations"].as<int>();

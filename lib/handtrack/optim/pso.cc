@@ -32,6 +32,7 @@ std::string PsoOptions::Validate() const {
     return "rerandomize_fraction must be in [0, 1]";
   }
   if (max_age < 0) return "max_age must be >= 0";
+  if (local_every < 0) return "local_every must be >= 0";
   return "";
 }
 
@@ -212,6 +213,24 @@ PsoSummary MinimizePso(const PsoProblem& problem, const PsoOptions& options) {
     swarm.Move(rng);
     swarm.Mutate(rng);
     swarm.Evaluate(&summary);
+    if (problem.local && options.local_every > 0 &&
+        (g + 1) % options.local_every == 0 && g + 1 < options.generations) {
+      // The particle holding the best position so far takes the result.
+      std::vector<Particle>& ps = swarm.particles();
+      size_t holder = 0;
+      for (size_t i = 1; i < ps.size(); ++i) {
+        if (ps[i].best_f < ps[holder].best_f) holder = i;
+      }
+      Eigen::VectorXd x = summary.best_x;
+      const double f = problem.local(&x, summary.best_f);
+      if (f < summary.best_f) {
+        summary.best_f = f;
+        summary.best_x = x;
+        Particle& p = ps[holder];
+        p.x = p.best_x = x;
+        p.f = p.best_f = f;
+      }
+    }
   }
   summary.particles = swarm.particles();
   summary.total_seconds = Seconds(start);

@@ -34,7 +34,11 @@ struct PsoOptions {
   int rerandomize_every = 3;     // 0 = never
   double rerandomize_fraction = 0.5;  // the worst share re-randomized
   bool use_ages = true;               // false: one swarm, no ages
-  int max_age = 3;                    // A_max
+  // Every local_every generations (0 = never; not after the last), the
+  // best position so far goes to problem.local, a local search; an
+  // improvement becomes that particle's position and personal best.
+  int local_every = 0;
+  int max_age = 3;  // A_max
   uint64_t seed = 1;
   // Keep the best position after every generation (for convergence plots).
   bool record_positions = false;
@@ -56,6 +60,7 @@ struct PsoOptions {
     v("rerandomize_fraction", self.rerandomize_fraction);
     v("use_ages", self.use_ages);
     v("max_age", self.max_age);
+    v("local_every", self.local_every);
     v("seed", self.seed);
     v("record_positions", self.record_positions);
   }
@@ -96,6 +101,9 @@ struct PsoProblem {
   // update (e.g. picks the sign of a quaternion nearer the particle's).
   std::function<void(const Eigen::VectorXd& x, Eigen::VectorXd* attractor)>
       align;
+  // Optional local search (PsoOptions::local_every): improves *x, whose
+  // energy is f, and returns the energy of the result (at most f).
+  std::function<double(Eigen::VectorXd* x, double f)> local;
   // Optional per-generation change of one particle's position.
   std::function<void(Eigen::VectorXd* x, Rng& rng)> mutate;
   // Optional: gives new positions to particles[worst[k]] (their energies

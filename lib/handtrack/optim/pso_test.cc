@@ -251,6 +251,41 @@ TEST(Pso, GroupsSplitSwarmsLikeAges) {
   EXPECT_LT(swarm.particles()[1].x[0], 2.0);
 }
 
+// A local search every 2 generations (not after the last): its result
+// becomes the best and the holder's personal best, so the swarm is
+// attracted to it; without local_every it is never called.
+TEST(Pso, LocalSearchImprovesTheBestEveryFewGenerations) {
+  PsoProblem p = Box(2, 5.0, Sphere);
+  std::vector<int> calls;
+  int generation = 0;
+  p.evaluate = [&](const std::vector<const Eigen::VectorXd*>& x,
+                   std::vector<double>* out) {
+    ++generation;
+    for (size_t i = 0; i < x.size(); ++i) (*out)[i] = Sphere(*x[i]);
+  };
+  p.local = [&](Eigen::VectorXd* x, double f) {
+    calls.push_back(generation);
+    EXPECT_EQ(Sphere(*x), f);
+    *x *= 0.01;  // much nearer the minimum
+    return Sphere(*x);
+  };
+  PsoOptions o = Plain(6, 7);
+  o.local_every = 2;
+  const PsoSummary s = MinimizePso(p, o);
+  EXPECT_EQ(calls, (std::vector<int>{2, 4, 6}));
+  EXPECT_LT(s.best_f, 1e-6);
+  bool held = false;
+  for (const Particle& q : s.particles) held |= q.best_f == s.best_f;
+  EXPECT_TRUE(held);
+  calls.clear();
+  generation = 0;
+  o.local_every = 0;
+  MinimizePso(p, o);
+  EXPECT_TRUE(calls.empty());
+  o.local_every = -1;
+  EXPECT_NE(o.Validate(), "");
+}
+
 TEST(Pso, RejectsBadOptionsAndProblems) {
   PsoOptions o;
   o.particles = 0;

@@ -62,6 +62,9 @@ std::string FitterOptions::Validate() const {
   const std::string lm_problem = lm.Validate();
   if (!lm_problem.empty()) return "lm: " + lm_problem;
   if (refine_candidates < 1) return "refine_candidates must be >= 1";
+  if (refine_every < 0 || refine_every_iterations < 1) {
+    return "refine_every must be >= 0 and refine_every_iterations >= 1";
+  }
   if (!(refine_translation_step > 0 && refine_angle_step_deg > 0)) {
     return "refinement steps must be > 0";
   }
@@ -192,7 +195,8 @@ std::vector<Eigen::VectorXd> ModelFitter::Residuals(
 }
 
 void ModelFitter::Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
-                         double start_energy, FitSummary* summary) const {
+                         double start_energy, FitSummary* summary,
+                         int iterations) const {
   const auto begin = std::chrono::steady_clock::now();
   const PoseLayout& layout = model_.layout();
   PsoProblem box;
@@ -253,7 +257,9 @@ void ModelFitter::Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
     for (const Eigen::VectorXd& pose : poses) ptrs.push_back(&pose);
     *r = Residuals(ptrs, inputs.view, inputs.observed);
   };
-  const LmSummary lm = MinimizeLm(problem, x0, options_.lm);
+  LmOptions lm_options = options_.lm;
+  if (iterations > 0) lm_options.max_iterations = iterations;
+  const LmSummary lm = MinimizeLm(problem, x0, lm_options);
   const Eigen::VectorXd refined = pose_of(lm.x);
   const auto energy_start = std::chrono::steady_clock::now();
   const double energy =
@@ -486,14 +492,37 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
   pso.seed = seed * 0x9E3779B97F4A7C15ull + options_.pso.seed;
   if (!options_.rerandomize) pso.rerandomize_every = 0;
   if (!options_.adjust_fingers) pso.mutate_fraction = 0.0;
+  // Refinements during the swarm: their cost is added to the summary.
+  FitSummary during;
+  if (options_.refine == Refinement::kLm && options_.refine_every > 0) {
+    pso.local_every = options_.refine_every;
+    problem.local = [&](Eigen::VectorXd* x, double f) {
+      FitSummary r;
+      r.pose = *x;
+      r.energy = f;
+      Refine(inputs, *x, f, &r, options_.refine_every_iterations);
+      during.evaluations += r.evaluations;
+      during.render_seconds += r.render_seconds;
+      during.refine_iterations += r.refine_iterations;
+      during.refine_accepted_steps += r.refine_accepted_steps;
+      during.refine_evaluations += r.refine_evaluations;
+      during.refine_seconds += r.refine_seconds;
+      *x = r.pose;
+      return r.energy;
+    };
+  }
   const PsoSummary s = MinimizePso(problem, pso);
   FitSummary out;
   out.pose = s.best_x;
   out.energy = s.best_f;
   out.generation_best = s.generation_best;
   out.generation_best_pose = s.generation_best_x;
-  out.evaluations = s.evaluations;
-  out.render_seconds = s.evaluate_seconds;
+  out.evaluations = s.evaluations + during.evaluations;
+  out.render_seconds = s.evaluate_seconds + during.render_seconds;
+  out.refine_iterations = during.refine_iterations;
+  out.refine_accepted_steps = during.refine_accepted_steps;
+  out.refine_evaluations = during.refine_evaluations;
+  out.refine_seconds = during.refine_seconds;
   out.swarm_energy = s.best_f;
   if (options_.refine == Refinement::kLm) {
     // The best personal best of each swarm (age, group), best first.

@@ -73,6 +73,11 @@ struct FitterOptions {
   // swarms (by their best energy; the overall best first); the lowest
   // golden energy after refinement wins.
   int refine_candidates = 1;
+  // Also during the swarm: every refine_every generations (0 = only
+  // after it) the best so far is refined with refine_every_iterations
+  // steps and, when better, replaces it (PsoOptions::local_every).
+  int refine_every = 0;
+  int refine_every_iterations = 3;
   LmOptions lm = DefaultLm();
   double refine_translation_step = 0.002;  // metres
   double refine_angle_step_deg = 1.0;      // joint angles and rotation
@@ -108,6 +113,8 @@ struct FitterOptions {
     v("translation_range", self.translation_range);
     v("refine", self.refine, RefinementName, ParseRefinement);
     v("refine_candidates", self.refine_candidates);
+    v("refine_every", self.refine_every);
+    v("refine_every_iterations", self.refine_every_iterations);
     v("lm", self.lm);
     v("refine_translation_step", self.refine_translation_step);
     v("refine_angle_step_deg", self.refine_angle_step_deg);
@@ -168,8 +175,10 @@ class ModelFitter {
   // summary's evaluations, render_seconds and refine_* fields, and
   // replaces its pose and energy (setting `refined`) only when the refined
   // pose's golden energy is lower than `start_energy`.
+  // `iterations` (> 0) overrides options().lm.max_iterations.
   void Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
-              double start_energy, FitSummary* summary) const;
+              double start_energy, FitSummary* summary,
+              int iterations = 0) const;
 
   // The golden energy's residuals of each pose: per pixel of the tile
   // (row-major), with e = rendered - observed depth,

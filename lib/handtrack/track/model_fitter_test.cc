@@ -312,13 +312,14 @@ TEST(ModelFitterRefine, LowersTheEnergyFromAPerturbedStart) {
   EXPECT_EQ(t.pose, s.truth);
 }
 
-// Refinement inside Fit: never worse than the swarm, and the same
-// whatever the renderer's threads.
+// Refinement inside Fit (after the swarm and during it): never worse
+// than the swarm, and the same whatever the renderer's threads.
 TEST(ModelFitterRefine, FitWithRefinementIsDeterministicAcrossThreads) {
   FitterOptions o;
   o.pso.particles = 16;
   o.pso.generations = 6;
   o.refine = Refinement::kLm;
+  o.refine_every = 3;  // and once during the swarm
   std::vector<FitSummary> fits;
   for (int threads : {1, 2}) {
     Scene s;
@@ -332,7 +333,8 @@ TEST(ModelFitterRefine, FitWithRefinementIsDeterministicAcrossThreads) {
     in.previous = &start;
     fits.push_back(fitter.Fit(in, 1));
     EXPECT_LE(fits.back().energy, fits.back().swarm_energy);
-    EXPECT_GT(fits.back().refine_iterations, 0);
+    // The final refinement's steps and those during the swarm.
+    EXPECT_GT(fits.back().refine_iterations, o.lm.max_iterations / 2);
   }
   EXPECT_EQ(fits[0].pose, fits[1].pose);
   EXPECT_EQ(fits[0].energy, fits[1].energy);
