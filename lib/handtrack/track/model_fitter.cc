@@ -492,72 +492,61 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
   pso.seed = seed * 0x9E3779B97F4A7C15ull + options_.pso.seed;
   if (!options_.rerandomize) pso.rerandomize_every = 0;
   if (!options_.adjust_fingers) pso.mutate_fraction = 0.0;
-  // Refinements during the swarm: their cost is added to the summary.
-  FitSummary during;
+  // Refinements during the swarm add their cost to `out`.
+  FitSummary out;
   if (options_.refine == Refinement::kLm && options_.refine_every > 0) {
     pso.local_every = options_.refine_every;
     problem.local = [&](Eigen::VectorXd* x, double f) {
-      FitSummary r;
-      r.pose = *x;
-      r.energy = f;
-      Refine(inputs, *x, f, &r, options_.refine_every_iterations);
-      during.evaluations += r.evaluations;
-      during.render_seconds += r.render_seconds;
-      during.refine_iterations += r.refine_iterations;
-      during.refine_accepted_steps += r.refine_accepted_steps;
-      during.refine_evaluations += r.refine_evaluations;
-      during.refine_seconds += r.refine_seconds;
-      *x = r.pose;
-      return r.energy;
+      out.pose = *x;
+      out.energy = f;
+      Refine(inputs, *x, f, &out, options_.refine_every_iterations);
+      *x = out.pose;
+      return out.energy;
     };
   }
   const PsoSummary s = MinimizePso(problem, pso);
-  FitSummary out;
   out.pose = s.best_x;
   out.energy = s.best_f;
+  out.refined = false;
   out.generation_best = s.generation_best;
   out.generation_best_pose = s.generation_best_x;
-  out.evaluations = s.evaluations + during.evaluations;
-  out.render_seconds = s.evaluate_seconds + during.render_seconds;
-  out.refine_iterations = during.refine_iterations;
-  out.refine_accepted_steps = during.refine_accepted_steps;
-  out.refine_evaluations = during.refine_evaluations;
-  out.refine_seconds = during.refine_seconds;
+  out.evaluations += s.evaluations;
+  out.render_seconds += s.evaluate_seconds;
   out.swarm_energy = s.best_f;
   if (options_.refine == Refinement::kLm) {
-    // The best personal best of each swarm (age, group), best first.
-    std::map<std::pair<int, int>, const Particle*> best_of;
-    for (const Particle& p : s.particles) {
-      const Particle*& b = best_of[{p.age, p.group}];
-      if (b == nullptr || p.best_f < b->best_f) b = &p;
-    }
+    // With more starts: the best personal best of each swarm (age,
+    // group), best first.
     std::vector<const Particle*> starts;
-    for (const auto& [swarm, p] : best_of) starts.push_back(p);
-    std::sort(starts.begin(), starts.end(),
-              [](const Particle* a, const Particle* b) {
-                return a->best_f < b->best_f;
-              });
+    if (options_.refine_candidates > 1) {
+      std::map<std::pair<int, int>, const Particle*> best_of;
+      for (const Particle& p : s.particles) {
+        const Particle*& b = best_of[{p.age, p.group}];
+        if (b == nullptr || p.best_f < b->best_f) b = &p;
+      }
+      for (const auto& [swarm, p] : best_of) starts.push_back(p);
+      std::sort(starts.begin(), starts.end(),
+                [](const Particle* a, const Particle* b) {
+                  return a->best_f < b->best_f;
+                });
+    }
     Refine(inputs, s.best_x, s.best_f, &out);
     int refined = 1;
     for (const Particle* p : starts) {
       if (refined >= options_.refine_candidates) break;
       if (p->best_x == s.best_x) continue;
       ++refined;
-      // `other` carries the totals so far; Refine adds this start's.
+      // `other` carries the costs so far; Refine adds this start's.
       FitSummary other = out;
       other.pose = p->best_x;
       other.energy = p->best_f;
       Refine(inputs, p->best_x, p->best_f, &other);
-      if (other.energy < out.energy) {
-        out = std::move(other);
-      } else {
-        out.evaluations = other.evaluations;
-        out.render_seconds = other.render_seconds;
-        out.refine_iterations = other.refine_iterations;
-        out.refine_accepted_steps = other.refine_accepted_steps;
-        out.refine_evaluations = other.refine_evaluations;
-        out.refine_seconds = other.refine_seconds;
+      // The lower energy wins; `other` carries the costs either way.
+      if (!(other.energy < out.energy)) {
+        other.pose = out.pose;
+        other.energy = out.energy;
+        other.refined = out.refined;
       }
+      out = std::move(other);
     }
   }
   out.total_seconds = Seconds(start);
