@@ -40,8 +40,8 @@ void AddTrackerFlags(cxxopts::Options& cli, const TrackerOptions& d) {
       ("social", "PSO pull towards the swarm's best, c2 (the standard "
        "constriction value: 1.4962)",
        cxxopts::value<double>()->default_value(Text(pso.social)))
-      ("refine", "After the swarm: none, or lm (Levenberg-Marquardt on the "
-       "golden energy; docs/fitter.md)",
+      ("refine", "After the swarm: none, lm (Levenberg-Marquardt on the "
+       "golden energy) or icp (ICP surface terms, then lm; docs/fitter.md)",
        cxxopts::value<std::string>()->default_value(RefinementName(d.fitter.refine)))
       ("refine-candidates", "Refine the bests of this many swarms; the "
        "lowest energy wins",

@@ -24,11 +24,20 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 Refinement ParseRefinement(const std::string& name) {
   if (name == "none") return Refinement::kNone;
   if (name == "lm") return Refinement::kLm;
-  HT_THROW("unknown refinement '", name, "' (none or lm)");
+  if (name == "icp") return Refinement::kIcp;
+  HT_THROW("unknown refinement '", name, "' (none, lm or icp)");
 }
 
 std::string RefinementName(Refinement refinement) {
-  return refinement == Refinement::kLm ? "lm" : "none";
+  switch (refinement) {
+    case Refinement::kLm:
+      return "lm";
+    case Refinement::kIcp:
+      return "icp";
+    case Refinement::kNone:
+      break;
+  }
+  return "none";
 }
 
 LmOptions FitterOptions::DefaultLm() {
@@ -68,6 +77,11 @@ std::string FitterOptions::Validate() const {
   if (!(refine_translation_step > 0 && refine_angle_step_deg > 0)) {
     return "refinement steps must be > 0";
   }
+  if (icp_rounds < 1 || icp_iterations < 1) {
+    return "icp_rounds and icp_iterations must be >= 1";
+  }
+  const std::string surface_problem = surface.Validate();
+  if (!surface_problem.empty()) return surface_problem;
   return perturbation.Validate();
 }
 
@@ -259,16 +273,72 @@ void ModelFitter::Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
   };
   LmOptions lm_options = options_.lm;
   if (iterations > 0) lm_options.max_iterations = iterations;
-  const LmSummary lm = MinimizeLm(problem, x0, lm_options);
-  const Eigen::VectorXd refined = pose_of(lm.x);
-  const auto energy_start = std::chrono::steady_clock::now();
-  const double energy =
-      Energies({&refined}, inputs.view, inputs.observed).front();
-  summary->refine_iterations += lm.iterations;
-  summary->refine_accepted_steps += lm.accepted;
-  summary->refine_evaluations += lm.evaluations + 1;
-  summary->evaluations += lm.evaluations + 1;
-  summary->render_seconds += lm.evaluate_seconds + Seconds(energy_start);
+  Eigen::VectorXd from = x0;
+  double from_energy = start_energy;
+  Eigen::VectorXd refined = start;
+  double energy = start_energy;
+  long renders = 0;
+  double render_seconds = 0;
+  auto golden = [&](const Eigen::VectorXd& pose) {
+    const auto t = std::chrono::steady_clock::now();
+    const double e = Energies({&pose}, inputs.view, inputs.observed).front();
+    ++renders;
+    render_seconds += Seconds(t);
+    return e;
+  };
+  if (options_.refine == Refinement::kIcp) {
+    // ICP: correspondences at the current pose, then LM steps on the
+    // surface terms; the golden energy judges the result.
+    SurfaceTerms terms(model_, inputs.observed, inputs.view.OutputCamera(),
+                       renderer_->options().background_depth, options_.surface);
+    LmProblem icp = problem;
+    icp.evaluate = [&](const std::vector<const Eigen::VectorXd*>& x,
+                       std::vector<Eigen::VectorXd>* r) {
+      r->clear();
+      for (const Eigen::VectorXd* xi : x) {
+        r->push_back(terms.Residuals(pose_of(*xi)));
+      }
+    };
+    LmOptions icp_options = options_.lm;
+    icp_options.max_iterations = options_.icp_iterations;
+    Eigen::VectorXd x = x0;
+    for (int round = 0; round < options_.icp_rounds; ++round) {
+      terms.Correspond(pose_of(x));
+      if (terms.NumDataPoints() == 0) break;
+      icp.residuals = terms.NumResiduals();
+      const LmSummary s = MinimizeLm(icp, x, icp_options);
+      x = s.x;
+      summary->icp_iterations += s.iterations;
+      summary->refine_iterations += s.iterations;
+      summary->refine_accepted_steps += s.accepted;
+    }
+    const Eigen::VectorXd pose = pose_of(x);
+    const double e = golden(pose);
+    if (e < from_energy) {
+      from = x;
+      from_energy = e;
+      refined = pose;
+      energy = e;
+    }
+  }
+  if (options_.refine != Refinement::kIcp || options_.icp_golden) {
+    const LmSummary lm = MinimizeLm(problem, from, lm_options);
+    summary->refine_iterations += lm.iterations;
+    summary->refine_accepted_steps += lm.accepted;
+    renders += lm.evaluations;
+    render_seconds += lm.evaluate_seconds;
+    if (lm.accepted > 0) {
+      const Eigen::VectorXd pose = pose_of(lm.x);
+      const double e = golden(pose);
+      if (e < energy) {
+        refined = pose;
+        energy = e;
+      }
+    }
+  }
+  summary->refine_evaluations += renders;
+  summary->evaluations += renders;
+  summary->render_seconds += render_seconds;
   if (energy < start_energy) {
     summary->pose = refined;
     summary->energy = energy;
@@ -494,7 +564,7 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
   if (!options_.adjust_fingers) pso.mutate_fraction = 0.0;
   // Refinements during the swarm add their cost to `out`.
   FitSummary out;
-  if (options_.refine == Refinement::kLm && options_.refine_every > 0) {
+  if (options_.refine != Refinement::kNone && options_.refine_every > 0) {
     pso.local_every = options_.refine_every;
     problem.local = [&](Eigen::VectorXd* x, double f) {
       out.pose = *x;
@@ -513,7 +583,7 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
   out.evaluations += s.evaluations;
   out.render_seconds += s.evaluate_seconds;
   out.swarm_energy = s.best_f;
-  if (options_.refine == Refinement::kLm) {
+  if (options_.refine != Refinement::kNone) {
     // With more starts: the best personal best of each swarm (age,
     // group), best first.
     std::vector<const Particle*> starts;

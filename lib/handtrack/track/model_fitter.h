@@ -13,6 +13,7 @@
 #include "handtrack/optim/pso.h"
 #include "handtrack/reinit/reinit_model.h"
 #include "handtrack/render/depth_renderer.h"
+#include "handtrack/track/surface_terms.h"
 
 namespace handtrack {
 
@@ -20,8 +21,9 @@ namespace handtrack {
 enum class Refinement {
   kNone,  // the swarm's best, as the paper
   kLm,    // Levenberg-Marquardt on the truncated depth residuals
+  kIcp,   // LM on ICP surface terms (SurfaceTerms), then as kLm
 };
-Refinement ParseRefinement(const std::string& name);  // "none", "lm"
+Refinement ParseRefinement(const std::string& name);  // "none", "lm", "icp"
 std::string RefinementName(Refinement refinement);
 
 // The paper's model fitter: PSO over the golden energy of the RoI, with
@@ -81,6 +83,16 @@ struct FitterOptions {
   LmOptions lm = DefaultLm();
   double refine_translation_step = 0.002;  // metres
   double refine_angle_step_deg = 1.0;      // joint angles and rotation
+  // kIcp first runs icp_rounds rounds of ICP: the surface terms'
+  // correspondences fixed at the current pose, then icp_iterations LM
+  // steps on them (same coordinates, bounds and difference steps; no
+  // rendering). With icp_golden, the kLm refinement follows from the ICP
+  // pose when its golden energy is lower than the start's (else from the
+  // start); the golden energy accepts the result either way.
+  int icp_rounds = 3;
+  int icp_iterations = 5;
+  bool icp_golden = true;
+  SurfaceTermOptions surface;
 
   std::string Validate() const;
 
@@ -118,6 +130,10 @@ struct FitterOptions {
     v("lm", self.lm);
     v("refine_translation_step", self.refine_translation_step);
     v("refine_angle_step_deg", self.refine_angle_step_deg);
+    v("icp_rounds", self.icp_rounds);
+    v("icp_iterations", self.icp_iterations);
+    v("icp_golden", self.icp_golden);
+    v("surface", self.surface);
   }
 };
 
@@ -144,8 +160,11 @@ struct FitSummary {
   // The refinement (FitterOptions::refine), when it ran: the swarm's best
   // energy, the steps tried and taken, whether the refined pose replaced
   // the swarm's, its renders and time (also in the totals above).
+  // With kIcp, icp_iterations of refine_iterations were ICP steps (they
+  // render nothing).
   double swarm_energy = 0.0;
   int refine_iterations = 0;
+  int icp_iterations = 0;
   int refine_accepted_steps = 0;
   bool refined = false;
   long refine_evaluations = 0;
@@ -171,7 +190,7 @@ class ModelFitter {
   FitSummary Fit(const FitInputs& inputs, uint64_t seed) const;
 
   // From `start` (within the search box), the refinement of
-  // options().refine (kLm whatever it says): adds its cost to the
+  // options().refine (kIcp when it says so, else kLm): adds its cost to the
   // summary's evaluations, render_seconds and refine_* fields, and
   // replaces its pose and energy (setting `refined`) only when the refined
   // pose's golden energy is lower than `start_energy`.

@@ -312,6 +312,95 @@ TEST(ModelFitterRefine, LowersTheEnergyFromAPerturbedStart) {
   EXPECT_EQ(t.pose, s.truth);
 }
 
+TEST(SurfaceTerms, HuberAndDistanceByHand) {
+  EXPECT_DOUBLE_EQ(HuberResidual(0.004, 0.01), 0.004);
+  // Beyond delta: r^2 / 2 = delta (d - delta / 2).
+  EXPECT_NEAR(0.5 * std::pow(HuberResidual(0.05, 0.01), 2),
+              0.01 * (0.05 - 0.005), 1e-12);
+  Image<uint8_t> mask(6, 5, 0);
+  mask(1, 1) = 1;
+  const Image<float> d = DistanceToMask(mask);
+  EXPECT_FLOAT_EQ(d(1, 1), 0);
+  EXPECT_FLOAT_EQ(d(4, 1), 3);
+  EXPECT_FLOAT_EQ(d(1, 4), 3);
+  EXPECT_FLOAT_EQ(d(3, 3), 2 * float(M_SQRT2));
+  EXPECT_FLOAT_EQ(d(5, 2), 3 + float(M_SQRT2));
+}
+
+// With the correspondences fixed, moving the hand by t moves every data
+// residual (below the Huber threshold) by exactly t: the skinned vertices
+// translate rigidly. The silhouette term is zero where the model projects
+// inside the observed silhouette and grows as it leaves it.
+TEST(SurfaceTerms, ResidualsFollowATranslationByHand) {
+  Scene s;
+  SurfaceTermOptions o;
+  o.huber = 1.0;  // quadratic throughout
+  SurfaceTerms terms(s.model, s.inputs.observed, s.inputs.view.OutputCamera(),
+                     s.renderer->options().background_depth, o);
+  ASSERT_EQ(terms.NumDataPoints(), o.data_points);
+  terms.Correspond(s.truth);
+  ASSERT_GT(terms.NumModelPoints(), 100);
+  const Eigen::VectorXd r0 = terms.Residuals(s.truth);
+  Eigen::VectorXd moved = s.truth;
+  const Eigen::Vector3d t(0.003, -0.002, 0.004);
+  moved.segment<3>(PoseLayout::kTranslation) += t;
+  const Eigen::VectorXd r1 = terms.Residuals(moved);
+  const int n = terms.NumDataPoints();
+  for (int i = 0; i < n; ++i) {
+    EXPECT_LT((r1.segment<3>(3 * i) - r0.segment<3>(3 * i) - t).norm(), 1e-5);
+  }
+  // At the truth the nearest surface points are the observed points'
+  // own (up to the tile's sampling and grazing silhouette edges).
+  double sum = 0;
+  for (int i = 0; i < n; ++i) sum += r0.segment<3>(3 * i).norm();
+  EXPECT_LT(sum / n, 0.0015);
+  EXPECT_LT(r0.tail(terms.NumModelPoints()).mean(), 0.001);
+  Eigen::VectorXd far = s.truth;
+  far[PoseLayout::kTranslation] += 0.05;
+  EXPECT_GT(terms.Residuals(far).tail(terms.NumModelPoints()).mean(),
+            10 * r0.tail(terms.NumModelPoints()).mean() + 0.005);
+}
+
+// From a start far outside the golden residuals' basin (fingers 25
+// degrees off, the hand 1.5 cm away), ICP brings the joints much closer
+// than the golden refinement alone.
+TEST(ModelFitterRefine, IcpReachesFartherThanTheGoldenRefinement) {
+  Scene s;
+  const PoseLayout& layout = s.model.layout();
+  Eigen::VectorXd start = s.truth;
+  start.segment<3>(layout.kTranslation) +=
+      Eigen::Vector3d(0.012, -0.008, 0.006);
+  for (const char* j :
+       {"index_pip", "middle_mcp", "ring_mcp", "little_pip", "thumb_mcp"}) {
+    start[layout.JointOffset(FindJoint(j)) + kDofFlexion] -= 25 * kDeg;
+  }
+  s.model.limits.Clamp(layout, &start);
+  std::vector<double> errors;
+  for (Refinement refine : {Refinement::kLm, Refinement::kIcp}) {
+    FitterOptions o;
+    o.refine = refine;
+    ModelFitter fitter(s.model, nullptr, s.renderer.get(), o);
+    const double e0 =
+        fitter.Energies({&start}, s.inputs.view, s.inputs.observed)[0];
+    FitSummary r;
+    r.pose = start;
+    r.energy = e0;
+    fitter.Refine(s.inputs, start, e0, &r);
+    errors.push_back(MeanJointError(s.model, r.pose, s.truth));
+    std::printf(
+        "%s: energy %.1f -> %.1f, joints %.1f -> %.1f mm, %d steps "
+        "(%d ICP)\n",
+        RefinementName(refine).c_str(), e0, r.energy,
+        MeanJointError(s.model, start, s.truth) * 1e3, errors.back() * 1e3,
+        r.refine_iterations, r.icp_iterations);
+    EXPECT_TRUE(r.refined);
+    EXPECT_LT(r.energy, e0);
+    EXPECT_EQ(r.icp_iterations > 0, refine == Refinement::kIcp);
+  }
+  EXPECT_LT(errors[1], 0.5 * errors[0]);
+  EXPECT_LT(errors[1], 0.004);
+}
+
 // Refinement inside Fit (after the swarm and during it): never worse
 // than the swarm, and the same whatever the renderer's threads.
 TEST(ModelFitterRefine, FitWithRefinementIsDeterministicAcrossThreads) {
@@ -339,6 +428,8 @@ TEST(ModelFitterRefine, FitWithRefinementIsDeterministicAcrossThreads) {
   EXPECT_EQ(fits[0].pose, fits[1].pose);
   EXPECT_EQ(fits[0].energy, fits[1].energy);
   EXPECT_EQ(ParseRefinement("lm"), Refinement::kLm);
+  EXPECT_EQ(ParseRefinement(RefinementName(Refinement::kIcp)),
+            Refinement::kIcp);
   EXPECT_THROW(ParseRefinement("gauss"), Error);
 }
 

@@ -1,0 +1,278 @@
+#include "handtrack/track/surface_terms.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "handtrack/hand/kinematics.h"
+#include "handtrack/image/depth_image.h"
+#include "handtrack/util/error.h"
+
+namespace handtrack {
+namespace {
+
+// Vertex k of `mesh` skinned by `matrices` (LinearBlendSkin's sum).
+Eigen::Vector3d SkinVertex(const HandMesh& mesh,
+                           const std::vector<SkinMatrix>& matrices, int k) {
+  const Eigen::Vector4f v = mesh.rest_vertices.col(k).homogeneous();
+  Eigen::Vector3f out = Eigen::Vector3f::Zero();
+  for (int i = 0; i < kMaxInfluences; ++i) {
+    const float w = mesh.weights(i, k);
+    if (w > 0) out += w * (matrices[size_t(mesh.joints(i, k))] * v);
+  }
+  return out.cast<double>();
+}
+
+std::vector<SkinMatrix> Matrices(const HandModel& model,
+                                 const Eigen::VectorXd& pose) {
+  return SkinningMatrices(
+      model.skeleton, ForwardKinematics(model.skeleton, model.layout(), pose));
+}
+
+// Area-weighted vertex normals of the posed vertices (unnormalized).
+Eigen::Matrix3Xf VertexNormals(const HandMesh& mesh,
+                               const Eigen::Matrix3Xf& posed) {
+  Eigen::Matrix3Xf normals = Eigen::Matrix3Xf::Zero(3, posed.cols());
+  for (const Eigen::Vector3i& t : mesh.triangles) {
+    const Eigen::Vector3f n = (posed.col(t[1]) - posed.col(t[0]))
+                                  .cross(posed.col(t[2]) - posed.col(t[0]));
+    for (int i = 0; i < 3; ++i) normals.col(t[i]) += n;
+  }
+  return normals;
+}
+
+// Barycentric coordinates of the point of triangle (a, b, c) nearest to p
+// (Ericson, "Real-Time Collision Detection", 5.1.5).
+Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p,
+                                  const Eigen::Vector3d& a,
+                                  const Eigen::Vector3d& b,
+                                  const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return {1, 0, 0};
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return {0, 1, 0};
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+    const double v = d1 / (d1 - d3);
+    return {1 - v, v, 0};
+  }
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return {0, 0, 1};
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+    const double w = d2 / (d2 - d6);
+    return {1 - w, 0, w};
+  }
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    return {0, 1 - w, w};
+  }
+  const double denom = 1 / (va + vb + vc);
+  const double v = vb * denom, w = vc * denom;
+  return {1 - v - w, v, w};
+}
+
+// Bilinear sample of `image` at (u, v); outside it, the nearest border
+// value plus the distance to the border.
+double SampleDistance(const Image<float>& image, double u, double v) {
+  const double cu = std::clamp(u, 0.0, double(image.width() - 1));
+  const double cv = std::clamp(v, 0.0, double(image.height() - 1));
+  const double outside = std::hypot(u - cu, v - cv);
+  const int x0 = std::min(int(cu), image.width() - 2);
+  const int y0 = std::min(int(cv), image.height() - 2);
+  const double fx = cu - x0, fy = cv - y0;
+  const double top = (1 - fx) * image(x0, y0) + fx * image(x0 + 1, y0);
+  const double bottom =
+      (1 - fx) * image(x0, y0 + 1) + fx * image(x0 + 1, y0 + 1);
+  return (1 - fy) * top + fy * bottom + outside;
+}
+
+}  // namespace
+
+std::string SurfaceTermOptions::Validate() const {
+  if (data_points < 1 || model_points < 0) {
+    return "surface terms: data_points must be >= 1 and model_points >= 0";
+  }
+  if (!(huber > 0)) return "surface terms: huber must be > 0";
+  if (!(silhouette_weight >= 0)) {
+    return "surface terms: silhouette_weight must be >= 0";
+  }
+  return "";
+}
+
+double HuberResidual(double d, double delta) {
+  return d <= delta ? d : std::sqrt(delta * (2 * d - delta));
+}
+
+Image<float> DistanceToMask(const Image<uint8_t>& inside) {
+  const int w = inside.width(), h = inside.height();
+  const float far = float(w + h) * 4;
+  Image<float> d(w, h, far);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      if (inside(x, y)) d(x, y) = 0;
+    }
+  }
+  const float diagonal = float(M_SQRT2);
+  auto relax = [&](int x, int y, int dx, int dy, float cost) {
+    const int nx = x + dx, ny = y + dy;
+    if (nx < 0 || ny < 0 || nx >= w || ny >= h) return;
+    d(x, y) = std::min(d(x, y), d(nx, ny) + cost);
+  };
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      relax(x, y, -1, 0, 1);
+      relax(x, y, 0, -1, 1);
+      relax(x, y, -1, -1, diagonal);
+      relax(x, y, 1, -1, diagonal);
+    }
+  }
+  for (int y = h - 1; y >= 0; --y) {
+    for (int x = w - 1; x >= 0; --x) {
+      relax(x, y, 1, 0, 1);
+      relax(x, y, 0, 1, 1);
+      relax(x, y, 1, 1, diagonal);
+      relax(x, y, -1, 1, diagonal);
+    }
+  }
+  return d;
+}
+
+SurfaceTerms::SurfaceTerms(const HandModel& model, const DepthImage& observed,
+                           const CameraIntrinsics& camera, float z_bg,
+                           const SurfaceTermOptions& options)
+    : model_(model), camera_(camera), options_(options) {
+  const std::string problem = options.Validate();
+  HT_CHECK(problem.empty(), problem);
+  HT_CHECK(observed.width() >= 2 && observed.height() >= 2,
+           "surface terms: the tile must be at least 2x2");
+  HT_CHECK(
+      observed.width() == camera.width && observed.height() == camera.height,
+      "surface terms: the tile is ", observed.width(), "x", observed.height(),
+      ", its camera ", camera.width, "x", camera.height);
+  const Eigen::Matrix3Xd all = BackProjectValid(observed, camera, z_bg);
+  const long n = all.cols();
+  const long keep = std::min<long>(n, options.data_points);
+  data_.resize(3, keep);
+  // Evenly spread over the pixels in scan order.
+  for (long i = 0; i < keep; ++i) data_.col(i) = all.col((i * n) / keep);
+  Image<uint8_t> inside(observed.width(), observed.height(), 0);
+  for (int y = 0; y < observed.height(); ++y) {
+    for (int x = 0; x < observed.width(); ++x) {
+      inside(x, y) = observed(x, y) < z_bg;
+    }
+  }
+  distance_ = DistanceToMask(inside);
+  // The winding: outward normals give the closed rest mesh a positive
+  // volume.
+  const Eigen::Matrix3Xf& rest = model.mesh.rest_vertices;
+  double volume = 0;
+  for (const Eigen::Vector3i& t : model.mesh.triangles) {
+    volume += rest.col(t[0]).cast<double>().dot(
+        rest.col(t[1]).cast<double>().cross(rest.col(t[2]).cast<double>()));
+  }
+  outward_ = volume >= 0;
+  vertex_triangles_.resize(size_t(model.mesh.NumVertices()));
+  for (int t = 0; t < model.mesh.NumTriangles(); ++t) {
+    for (int i = 0; i < 3; ++i) {
+      vertex_triangles_[size_t(model.mesh.triangles[size_t(t)][i])].push_back(
+          t);
+    }
+  }
+}
+
+void SurfaceTerms::Correspond(const Eigen::VectorXd& pose) {
+  const HandMesh& mesh = model_.mesh;
+  const Eigen::Matrix3Xf posed = LinearBlendSkin(mesh, Matrices(model_, pose));
+  const Eigen::Matrix3Xf normals = VertexNormals(mesh, posed);
+  const float sign = outward_ ? 1.0f : -1.0f;
+  std::vector<int> facing;
+  for (int k = 0; k < mesh.NumVertices(); ++k) {
+    if (sign * normals.col(k).dot(posed.col(k)) < 0) facing.push_back(k);
+  }
+  nearest_.assign(size_t(data_.cols()), SurfacePoint());
+  if (facing.empty()) {
+    for (int k = 0; k < mesh.NumVertices(); ++k) facing.push_back(k);
+  }
+  Eigen::Matrix3Xf candidates(3, Eigen::Index(facing.size()));
+  for (size_t i = 0; i < facing.size(); ++i) {
+    candidates.col(Eigen::Index(i)) = posed.col(facing[i]);
+  }
+  for (Eigen::Index i = 0; i < data_.cols(); ++i) {
+    const Eigen::Vector3f p = data_.col(i).cast<float>();
+    Eigen::Index best = 0;
+    (candidates.colwise() - p).colwise().squaredNorm().minCoeff(&best);
+    const int k = facing[size_t(best)];
+    SurfacePoint& nearest = nearest_[size_t(i)];
+    nearest.vertices.setConstant(k);
+    double best_distance = (posed.col(k) - p).squaredNorm();
+    for (int t : vertex_triangles_[size_t(k)]) {
+      const Eigen::Vector3i& tri = mesh.triangles[size_t(t)];
+      const Eigen::Vector3d w = ClosestOnTriangle(
+          data_.col(i), posed.col(tri[0]).cast<double>(),
+          posed.col(tri[1]).cast<double>(), posed.col(tri[2]).cast<double>());
+      const Eigen::Vector3d q = w[0] * posed.col(tri[0]).cast<double>() +
+                                w[1] * posed.col(tri[1]).cast<double>() +
+                                w[2] * posed.col(tri[2]).cast<double>();
+      const double distance = (q - data_.col(i)).squaredNorm();
+      if (distance < best_distance) {
+        best_distance = distance;
+        nearest.vertices = tri;
+        nearest.weights = w;
+      }
+    }
+  }
+  // The silhouette term's vertices: camera-facing, not the forearm's.
+  std::vector<int> hand;
+  for (int k : facing) {
+    if (mesh.vertex_labels.empty() ||
+        mesh.vertex_labels[size_t(k)] != kLabelForearm) {
+      hand.push_back(k);
+    }
+  }
+  const long n = long(hand.size());
+  const long keep = std::min<long>(n, options_.model_points);
+  silhouette_vertices_.resize(size_t(keep));
+  for (long i = 0; i < keep; ++i) {
+    silhouette_vertices_[size_t(i)] = hand[size_t((i * n) / keep)];
+  }
+}
+
+Eigen::VectorXd SurfaceTerms::Residuals(const Eigen::VectorXd& pose) const {
+  HT_CHECK(nearest_.size() == size_t(data_.cols()),
+           "surface terms: Correspond() first");
+  const std::vector<SkinMatrix> matrices = Matrices(model_, pose);
+  Eigen::VectorXd r(NumResiduals());
+  const double delta = options_.huber;
+  for (Eigen::Index i = 0; i < data_.cols(); ++i) {
+    const SurfacePoint& q = nearest_[size_t(i)];
+    Eigen::Vector3d e = -data_.col(i);
+    for (int k = 0; k < 3; ++k) {
+      if (q.weights[k] != 0) {
+        e += q.weights[k] * SkinVertex(model_.mesh, matrices, q.vertices[k]);
+      }
+    }
+    const double d = e.norm();
+    r.segment<3>(3 * i) =
+        d > 0 ? Eigen::Vector3d(e * (HuberResidual(d, delta) / d))
+              : Eigen::Vector3d::Zero();
+  }
+  const double w = options_.silhouette_weight;
+  for (size_t s = 0; s < silhouette_vertices_.size(); ++s) {
+    const Eigen::Vector3d v =
+        SkinVertex(model_.mesh, matrices, silhouette_vertices_[s]);
+    double d = 0;
+    if (v.z() > 1e-6) {
+      const Eigen::Vector2d uv = camera_.Project(v);
+      d = SampleDistance(distance_, uv.x(), uv.y()) * v.z() / camera_.fx;
+    }
+    r[3 * data_.cols() + Eigen::Index(s)] = w * HuberResidual(d, delta);
+  }
+  return r;
+}
+
+}  // namespace handtrack
