@@ -291,7 +291,7 @@ synthetic_test(synthetic_resume ok "resuming full: 3 of 6 frames done" sh -c
    printf '5,0.01' >> ${SR}/b.partial/full/joint_errors.csv && \
    ${RBENCH} synthetic --input ${SI}/syn --out ${SR}/b --quick --backend cpu --resume && \
    cmp ${SR}/a/full/curves.csv ${SR}/b/full/curves.csv")
-synthetic_test(synthetic_ablate_optimizer ok "refine_lm +6 frames" ${RBENCH}
+synthetic_test(synthetic_ablate_optimizer ok "refine_icp +6 frames" ${RBENCH}
   synthetic --input ${SI}/syn --out ${WORK}/synthetic_ablate_optimizer/res --ablate optimizer
   --quick --backend cpu --quiet)
 synthetic_test(synthetic_ablate_reinit ok "no_reinit +6 frames" sh -c

@@ -34,12 +34,17 @@ std::vector<TrackerVariant> AblationVariants(const std::string& ablate,
     v.name = "no_splice_no_ages_no_rerandomize";
     v.options.fitter.rerandomize = false;
     out.push_back(v);
-    // Not in the paper: the full fitter with the other refinement.
-    TrackerVariant r{"", base};
-    const bool refining = base.fitter.refine != Refinement::kNone;
-    r.options.fitter.refine = refining ? Refinement::kNone : Refinement::kLm;
-    r.name = refining ? "no_refine" : "refine_lm";
-    out.push_back(r);
+    // Not in the paper: the full fitter with the other refinements.
+    for (Refinement refine :
+         {Refinement::kNone, Refinement::kLm, Refinement::kIcp}) {
+      if (refine == base.fitter.refine) continue;
+      TrackerVariant r{refine == Refinement::kNone
+                           ? std::string("no_refine")
+                           : "refine_" + RefinementName(refine),
+                       base};
+      r.options.fitter.refine = refine;
+      out.push_back(r);
+    }
   } else if (ablate == "reinit") {
     out.push_back({"full", base});
     for (int part = 0; part < 4; ++part) {

@@ -21,9 +21,9 @@ struct TrackerVariant {
 //   particles    (b) swarm sizes 10, 25, 50, 100, 200 (quick: 10, 50), with
 //                and without the reinitializer;
 //   optimizer    (c) cumulative: full, no splicing, no ageing, no
-//                re-randomization; then the full fitter with the
-//                refinement after the swarm (refine_lm), or without it
-//                (no_refine) when `base` refines;
+//                re-randomization; then the full fitter with each
+//                refinement after the swarm `base` does not use
+//                (no_refine, refine_lm, refine_icp, in this order);
 //   convergence  (d) the full fitter recording every generation's best pose.
 // Throws on any other name.
 std::vector<TrackerVariant> AblationVariants(const std::string& ablate,

@@ -210,7 +210,8 @@ std::vector<Eigen::VectorXd> ModelFitter::Residuals(
 
 void ModelFitter::Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
                          double start_energy, FitSummary* summary,
-                         int iterations) const {
+                         int iterations, bool icp_stage,
+                         bool golden_stage) const {
   const auto begin = std::chrono::steady_clock::now();
   const PoseLayout& layout = model_.layout();
   PsoProblem box;
@@ -286,7 +287,7 @@ void ModelFitter::Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
     render_seconds += Seconds(t);
     return e;
   };
-  if (options_.refine == Refinement::kIcp) {
+  if (options_.refine == Refinement::kIcp && icp_stage) {
     // ICP: correspondences at the current pose, then LM steps on the
     // surface terms; the golden energy judges the result.
     SurfaceTerms terms(model_, inputs.observed, inputs.view.OutputCamera(),
@@ -321,7 +322,8 @@ void ModelFitter::Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
       energy = e;
     }
   }
-  if (options_.refine != Refinement::kIcp || options_.icp_golden) {
+  if (golden_stage &&
+      (options_.refine != Refinement::kIcp || options_.icp_golden)) {
     const LmSummary lm = MinimizeLm(problem, from, lm_options);
     summary->refine_iterations += lm.iterations;
     summary->refine_accepted_steps += lm.accepted;
@@ -599,7 +601,10 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
                   return a->best_f < b->best_f;
                 });
     }
-    Refine(inputs, s.best_x, s.best_f, &out);
+    // With ICP, the golden-energy stage only for the winner.
+    const bool split =
+        options_.refine == Refinement::kIcp && options_.refine_candidates > 1;
+    Refine(inputs, s.best_x, s.best_f, &out, 0, true, !split);
     int refined = 1;
     for (const Particle* p : starts) {
       if (refined >= options_.refine_candidates) break;
@@ -609,7 +614,7 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
       FitSummary other = out;
       other.pose = p->best_x;
       other.energy = p->best_f;
-      Refine(inputs, p->best_x, p->best_f, &other);
+      Refine(inputs, p->best_x, p->best_f, &other, 0, true, !split);
       // The lower energy wins; `other` carries the costs either way.
       if (!(other.energy < out.energy)) {
         other.pose = out.pose;
@@ -617,6 +622,10 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
         other.refined = out.refined;
       }
       out = std::move(other);
+    }
+    if (split) {
+      const Eigen::VectorXd winner = out.pose;
+      Refine(inputs, winner, out.energy, &out, 0, false, true);
     }
   }
   out.total_seconds = Seconds(start);

@@ -73,7 +73,8 @@ struct FitterOptions {
   Refinement refine = Refinement::kNone;
   // Refined starts: the personal bests of the `refine_candidates` best
   // swarms (by their best energy; the overall best first); the lowest
-  // golden energy after refinement wins.
+  // golden energy after refinement wins. With kIcp, every start gets the
+  // ICP stage and only the winner the golden-energy LM.
   int refine_candidates = 1;
   // Also during the swarm: every refine_every generations (0 = only
   // after it) the best so far is refined with refine_every_iterations
@@ -194,10 +195,12 @@ class ModelFitter {
   // summary's evaluations, render_seconds and refine_* fields, and
   // replaces its pose and energy (setting `refined`) only when the refined
   // pose's golden energy is lower than `start_energy`.
-  // `iterations` (> 0) overrides options().lm.max_iterations.
+  // `iterations` (> 0) overrides options().lm.max_iterations. With kIcp,
+  // `icp` and `golden` pick its stages (ICP; the golden-energy LM when
+  // options().icp_golden).
   void Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
-              double start_energy, FitSummary* summary,
-              int iterations = 0) const;
+              double start_energy, FitSummary* summary, int iterations = 0,
+              bool icp = true, bool golden = true) const;
 
   // The golden energy's residuals of each pose: per pixel of the tile
   // (row-major), with e = rendered - observed depth,

@@ -240,21 +240,42 @@ void SurfaceTerms::Correspond(const Eigen::VectorXd& pose) {
   for (long i = 0; i < keep; ++i) {
     silhouette_vertices_[size_t(i)] = hand[size_t((i * n) / keep)];
   }
+  // Each vertex the residuals need, once.
+  std::vector<int> slot(size_t(mesh.NumVertices()), -1);
+  used_.clear();
+  auto slot_of = [&](int k) {
+    if (slot[size_t(k)] < 0) {
+      slot[size_t(k)] = int(used_.size());
+      used_.push_back(k);
+    }
+    return slot[size_t(k)];
+  };
+  for (SurfacePoint& q : nearest_) {
+    int any = 0;  // a vertex with weight (zero-weight ones are not read)
+    while (any < 2 && q.weights[any] == 0) ++any;
+    for (int k = 0; k < 3; ++k) {
+      q.vertices[k] = slot_of(q.vertices[q.weights[k] != 0 ? k : any]);
+    }
+  }
+  silhouette_slots_.clear();
+  for (int k : silhouette_vertices_) silhouette_slots_.push_back(slot_of(k));
 }
 
 Eigen::VectorXd SurfaceTerms::Residuals(const Eigen::VectorXd& pose) const {
   HT_CHECK(nearest_.size() == size_t(data_.cols()),
            "surface terms: Correspond() first");
   const std::vector<SkinMatrix> matrices = Matrices(model_, pose);
+  Eigen::Matrix3Xd skinned(3, Eigen::Index(used_.size()));
+  for (size_t k = 0; k < used_.size(); ++k) {
+    skinned.col(Eigen::Index(k)) = SkinVertex(model_.mesh, matrices, used_[k]);
+  }
   Eigen::VectorXd r(NumResiduals());
   const double delta = options_.huber;
   for (Eigen::Index i = 0; i < data_.cols(); ++i) {
     const SurfacePoint& q = nearest_[size_t(i)];
     Eigen::Vector3d e = -data_.col(i);
     for (int k = 0; k < 3; ++k) {
-      if (q.weights[k] != 0) {
-        e += q.weights[k] * SkinVertex(model_.mesh, matrices, q.vertices[k]);
-      }
+      if (q.weights[k] != 0) e += q.weights[k] * skinned.col(q.vertices[k]);
     }
     const double d = e.norm();
     r.segment<3>(3 * i) =
@@ -262,9 +283,8 @@ Eigen::VectorXd SurfaceTerms::Residuals(const Eigen::VectorXd& pose) const {
               : Eigen::Vector3d::Zero();
   }
   const double w = options_.silhouette_weight;
-  for (size_t s = 0; s < silhouette_vertices_.size(); ++s) {
-    const Eigen::Vector3d v =
-        SkinVertex(model_.mesh, matrices, silhouette_vertices_[s]);
+  for (size_t s = 0; s < silhouette_slots_.size(); ++s) {
+    const Eigen::Vector3d v = skinned.col(silhouette_slots_[s]);
     double d = 0;
     if (v.z() > 1e-6) {
       const Eigen::Vector2d uv = camera_.Project(v);

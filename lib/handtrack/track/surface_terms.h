@@ -86,6 +86,10 @@ class SurfaceTerms {
   };
   std::vector<SurfacePoint> nearest_;  // per data point
   std::vector<std::vector<int>> vertex_triangles_;
+  // The vertices the residuals read, each skinned once per evaluation;
+  // nearest_ and silhouette_slots_ index into it.
+  std::vector<int> used_;
+  std::vector<int> silhouette_slots_;
   std::vector<int> silhouette_vertices_;
   bool outward_ = true;  // the triangles' winding gives outward normals
 };
