@@ -80,6 +80,7 @@ std::string FitterOptions::Validate() const {
   if (icp_rounds < 1 || icp_iterations < 1) {
     return "icp_rounds and icp_iterations must be >= 1";
   }
+  if (!(icp_step_scale > 0)) return "icp_step_scale must be > 0";
   const std::string surface_problem = surface.Validate();
   if (!surface_problem.empty()) return surface_problem;
   return perturbation.Validate();
@@ -302,6 +303,8 @@ void ModelFitter::Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
     };
     LmOptions icp_options = options_.lm;
     icp_options.max_iterations = options_.icp_iterations;
+    icp_options.central_differences = options_.icp_central_differences;
+    icp.steps *= options_.icp_step_scale;
     Eigen::VectorXd x = x0;
     for (int round = 0; round < options_.icp_rounds; ++round) {
       terms.Correspond(pose_of(x));

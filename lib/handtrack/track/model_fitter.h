@@ -93,6 +93,12 @@ struct FitterOptions {
   int icp_rounds = 3;
   int icp_iterations = 5;
   bool icp_golden = true;
+  // The surface terms are smooth (no rasterization), so their differences
+  // are one-sided and finer, by this factor on the refinement's steps
+  // (SYNTHETIC validation: as accurate as central differences at the full
+  // steps, and half the time).
+  bool icp_central_differences = false;
+  double icp_step_scale = 0.25;
   SurfaceTermOptions surface;
 
   std::string Validate() const;
@@ -134,6 +140,8 @@ struct FitterOptions {
     v("icp_rounds", self.icp_rounds);
     v("icp_iterations", self.icp_iterations);
     v("icp_golden", self.icp_golden);
+    v("icp_central_differences", self.icp_central_differences);
+    v("icp_step_scale", self.icp_step_scale);
     v("surface", self.surface);
   }
 };

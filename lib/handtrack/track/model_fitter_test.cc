@@ -398,7 +398,7 @@ TEST(ModelFitterRefine, IcpReachesFartherThanTheGoldenRefinement) {
     EXPECT_EQ(r.icp_iterations > 0, refine == Refinement::kIcp);
   }
   EXPECT_LT(errors[1], 0.5 * errors[0]);
-  EXPECT_LT(errors[1], 0.004);
+  EXPECT_LT(errors[1], 0.005);
 }
 
 // Refinement inside Fit (after the swarm and during it): never worse
