@@ -433,6 +433,73 @@ TEST(ModelFitterRefine, FitWithRefinementIsDeterministicAcrossThreads) {
   EXPECT_THROW(ParseRefinement("gauss"), Error);
 }
 
+// ICP with several starts (ICP on each, the golden LM on the winner):
+// never worse than the swarm, the same whatever the renderer's threads.
+TEST(ModelFitterRefine, IcpWithCandidatesIsDeterministicAcrossThreads) {
+  FitterOptions o;
+  o.pso.particles = 16;
+  o.pso.generations = 6;
+  o.refine = Refinement::kIcp;
+  o.refine_candidates = 3;
+  std::vector<FitSummary> fits;
+  for (int threads : {1, 2}) {
+    Scene s;
+    s.renderer = CpuRenderer(threads);
+    s.renderer->SetMesh(s.model.mesh);
+    ModelFitter fitter(s.model, nullptr, s.renderer.get(), o);
+    Rng rng(4);
+    const Eigen::VectorXd start =
+        PerturbPose(s.truth, PerturbationOptions(), s.model.limits, rng);
+    FitInputs in = s.inputs;
+    in.previous = &start;
+    fits.push_back(fitter.Fit(in, 1));
+    EXPECT_LE(fits.back().energy, fits.back().swarm_energy);
+    // ICP on every start (3 rounds of up to 5 steps), one golden LM.
+    EXPECT_GT(fits.back().icp_iterations, 2 * o.icp_iterations);
+    EXPECT_LE(fits.back().refine_iterations - fits.back().icp_iterations,
+              o.lm.max_iterations);
+  }
+  EXPECT_EQ(fits[0].pose, fits[1].pose);
+  EXPECT_EQ(fits[0].energy, fits[1].energy);
+  EXPECT_EQ(fits[0].icp_iterations, fits[1].icp_iterations);
+  Scene s;
+  FitterOptions bad = o;
+  bad.icp_rounds = 0;
+  EXPECT_THROW(ModelFitter(s.model, nullptr, s.renderer.get(), bad), Error);
+  bad = o;
+  bad.surface.huber = 0;
+  EXPECT_THROW(ModelFitter(s.model, nullptr, s.renderer.get(), bad), Error);
+}
+
+// A tile without data: no data points, the silhouette term alone (every
+// model point outside), and ICP leaves the refinement to the golden LM.
+TEST(SurfaceTerms, AnEmptyTileHasNoDataPoints) {
+  Scene s;
+  DepthImage empty(64, 64, s.renderer->options().background_depth);
+  SurfaceTerms terms(s.model, empty, s.inputs.view.OutputCamera(),
+                     s.renderer->options().background_depth,
+                     SurfaceTermOptions());
+  EXPECT_EQ(terms.NumDataPoints(), 0);
+  terms.Correspond(s.truth);
+  EXPECT_EQ(terms.NumResiduals(), terms.NumModelPoints());
+  EXPECT_GT(terms.Residuals(s.truth).minCoeff(), 0);
+  FitterOptions o;
+  o.refine = Refinement::kIcp;
+  ModelFitter fitter(s.model, nullptr, s.renderer.get(), o);
+  FitInputs in = s.inputs;
+  in.observed = empty;
+  FitSummary r;
+  r.pose = s.truth;
+  r.energy = 1e9;
+  fitter.Refine(in, s.truth, 1e9, &r);
+  EXPECT_EQ(r.icp_iterations, 0);
+  EXPECT_TRUE(std::isfinite(r.energy));
+  EXPECT_THROW(
+      SurfaceTerms(s.model, DepthImage(32, 64, 1.0f),
+                   s.inputs.view.OutputCamera(), 10.0f, SurfaceTermOptions()),
+      Error);
+}
+
 // Refining the bests of more swarms: the lowest energy wins, so never
 // worse than refining the best alone; their cost adds up.
 TEST(ModelFitterRefine, MoreCandidatesNeverRaiseTheEnergy) {
