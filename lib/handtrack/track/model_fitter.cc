@@ -71,9 +71,6 @@ std::string FitterOptions::Validate() const {
   const std::string lm_problem = lm.Validate();
   if (!lm_problem.empty()) return "lm: " + lm_problem;
   if (refine_candidates < 1) return "refine_candidates must be >= 1";
-  if (!(refine_distinct_deg >= 0 && refine_distinct_deg <= 180)) {
-    return "refine_distinct_deg must be in [0, 180]";
-  }
   if (refine_every < 0 || refine_every_iterations < 1) {
     return "refine_every must be >= 0 and refine_every_iterations >= 1";
   }
@@ -612,20 +609,9 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
         options_.refine == Refinement::kIcp && options_.refine_candidates > 1;
     Refine(inputs, s.best_x, s.best_f, &out, 0, true, !split);
     int refined = 1;
-    std::vector<Eigen::Quaterniond> taken{layout.Rotation(s.best_x)};
-    const double distinct = options_.refine_distinct_deg * kDeg;
     for (const Particle* p : starts) {
       if (refined >= options_.refine_candidates) break;
       if (p->best_x == s.best_x) continue;
-      if (distinct > 0) {
-        const Eigen::Quaterniond q = layout.Rotation(p->best_x);
-        const bool near = std::any_of(
-            taken.begin(), taken.end(), [&](const Eigen::Quaterniond& t) {
-              return q.normalized().angularDistance(t.normalized()) < distinct;
-            });
-        if (near) continue;
-        taken.push_back(q);
-      }
       ++refined;
       // `other` carries the costs so far; Refine adds this start's.
       FitSummary other = out;

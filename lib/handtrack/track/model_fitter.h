@@ -76,9 +76,6 @@ struct FitterOptions {
   // golden energy after refinement wins. With kIcp, every start gets the
   // ICP stage and only the winner the golden-energy LM.
   int refine_candidates = 1;
-  // Starts whose global rotation is within this angle (degrees) of a start
-  // already taken are skipped (0: none is).
-  double refine_distinct_deg = 0.0;
   // Also during the swarm: every refine_every generations (0 = only
   // after it) the best so far is refined with refine_every_iterations
   // steps and, when better, replaces it (PsoOptions::local_every).
@@ -135,7 +132,6 @@ struct FitterOptions {
     v("translation_range", self.translation_range);
     v("refine", self.refine, RefinementName, ParseRefinement);
     v("refine_candidates", self.refine_candidates);
-    v("refine_distinct_deg", self.refine_distinct_deg);
     v("refine_every", self.refine_every);
     v("refine_every_iterations", self.refine_every_iterations);
     v("lm", self.lm);
