@@ -86,17 +86,17 @@ struct FitterOptions {
   double refine_angle_step_deg = 1.0;      // joint angles and rotation
   // kIcp first runs icp_rounds rounds of ICP: the surface terms'
   // correspondences fixed at the current pose, then icp_iterations LM
-  // steps on them (same coordinates, bounds and difference steps; no
-  // rendering). With icp_golden, the kLm refinement follows from the ICP
-  // pose when its golden energy is lower than the start's (else from the
-  // start); the golden energy accepts the result either way.
+  // steps on them (same coordinates and bounds as kLm; no rendering). With
+  // icp_golden, the kLm refinement follows from the ICP pose when its golden
+  // energy is lower than the start's (else from the start); the golden energy
+  // accepts the result either way.
   int icp_rounds = 3;
   int icp_iterations = 5;
   bool icp_golden = true;
   // The surface terms are smooth (no rasterization), so their differences
   // are one-sided and finer, by this factor on the refinement's steps
   // (SYNTHETIC validation: as accurate as central differences at the full
-  // steps, and half the time).
+  // steps, with half the evaluations).
   bool icp_central_differences = false;
   double icp_step_scale = 0.25;
   SurfaceTermOptions surface;
