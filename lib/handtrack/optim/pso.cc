@@ -232,7 +232,7 @@ PsoSummary MinimizePso(const PsoProblem& problem, const PsoOptions& options) {
       }
     }
   }
-  summary.particles = swarm.particles();
+  summary.particles = std::move(swarm.particles());  // the swarm is done
   summary.total_seconds = Seconds(start);
   return summary;
 }

@@ -401,14 +401,9 @@ TEST(ModelFitterRefine, IcpReachesFartherThanTheGoldenRefinement) {
   EXPECT_LT(errors[1], 0.005);
 }
 
-// Refinement inside Fit (after the swarm and during it): never worse
-// than the swarm, and the same whatever the renderer's threads.
-TEST(ModelFitterRefine, FitWithRefinementIsDeterministicAcrossThreads) {
-  FitterOptions o;
-  o.pso.particles = 16;
-  o.pso.generations = 6;
-  o.refine = Refinement::kLm;
-  o.refine_every = 3;  // and once during the swarm
+// Fits of the scene from the same perturbed start with options `o`, with
+// a 1- and a 2-thread renderer.
+std::vector<FitSummary> FitsWithOneAndTwoThreads(const FitterOptions& o) {
   std::vector<FitSummary> fits;
   for (int threads : {1, 2}) {
     Scene s;
@@ -421,9 +416,23 @@ TEST(ModelFitterRefine, FitWithRefinementIsDeterministicAcrossThreads) {
     FitInputs in = s.inputs;
     in.previous = &start;
     fits.push_back(fitter.Fit(in, 1));
-    EXPECT_LE(fits.back().energy, fits.back().swarm_energy);
+  }
+  return fits;
+}
+
+// Refinement inside Fit (after the swarm and during it): never worse
+// than the swarm, and the same whatever the renderer's threads.
+TEST(ModelFitterRefine, FitWithRefinementIsDeterministicAcrossThreads) {
+  FitterOptions o;
+  o.pso.particles = 16;
+  o.pso.generations = 6;
+  o.refine = Refinement::kLm;
+  o.refine_every = 3;  // and once during the swarm
+  const std::vector<FitSummary> fits = FitsWithOneAndTwoThreads(o);
+  for (const FitSummary& fit : fits) {
+    EXPECT_LE(fit.energy, fit.swarm_energy);
     // The final refinement's steps and those during the swarm.
-    EXPECT_GT(fits.back().refine_iterations, o.lm.max_iterations / 2);
+    EXPECT_GT(fit.refine_iterations, o.lm.max_iterations / 2);
   }
   EXPECT_EQ(fits[0].pose, fits[1].pose);
   EXPECT_EQ(fits[0].energy, fits[1].energy);
@@ -441,23 +450,12 @@ TEST(ModelFitterRefine, IcpWithCandidatesIsDeterministicAcrossThreads) {
   o.pso.generations = 6;
   o.refine = Refinement::kIcp;
   o.refine_candidates = 3;
-  std::vector<FitSummary> fits;
-  for (int threads : {1, 2}) {
-    Scene s;
-    s.renderer = CpuRenderer(threads);
-    s.renderer->SetMesh(s.model.mesh);
-    ModelFitter fitter(s.model, nullptr, s.renderer.get(), o);
-    Rng rng(4);
-    const Eigen::VectorXd start =
-        PerturbPose(s.truth, PerturbationOptions(), s.model.limits, rng);
-    FitInputs in = s.inputs;
-    in.previous = &start;
-    fits.push_back(fitter.Fit(in, 1));
-    EXPECT_LE(fits.back().energy, fits.back().swarm_energy);
+  const std::vector<FitSummary> fits = FitsWithOneAndTwoThreads(o);
+  for (const FitSummary& fit : fits) {
+    EXPECT_LE(fit.energy, fit.swarm_energy);
     // ICP on every start (3 rounds of up to 5 steps), one golden LM.
-    EXPECT_GT(fits.back().icp_iterations, 2 * o.icp_iterations);
-    EXPECT_LE(fits.back().refine_iterations - fits.back().icp_iterations,
-              o.lm.max_iterations);
+    EXPECT_GT(fit.icp_iterations, 2 * o.icp_iterations);
+    EXPECT_LE(fit.refine_iterations - fit.icp_iterations, o.lm.max_iterations);
   }
   EXPECT_EQ(fits[0].pose, fits[1].pose);
   EXPECT_EQ(fits[0].energy, fits[1].energy);
