@@ -108,6 +108,37 @@ Eigen::MatrixXd Jacobian(const LmProblem& p, const Eigen::VectorXd& x,
   return j;
 }
 
+// a = J'J and g = J'r over the free columns of `j`. Rows that are zero
+// there (residuals no coordinate moves: the background of a rendered tile)
+// add nothing and are left out.
+void NormalEquations(const Eigen::MatrixXd& j, const Eigen::VectorXd& r,
+                     const std::vector<int>& free, Eigen::MatrixXd* a,
+                     Eigen::VectorXd* g) {
+  const int n = int(free.size());
+  std::vector<Eigen::Index> rows;
+  for (Eigen::Index i = 0; i < j.rows(); ++i) {
+    for (int k = 0; k < n; ++k) {
+      if (j(i, free[size_t(k)]) != 0) {
+        rows.push_back(i);
+        break;
+      }
+    }
+  }
+  Eigen::MatrixXd used(Eigen::Index(rows.size()), n);
+  Eigen::VectorXd r_used(Eigen::Index(rows.size()));
+  for (int k = 0; k < n; ++k) {
+    const int c = free[size_t(k)];
+    for (size_t i = 0; i < rows.size(); ++i) {
+      used(Eigen::Index(i), k) = j(rows[i], c);
+    }
+  }
+  for (size_t i = 0; i < rows.size(); ++i) r_used[Eigen::Index(i)] = r[rows[i]];
+  a->setZero(n, n);
+  a->selfadjointView<Eigen::Lower>().rankUpdate(used.transpose());
+  *a = a->selfadjointView<Eigen::Lower>();
+  *g = used.transpose() * r_used;
+}
+
 }  // namespace
 
 std::string LmOptions::Validate() const {
@@ -163,10 +194,7 @@ LmSummary MinimizeLm(const LmProblem& p, const Eigen::VectorXd& start,
     if (fresh) {
       const Eigen::MatrixXd j_full =
           Jacobian(p, s.x, r, o, &s.evaluations, &s.evaluate_seconds);
-      Eigen::MatrixXd j(p.residuals, n);
-      for (int k = 0; k < n; ++k) j.col(k) = j_full.col(free[size_t(k)]);
-      a = j.transpose() * j;
-      g = j.transpose() * r;
+      NormalEquations(j_full, r, free, &a, &g);
       fresh = false;
       if (mu < 0)
         mu = o.initial_damping * std::max(a.diagonal().maxCoeff(), 1e-300);

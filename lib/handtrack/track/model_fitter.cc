@@ -301,6 +301,11 @@ void ModelFitter::Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
         r->push_back(terms.Residuals(pose_of(*xi)));
       }
     };
+    if (options_.icp_analytic_jacobian) {
+      icp.jacobian = [&](const Eigen::VectorXd& x, Eigen::MatrixXd* j) {
+        *j = terms.Jacobian(DifferentiateSkinning(model_, pose_of, x));
+      };
+    }
     LmOptions icp_options = options_.lm;
     icp_options.max_iterations = options_.icp_iterations;
     icp_options.central_differences = options_.icp_central_differences;

@@ -99,6 +99,11 @@ struct FitterOptions {
   // steps, with half the evaluations).
   bool icp_central_differences = false;
   double icp_step_scale = 0.25;
+  // The ICP steps' Jacobian by the chain rule (SurfaceTerms::Jacobian;
+  // the two options above then only matter when this is off): one
+  // evaluation of the surface terms per step instead of one per
+  // coordinate.
+  bool icp_analytic_jacobian = true;
   SurfaceTermOptions surface;
 
   std::string Validate() const;
@@ -142,6 +147,7 @@ struct FitterOptions {
     v("icp_golden", self.icp_golden);
     v("icp_central_differences", self.icp_central_differences);
     v("icp_step_scale", self.icp_step_scale);
+    v("icp_analytic_jacobian", self.icp_analytic_jacobian);
     v("surface", self.surface);
   }
 };

@@ -361,6 +361,101 @@ TEST(SurfaceTerms, ResidualsFollowATranslationByHand) {
             10 * r0.tail(terms.NumModelPoints()).mean() + 0.005);
 }
 
+// The chain-rule Jacobian against central differences of the residuals,
+// at a start off the truth (so both Huber branches and the silhouette's
+// slopes occur), over the translation, a rotation increment and the
+// joint angles, as the refinement's coordinates.
+TEST(SurfaceTerms, JacobianMatchesFiniteDifferences) {
+  Scene s;
+  const PoseLayout& layout = s.model.layout();
+  Eigen::VectorXd start = s.truth;
+  start.segment<3>(layout.kTranslation) += Eigen::Vector3d(0.01, -0.006, 0.004);
+  for (const char* j : {"index_pip", "middle_mcp", "thumb_mcp"}) {
+    start[layout.JointOffset(FindJoint(j)) + kDofFlexion] -= 20 * kDeg;
+  }
+  SurfaceTermOptions o;
+  o.huber = 0.006;
+  o.silhouette_weight = 2.0;
+  SurfaceTerms terms(s.model, s.inputs.observed, s.inputs.view.OutputCamera(),
+                     s.renderer->options().background_depth, o);
+  terms.Correspond(start);
+  std::vector<int> angles;
+  for (int j = 0; j < s.model.skeleton.NumJoints(); ++j) {
+    const int offset = layout.JointOffset(j);
+    if (offset < 0) continue;
+    for (int dof = kDofFlexion; dof <= kDofTwist; ++dof) {
+      angles.push_back(offset + dof);
+    }
+  }
+  const Eigen::Quaterniond q0 = layout.Rotation(start).normalized();
+  auto pose_of = [&](const Eigen::VectorXd& x) {
+    Eigen::VectorXd theta = start;
+    theta.segment<3>(layout.kTranslation) = x.head<3>();
+    const Eigen::Vector3d w = x.segment<3>(3);
+    const Eigen::Quaterniond dq(Eigen::AngleAxisd(w.norm(), w.normalized()));
+    layout.SetRotation((q0 * dq).normalized(), &theta);
+    for (size_t k = 0; k < angles.size(); ++k) {
+      theta[angles[k]] = x[6 + Eigen::Index(k)];
+    }
+    return theta;
+  };
+  Eigen::VectorXd x(6 + Eigen::Index(angles.size()));
+  x.head<3>() = start.segment<3>(layout.kTranslation);
+  x.segment<3>(3) = Eigen::Vector3d(0.02, -0.01, 0.03);
+  for (size_t k = 0; k < angles.size(); ++k) {
+    x[6 + Eigen::Index(k)] = start[angles[k]];
+  }
+  const Eigen::MatrixXd analytic =
+      terms.Jacobian(DifferentiateSkinning(s.model, pose_of, x));
+  ASSERT_EQ(analytic.rows(), terms.NumResiduals());
+  ASSERT_EQ(analytic.cols(), x.size());
+  // The residuals skin in float: steps of 1e-4 keep its rounding small.
+  // The silhouette term is only piecewise smooth (the distance
+  // transform's bilinear cells; 0 inside the silhouette), so an entry
+  // passes when it matches the forward or the backward difference: a
+  // step that crosses a cell's edge spoils only the difference on its
+  // side. The data term is smooth away from its Huber threshold: central
+  // differences there.
+  const double h = 1e-4;
+  const Eigen::VectorXd r0 = terms.Residuals(pose_of(x));
+  Eigen::MatrixXd forward(analytic.rows(), analytic.cols());
+  Eigen::MatrixXd backward = forward;
+  for (Eigen::Index k = 0; k < x.size(); ++k) {
+    Eigen::VectorXd up = x, down = x;
+    up[k] += h;
+    down[k] -= h;
+    forward.col(k) = (terms.Residuals(pose_of(up)) - r0) / h;
+    backward.col(k) = (r0 - terms.Residuals(pose_of(down))) / h;
+  }
+  const Eigen::MatrixXd central = (forward + backward) / 2;
+  const Eigen::MatrixXd error = (analytic - forward)
+                                    .cwiseAbs()
+                                    .cwiseMin((analytic - backward).cwiseAbs());
+  const Eigen::Index data_rows = 3 * terms.NumDataPoints();
+  const Eigen::Index model_rows = terms.NumModelPoints();
+  const double data_error = (analytic - central).topRows(data_rows).norm() /
+                            central.topRows(data_rows).norm();
+  const double model_error = error.bottomRows(model_rows).norm() /
+                             forward.bottomRows(model_rows).norm();
+  std::printf("relative Jacobian error: data %.2g, silhouette %.2g\n",
+              data_error, model_error);
+  EXPECT_LT(data_error, 1e-3);
+  EXPECT_LT(model_error, 1e-2);
+  // The silhouette term is not all zero: some vertices are outside.
+  EXPECT_GT(forward.bottomRows(model_rows).norm(), 0.1);
+  // Another digit's angle does not move the index finger's joints.
+  const SkinningJacobian skinning = DifferentiateSkinning(s.model, pose_of, x);
+  const int index_tip = FindJoint("index_tip");
+  const int thumb_flexion =
+      int(std::find(angles.begin(), angles.end(),
+                    layout.JointOffset(FindJoint("thumb_mcp")) + kDofFlexion) -
+          angles.begin());
+  for (const auto& [k, d] : skinning.derivatives[size_t(index_tip)]) {
+    EXPECT_NE(k, 6 + thumb_flexion);
+  }
+  EXPECT_GE(skinning.derivatives[size_t(index_tip)].size(), 6u);
+}
+
 // From a start far outside the golden residuals' basin (fingers 25
 // degrees off, the hand 1.5 cm away), ICP brings the joints much closer
 // than the golden refinement alone.

@@ -77,17 +77,35 @@ Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p,
 }
 
 // Bilinear sample of `image` at (u, v); outside it, the nearest border
-// value plus the distance to the border.
-double SampleDistance(const Image<float>& image, double u, double v) {
+// value plus the distance to the border. With `gradient`, also its
+// derivatives by u and v.
+double SampleDistance(const Image<float>& image, double u, double v,
+                      Eigen::Vector2d* gradient = nullptr) {
   const double cu = std::clamp(u, 0.0, double(image.width() - 1));
   const double cv = std::clamp(v, 0.0, double(image.height() - 1));
   const double outside = std::hypot(u - cu, v - cv);
   const int x0 = std::min(int(cu), image.width() - 2);
   const int y0 = std::min(int(cv), image.height() - 2);
   const double fx = cu - x0, fy = cv - y0;
-  const double top = (1 - fx) * image(x0, y0) + fx * image(x0 + 1, y0);
-  const double bottom =
-      (1 - fx) * image(x0, y0 + 1) + fx * image(x0 + 1, y0 + 1);
+  const double i00 = image(x0, y0), i10 = image(x0 + 1, y0);
+  const double i01 = image(x0, y0 + 1), i11 = image(x0 + 1, y0 + 1);
+  const double top = (1 - fx) * i00 + fx * i10;
+  const double bottom = (1 - fx) * i01 + fx * i11;
+  if (gradient != nullptr) {
+    // Inside, the interpolation's slopes; along a clamped axis, the
+    // distance to the border's.
+    *gradient = Eigen::Vector2d::Zero();
+    if (cu == u) {
+      (*gradient)[0] = (1 - fy) * (i10 - i00) + fy * (i11 - i01);
+    } else {
+      (*gradient)[0] = (u - cu) / outside;
+    }
+    if (cv == v) {
+      (*gradient)[1] = bottom - top;
+    } else {
+      (*gradient)[1] = (v - cv) / outside;
+    }
+  }
   return (1 - fy) * top + fy * bottom + outside;
 }
 
@@ -106,6 +124,46 @@ std::string SurfaceTermOptions::Validate() const {
 
 double HuberResidual(double d, double delta) {
   return d <= delta ? d : std::sqrt(delta * (2 * d - delta));
+}
+
+SkinningJacobian DifferentiateSkinning(
+    const HandModel& model,
+    const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& pose_of,
+    const Eigen::VectorXd& x, double step) {
+  HT_CHECK(step > 0, "DifferentiateSkinning: step must be > 0");
+  const Skeleton& skeleton = model.skeleton;
+  const int joints = skeleton.NumJoints();
+  std::vector<Eigen::Affine3d> rest_inverse(static_cast<size_t>(joints));
+  for (int j = 0; j < joints; ++j) {
+    rest_inverse[size_t(j)] =
+        skeleton.model_from_joint_rest[size_t(j)].inverse();
+  }
+  auto matrices = [&](const Eigen::VectorXd& y) {
+    const std::vector<Eigen::Affine3d> frames =
+        ForwardKinematics(skeleton, model.layout(), pose_of(y));
+    std::vector<SkinMatrixD> m(static_cast<size_t>(joints));
+    for (size_t j = 0; j < m.size(); ++j) {
+      m[j] = (frames[j] * rest_inverse[j]).matrix().topRows<3>();
+    }
+    return m;
+  };
+  SkinningJacobian out;
+  out.dim = int(x.size());
+  out.matrices = matrices(x);
+  out.derivatives.resize(size_t(joints));
+  for (int k = 0; k < out.dim; ++k) {
+    Eigen::VectorXd y = x;
+    y[k] = x[k] + step;
+    const std::vector<SkinMatrixD> up = matrices(y);
+    y[k] = x[k] - step;
+    const std::vector<SkinMatrixD> down = matrices(y);
+    for (size_t j = 0; j < up.size(); ++j) {
+      if (up[j] != down[j]) {
+        out.derivatives[j].emplace_back(k, (up[j] - down[j]) / (2 * step));
+      }
+    }
+  }
+  return out;
 }
 
 Image<float> DistanceToMask(const Image<uint8_t>& inside) {
@@ -293,6 +351,82 @@ Eigen::VectorXd SurfaceTerms::Residuals(const Eigen::VectorXd& pose) const {
     r[3 * data_.cols() + Eigen::Index(s)] = w * HuberResidual(d, delta);
   }
   return r;
+}
+
+Eigen::MatrixXd SurfaceTerms::Jacobian(const SkinningJacobian& skinning) const {
+  HT_CHECK(nearest_.size() == size_t(data_.cols()),
+           "surface terms: Correspond() first");
+  const HandMesh& mesh = model_.mesh;
+  HT_CHECK(skinning.matrices.size() == size_t(model_.skeleton.NumJoints()) &&
+               skinning.derivatives.size() == skinning.matrices.size(),
+           "surface terms: the skinning Jacobian has ",
+           skinning.matrices.size(), " joints, the hand ",
+           model_.skeleton.NumJoints());
+  const int dim = skinning.dim;
+  // Each used vertex and its derivatives (3 rows per slot).
+  const Eigen::Index slots = Eigen::Index(used_.size());
+  Eigen::Matrix3Xd skinned = Eigen::Matrix3Xd::Zero(3, slots);
+  Eigen::MatrixXd moved = Eigen::MatrixXd::Zero(3 * slots, dim);
+  for (Eigen::Index k = 0; k < slots; ++k) {
+    const int vertex = used_[size_t(k)];
+    const Eigen::Vector4d rest =
+        mesh.rest_vertices.col(vertex).cast<double>().homogeneous();
+    for (int i = 0; i < kMaxInfluences; ++i) {
+      const double w = mesh.weights(i, vertex);
+      if (!(w > 0)) continue;
+      const size_t j = size_t(mesh.joints(i, vertex));
+      skinned.col(k) += w * (skinning.matrices[j] * rest);
+      for (const auto& [c, d] : skinning.derivatives[j]) {
+        moved.block<3, 1>(3 * k, c) += w * (d * rest);
+      }
+    }
+  }
+  Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(NumResiduals(), dim);
+  const double delta = options_.huber;
+  for (Eigen::Index i = 0; i < data_.cols(); ++i) {
+    const SurfacePoint& q = nearest_[size_t(i)];
+    Eigen::Vector3d e = -data_.col(i);
+    Eigen::MatrixXd de = Eigen::MatrixXd::Zero(3, dim);
+    for (int k = 0; k < 3; ++k) {
+      if (q.weights[k] == 0) continue;
+      e += q.weights[k] * skinned.col(q.vertices[k]);
+      de += q.weights[k] * moved.middleRows<3>(3 * q.vertices[k]);
+    }
+    const double d = e.norm();
+    if (d <= delta) {
+      jacobian.middleRows<3>(3 * i) = de;  // r = e
+    } else {
+      // r = s(d) e with s = h(d) / d: dr = s de + s'(d) e e' de / d.
+      const double h = HuberResidual(d, delta);
+      const double s = h / d;
+      const double ds = (delta / h * d - h) / (d * d);
+      const Eigen::Matrix3d dr =
+          s * Eigen::Matrix3d::Identity() + (ds / d) * e * e.transpose();
+      jacobian.middleRows<3>(3 * i) = dr * de;
+    }
+  }
+  const double w = options_.silhouette_weight;
+  for (size_t s = 0; s < silhouette_slots_.size(); ++s) {
+    const int slot = silhouette_slots_[s];
+    const Eigen::Vector3d v = skinned.col(slot);
+    if (!(v.z() > 1e-6)) continue;  // the residual is 0 there
+    const Eigen::Vector2d uv = camera_.Project(v);
+    Eigen::Vector2d slope;
+    const double sampled = SampleDistance(distance_, uv.x(), uv.y(), &slope);
+    const double z = v.z();
+    // g = D(u, v) z / fx, with u = fx x / z + cx and v = fy y / z + cy.
+    const double g = sampled * z / camera_.fx;
+    Eigen::RowVector3d dg;
+    dg << slope[0] * camera_.fx / z, slope[1] * camera_.fy / z,
+        -(slope[0] * camera_.fx * v.x() + slope[1] * camera_.fy * v.y()) /
+            (z * z);
+    dg *= z / camera_.fx;
+    dg[2] += sampled / camera_.fx;
+    const double huber = g <= delta ? 1.0 : delta / HuberResidual(g, delta);
+    jacobian.row(3 * data_.cols() + Eigen::Index(s)) =
+        (w * huber) * dg * moved.middleRows<3>(3 * slot);
+  }
+  return jacobian;
 }
 
 }  // namespace handtrack

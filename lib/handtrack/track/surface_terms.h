@@ -1,7 +1,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "handtrack/geometry/camera.h"
@@ -49,6 +51,29 @@ double HuberResidual(double d, double delta);
 // everywhere when none is.
 Image<float> DistanceToMask(const Image<uint8_t>& inside);
 
+// A joint's skinning matrix (as SkinMatrix), in double.
+using SkinMatrixD = Eigen::Matrix<double, 3, 4>;
+
+// The skinning matrices of a pose and their derivatives with respect to
+// coordinates x of it (the pose being pose_of(x): for the refinement, its
+// translation, rotation increment and joint angles).
+struct SkinningJacobian {
+  int dim = 0;                        // coordinates
+  std::vector<SkinMatrixD> matrices;  // M_j at x, per joint
+  // Per joint j: (k, dM_j / dx_k) for every coordinate k that moves it.
+  std::vector<std::vector<std::pair<int, SkinMatrixD>>> derivatives;
+};
+
+// The derivatives by central differences (`step`) of the forward
+// kinematics alone: 2 x dim kinematic chains of 20-odd joints, nothing
+// skinned or rendered. A joint that a coordinate does not move (its
+// matrices at x +- step are bit-identical: another digit's angle) gets no
+// entry, so the chain rule skips it.
+SkinningJacobian DifferentiateSkinning(
+    const HandModel& model,
+    const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& pose_of,
+    const Eigen::VectorXd& x, double step = 1e-6);
+
 class SurfaceTerms {
  public:
   // `observed`: the RoI tile (pixels < z_bg are data); `camera`: the
@@ -71,6 +96,13 @@ class SurfaceTerms {
   // metres at its depth, weighted and Huber-scaled).
   int NumResiduals() const { return 3 * NumDataPoints() + NumModelPoints(); }
   Eigen::VectorXd Residuals(const Eigen::VectorXd& pose) const;
+  // Their Jacobian (NumResiduals() x skinning.dim) at the pose whose
+  // skinning matrices and derivatives `skinning` holds, by the chain rule
+  // through the skinning, the barycentric surface points, the Huber
+  // scaling, the projection and the distance transform's bilinear
+  // interpolation (piecewise smooth: one-sided at pixel and threshold
+  // boundaries).
+  Eigen::MatrixXd Jacobian(const SkinningJacobian& skinning) const;
 
   const Eigen::Matrix3Xd& data() const { return data_; }
 
