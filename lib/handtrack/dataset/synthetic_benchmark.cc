@@ -210,6 +210,7 @@ SyntheticBenchmark ReadSyntheticBenchmark(const fs::path& dir) {
       f.start = j.at("start").get<std::string>();
       f.start_pose = VectorFromJson(j.at("start_pose"), "start_pose");
       f.joints = PointsFromJson(j.at("joints"), "joints");
+      if (j.contains("pose")) f.pose = VectorFromJson(j.at("pose"), "pose");
       if (!fs::exists(f.depth)) {
         HT_THROW("frame file ", f.depth.string(), " is missing");
       }

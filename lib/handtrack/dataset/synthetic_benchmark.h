@@ -53,6 +53,7 @@ struct SyntheticFrame {
   std::string start;            // "perturbed" or "random"
   Eigen::VectorXd start_pose;   // PoseLayout::Hand()
   Eigen::Matrix3Xd joints;      // ground-truth keypoints, camera frame, m
+  Eigen::VectorXd pose;         // the rendered pose (empty if not given)
 };
 
 struct SyntheticBenchmark {

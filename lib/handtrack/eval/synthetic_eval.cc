@@ -7,6 +7,7 @@
 #include <map>
 #include <sstream>
 
+#include "handtrack/hand/kinematics.h"
 #include "handtrack/io/depth_io.h"
 #include "handtrack/track/tracker.h"
 #include "handtrack/util/error.h"
@@ -21,7 +22,7 @@ namespace {
 
 const char kFrameHeader[] =
     "frame,start,hand_found,lost,mean_mm,max_mm,energy,confidence,roi_ms,"
-    "reinit_ms,fit_ms";
+    "reinit_ms,fit_ms,truth_energy";
 
 // Rows "frame,v1,v2,..." of a CSV with `width` values each (any width when
 // width < 0), by frame; a header, short or unreadable lines are skipped.
@@ -164,7 +165,7 @@ class FrameWriter {
   }
 
   void Write(const SyntheticFrame& f, const TrackResult& r,
-             const Eigen::VectorXd& errors,
+             double truth_energy, const Eigen::VectorXd& errors,
              const std::vector<double>& generation_errors) {
     if (convergence_) {
       generations_ << f.index;
@@ -181,7 +182,8 @@ class FrameWriter {
     frames_ << f.index << "," << f.start << "," << r.hand_found << "," << r.lost
             << "," << mean_mm << "," << max_mm << "," << r.energy << ","
             << r.confidence << "," << r.timings.roi_ms << ","
-            << r.timings.reinit_ms << "," << r.timings.fit_ms << "\n";
+            << r.timings.reinit_ms << "," << r.timings.fit_ms << ","
+            << truth_energy << "\n";
     errors_.flush();
     frames_.flush();
     if (!errors_ || !frames_) HT_THROW("cannot write ", dir_.string());
@@ -192,6 +194,23 @@ class FrameWriter {
   bool convergence_;
   std::ofstream errors_, frames_, generations_;
 };
+
+// The golden energy of the frame's true pose on the RoI tile the tracker
+// fitted (in its working frame: mirrored for a left hand), so that a
+// failure can be told apart as the search's (the truth scores lower than
+// the fit) or the energy's; NaN without a hand or a true pose.
+double TruthEnergy(Tracker& tracker, const HandModel& hand,
+                   const SyntheticFrame& f, const TrackResult& r) {
+  if (!r.hand_found || f.pose.size() != hand.layout().Size()) return NAN;
+  PoseBatch batch;
+  batch.Append(SkinningMatrices(
+      hand.skeleton, ForwardKinematics(hand.skeleton, hand.layout(),
+                                       tracker.WorkingPose(f.pose))));
+  std::vector<float> energy;
+  tracker.renderer().Energies(r.roi.View(tracker.camera()), batch, r.roi.tile,
+                              &energy);
+  return energy.front();
+}
 
 }  // namespace
 
@@ -256,12 +275,13 @@ SyntheticVariantResult EvaluateSyntheticVariant(
       tracker.SetPose(f.start_pose);
       const TrackResult r = tracker.Track(depth);
       if (r.hand_found) errors[k] = JointErrors(r.joints, f.joints);
+      const double truth_energy = TruthEnergy(tracker, inputs.hand, f, r);
       if (convergence) {
         for (const Eigen::Matrix3Xd& j : r.generation_joints) {
           generation_errors[k].push_back(JointErrors(j, f.joints).mean());
         }
       }
-      writer.Write(f, r, errors[k], generation_errors[k]);
+      writer.Write(f, r, truth_energy, errors[k], generation_errors[k]);
     }
     const bool ok = errors[k].size() > 0 && errors[k].mean() < 0.03;
     (f.start == "random" ? random : perturbed) += 1;
