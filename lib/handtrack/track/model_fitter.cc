@@ -81,6 +81,7 @@ std::string FitterOptions::Validate() const {
     return "icp_rounds and icp_iterations must be >= 1";
   }
   if (!(icp_step_scale > 0)) return "icp_step_scale must be > 0";
+  if (icp_seeds < 0) return "icp_seeds must be >= 0";
   const std::string surface_problem = surface.Validate();
   if (!surface_problem.empty()) return surface_problem;
   return perturbation.Validate();
@@ -203,17 +204,16 @@ std::vector<Eigen::VectorXd> ModelFitter::Residuals(
     out[p].resize(Eigen::Index(seen.size()));
     for (size_t i = 0; i < seen.size(); ++i) {
       const float e = std::clamp(rendered[i] - seen[i], -tau, tau);
-      out[p][Eigen::Index(i)] = std::copysign(std::sqrt(2 * std::abs(e)), e);
+      // Most of a tile is background in both.
+      out[p][Eigen::Index(i)] =
+          e == 0 ? 0.0 : std::copysign(std::sqrt(2 * std::abs(e)), e);
     }
   }
   return out;
 }
 
-void ModelFitter::Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
-                         double start_energy, FitSummary* summary,
-                         int iterations, bool icp_stage,
-                         bool golden_stage) const {
-  const auto begin = std::chrono::steady_clock::now();
+ModelFitter::Coordinates ModelFitter::RefineCoordinates(
+    const FitInputs& inputs, const Eigen::VectorXd& start) const {
   const PoseLayout& layout = model_.layout();
   PsoProblem box;
   SetBounds(inputs.roi_centre, &box);
@@ -224,34 +224,35 @@ void ModelFitter::Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
     const bool global = i < layout.kRotation + 4;
     if (!global && box.lower[i] < box.upper[i]) angles.push_back(i);
   }
-  LmProblem problem;
+  Coordinates c;
+  LmProblem& problem = c.problem;
   problem.dim = 6 + int(angles.size());
   problem.residuals = inputs.observed.width() * inputs.observed.height();
   problem.lower.resize(problem.dim);
   problem.upper.resize(problem.dim);
   problem.steps.resize(problem.dim);
-  Eigen::VectorXd x0(problem.dim);
+  c.x0.resize(problem.dim);
   const double angle_step = options_.refine_angle_step_deg * kDeg;
   for (int i = 0; i < 3; ++i) {
     problem.lower[i] = box.lower[layout.kTranslation + i];
     problem.upper[i] = box.upper[layout.kTranslation + i];
     problem.steps[i] = options_.refine_translation_step;
-    x0[i] = start[layout.kTranslation + i];
+    c.x0[i] = start[layout.kTranslation + i];
     problem.lower[3 + i] = -M_PI / 2;
     problem.upper[3 + i] = M_PI / 2;
     problem.steps[3 + i] = angle_step;
-    x0[3 + i] = 0;
+    c.x0[3 + i] = 0;
   }
   for (size_t k = 0; k < angles.size(); ++k) {
     const int d = 6 + int(k);
     problem.lower[d] = box.lower[angles[k]];
     problem.upper[d] = box.upper[angles[k]];
     problem.steps[d] = angle_step;
-    x0[d] = start[angles[k]];
+    c.x0[d] = start[angles[k]];
   }
   Eigen::Quaterniond q0 = layout.Rotation(start);
   q0 = q0.norm() < 1e-12 ? Eigen::Quaterniond::Identity() : q0.normalized();
-  auto pose_of = [&](const Eigen::VectorXd& x) {
+  c.pose_of = [&layout, start, q0, angles](const Eigen::VectorXd& x) {
     Eigen::VectorXd theta = start;
     theta.segment<3>(layout.kTranslation) = x.head<3>();
     const Eigen::Vector3d w = x.segment<3>(3);
@@ -265,17 +266,60 @@ void ModelFitter::Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
     }
     return theta;
   };
+  return c;
+}
+
+Eigen::VectorXd ModelFitter::Icp(const Coordinates& c, SurfaceTerms* terms,
+                                 FitSummary* summary) const {
+  LmProblem icp = c.problem;
+  icp.evaluate = [&](const std::vector<const Eigen::VectorXd*>& x,
+                     std::vector<Eigen::VectorXd>* r) {
+    r->clear();
+    for (const Eigen::VectorXd* xi : x) {
+      r->push_back(terms->Residuals(c.pose_of(*xi)));
+    }
+  };
+  if (options_.icp_analytic_jacobian) {
+    icp.jacobian = [&](const Eigen::VectorXd& x, Eigen::MatrixXd* j) {
+      *j = terms->Jacobian(DifferentiateSkinning(model_, c.pose_of, x));
+    };
+  }
+  LmOptions icp_options = options_.lm;
+  icp_options.max_iterations = options_.icp_iterations;
+  icp_options.central_differences = options_.icp_central_differences;
+  icp.steps *= options_.icp_step_scale;
+  Eigen::VectorXd x = c.x0;
+  for (int round = 0; round < options_.icp_rounds; ++round) {
+    terms->Correspond(c.pose_of(x));
+    if (terms->NumDataPoints() == 0) break;
+    icp.residuals = terms->NumResiduals();
+    const LmSummary s = MinimizeLm(icp, x, icp_options);
+    x = s.x;
+    summary->icp_iterations += s.iterations;
+    summary->refine_iterations += s.iterations;
+    summary->refine_accepted_steps += s.accepted;
+  }
+  return x;
+}
+
+void ModelFitter::Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
+                         double start_energy, FitSummary* summary,
+                         int iterations, bool icp_stage,
+                         bool golden_stage) const {
+  const auto begin = std::chrono::steady_clock::now();
+  const Coordinates c = RefineCoordinates(inputs, start);
+  LmProblem problem = c.problem;
   problem.evaluate = [&](const std::vector<const Eigen::VectorXd*>& x,
                          std::vector<Eigen::VectorXd>* r) {
     std::vector<Eigen::VectorXd> poses;
-    for (const Eigen::VectorXd* xi : x) poses.push_back(pose_of(*xi));
+    for (const Eigen::VectorXd* xi : x) poses.push_back(c.pose_of(*xi));
     std::vector<const Eigen::VectorXd*> ptrs;
     for (const Eigen::VectorXd& pose : poses) ptrs.push_back(&pose);
     *r = Residuals(ptrs, inputs.view, inputs.observed);
   };
   LmOptions lm_options = options_.lm;
   if (iterations > 0) lm_options.max_iterations = iterations;
-  Eigen::VectorXd from = x0;
+  Eigen::VectorXd from = c.x0;
   double from_energy = start_energy;
   Eigen::VectorXd refined = start;
   double energy = start_energy;
@@ -293,35 +337,8 @@ void ModelFitter::Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
     // surface terms; the golden energy judges the result.
     SurfaceTerms terms(model_, inputs.observed, inputs.view.OutputCamera(),
                        renderer_->options().background_depth, options_.surface);
-    LmProblem icp = problem;
-    icp.evaluate = [&](const std::vector<const Eigen::VectorXd*>& x,
-                       std::vector<Eigen::VectorXd>* r) {
-      r->clear();
-      for (const Eigen::VectorXd* xi : x) {
-        r->push_back(terms.Residuals(pose_of(*xi)));
-      }
-    };
-    if (options_.icp_analytic_jacobian) {
-      icp.jacobian = [&](const Eigen::VectorXd& x, Eigen::MatrixXd* j) {
-        *j = terms.Jacobian(DifferentiateSkinning(model_, pose_of, x));
-      };
-    }
-    LmOptions icp_options = options_.lm;
-    icp_options.max_iterations = options_.icp_iterations;
-    icp_options.central_differences = options_.icp_central_differences;
-    icp.steps *= options_.icp_step_scale;
-    Eigen::VectorXd x = x0;
-    for (int round = 0; round < options_.icp_rounds; ++round) {
-      terms.Correspond(pose_of(x));
-      if (terms.NumDataPoints() == 0) break;
-      icp.residuals = terms.NumResiduals();
-      const LmSummary s = MinimizeLm(icp, x, icp_options);
-      x = s.x;
-      summary->icp_iterations += s.iterations;
-      summary->refine_iterations += s.iterations;
-      summary->refine_accepted_steps += s.accepted;
-    }
-    const Eigen::VectorXd pose = pose_of(x);
+    const Eigen::VectorXd x = Icp(c, &terms, summary);
+    const Eigen::VectorXd pose = c.pose_of(x);
     const double e = golden(pose);
     if (e < from_energy) {
       from = x;
@@ -338,7 +355,7 @@ void ModelFitter::Refine(const FitInputs& inputs, const Eigen::VectorXd& start,
     renders += lm.evaluations;
     render_seconds += lm.evaluate_seconds;
     if (lm.accepted > 0) {
-      const Eigen::VectorXd pose = pose_of(lm.x);
+      const Eigen::VectorXd pose = c.pose_of(lm.x);
       const double e = golden(pose);
       if (e < energy) {
         refined = pose;
@@ -529,14 +546,33 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
     }
   };
 
+  // Refinements before and during the swarm add their cost to `out`.
+  FitSummary out;
   problem.initialize = [&](std::vector<Particle>* particles, Rng& rng) {
     std::vector<Particle*> targets;
     for (Particle& p : *particles) targets.push_back(&p);
     if (inputs.previous == nullptr) {
-      // Lost: everything from the reinitializer.
+      // Lost: everything from the reinitializer; the first icp_seeds
+      // draws moved by ICP onto the data first.
       for (Particle* p : targets) {
         p->x = draw(rng);
         p->group = drawn_group;
+      }
+      const int seeds = std::min(options_.icp_seeds, int(targets.size()));
+      if (seeds > 0) {
+        const auto begin = std::chrono::steady_clock::now();
+        SurfaceTerms terms(model_, inputs.observed,
+                           inputs.view.OutputCamera(),
+                           renderer_->options().background_depth,
+                           options_.surface);
+        for (int i = 0; i < seeds; ++i) {
+          const Coordinates c = RefineCoordinates(inputs, targets[i]->x);
+          Eigen::VectorXd seeded = c.pose_of(Icp(c, &terms, &out));
+          ApplyShape(&seeded);
+          clamp(&seeded);
+          targets[i]->x = seeded;
+        }
+        out.refine_seconds += Seconds(begin);
       }
       return;
     }
@@ -572,8 +608,6 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
   pso.seed = seed * 0x9E3779B97F4A7C15ull + options_.pso.seed;
   if (!options_.rerandomize) pso.rerandomize_every = 0;
   if (!options_.adjust_fingers) pso.mutate_fraction = 0.0;
-  // Refinements during the swarm add their cost to `out`.
-  FitSummary out;
   if (options_.refine != Refinement::kNone && options_.refine_every > 0) {
     pso.local_every = options_.refine_every;
     problem.local = [&](Eigen::VectorXd* x, double f) {

@@ -104,6 +104,11 @@ struct FitterOptions {
   // evaluation of the surface terms per step instead of one per
   // coordinate.
   bool icp_analytic_jacobian = true;
+  // Lost frames (no previous pose): before the swarm, the first icp_seeds
+  // of its reinitializer draws get the ICP stage (whatever `refine` says)
+  // and start from where it ends; its steps and time count as the
+  // refinement's.
+  int icp_seeds = 0;
   SurfaceTermOptions surface;
 
   std::string Validate() const;
@@ -148,6 +153,7 @@ struct FitterOptions {
     v("icp_central_differences", self.icp_central_differences);
     v("icp_step_scale", self.icp_step_scale);
     v("icp_analytic_jacobian", self.icp_analytic_jacobian);
+    v("icp_seeds", self.icp_seeds);
     v("surface", self.surface);
   }
 };
@@ -240,6 +246,22 @@ class ModelFitter {
   PoseBatch Batch(const std::vector<const Eigen::VectorXd*>& poses) const;
   // A pose drawn from the reinitializer; *group receives its swarm.
   using Draw = std::function<Eigen::VectorXd(Rng& rng, int* group)>;
+  // The refinement's coordinates around `start`: the translation, a
+  // rotation increment and every free joint angle, with their bounds and
+  // difference steps (no residuals yet), x at the start, and the pose of
+  // an x.
+  struct Coordinates {
+    LmProblem problem;
+    Eigen::VectorXd x0;
+    std::function<Eigen::VectorXd(const Eigen::VectorXd&)> pose_of;
+  };
+  Coordinates RefineCoordinates(const FitInputs& inputs,
+                                const Eigen::VectorXd& start) const;
+  // The ICP stage from c.x0 on `terms` (their tile): icp_rounds rounds of
+  // correspondences and LM steps; returns the x reached and adds its steps
+  // to the summary.
+  Eigen::VectorXd Icp(const Coordinates& c, SurfaceTerms* terms,
+                      FitSummary* summary) const;
   // The search box: fixed scales, the wrist within translation_range of
   // roi_centre, joint angles within the limits.
   void SetBounds(const Eigen::Vector3d& roi_centre, PsoProblem* problem) const;

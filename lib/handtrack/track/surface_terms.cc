@@ -365,8 +365,11 @@ Eigen::MatrixXd SurfaceTerms::Jacobian(const SkinningJacobian& skinning) const {
   const int dim = skinning.dim;
   // Each used vertex and its derivatives (3 rows per slot).
   const Eigen::Index slots = Eigen::Index(used_.size());
+  using RowMajor =
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   Eigen::Matrix3Xd skinned = Eigen::Matrix3Xd::Zero(3, slots);
-  Eigen::MatrixXd moved = Eigen::MatrixXd::Zero(3 * slots, dim);
+  // Row-major: a slot's 3 x dim block is contiguous.
+  RowMajor moved = RowMajor::Zero(3 * slots, dim);
   for (Eigen::Index k = 0; k < slots; ++k) {
     const int vertex = used_[size_t(k)];
     const Eigen::Vector4d rest =
@@ -381,12 +384,13 @@ Eigen::MatrixXd SurfaceTerms::Jacobian(const SkinningJacobian& skinning) const {
       }
     }
   }
-  Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(NumResiduals(), dim);
+  RowMajor jacobian = RowMajor::Zero(NumResiduals(), dim);
   const double delta = options_.huber;
+  RowMajor de(3, dim);
   for (Eigen::Index i = 0; i < data_.cols(); ++i) {
     const SurfacePoint& q = nearest_[size_t(i)];
     Eigen::Vector3d e = -data_.col(i);
-    Eigen::MatrixXd de = Eigen::MatrixXd::Zero(3, dim);
+    de.setZero();
     for (int k = 0; k < 3; ++k) {
       if (q.weights[k] == 0) continue;
       e += q.weights[k] * skinned.col(q.vertices[k]);
@@ -426,7 +430,7 @@ Eigen::MatrixXd SurfaceTerms::Jacobian(const SkinningJacobian& skinning) const {
     jacobian.row(3 * data_.cols() + Eigen::Index(s)) =
         (w * huber) * dg * moved.middleRows<3>(3 * slot);
   }
-  return jacobian;
+  return Eigen::MatrixXd(jacobian);
 }
 
 }  // namespace handtrack
