@@ -81,7 +81,6 @@ std::string FitterOptions::Validate() const {
     return "icp_rounds and icp_iterations must be >= 1";
   }
   if (!(icp_step_scale > 0)) return "icp_step_scale must be > 0";
-  if (icp_seeds < 0) return "icp_seeds must be >= 0";
   const std::string surface_problem = surface.Validate();
   if (!surface_problem.empty()) return surface_problem;
   return perturbation.Validate();
@@ -546,33 +545,16 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
     }
   };
 
-  // Refinements before and during the swarm add their cost to `out`.
+  // Refinements during the swarm add their cost to `out`.
   FitSummary out;
   problem.initialize = [&](std::vector<Particle>* particles, Rng& rng) {
     std::vector<Particle*> targets;
     for (Particle& p : *particles) targets.push_back(&p);
     if (inputs.previous == nullptr) {
-      // Lost: everything from the reinitializer; the first icp_seeds
-      // draws moved by ICP onto the data first.
+      // Lost: everything from the reinitializer.
       for (Particle* p : targets) {
         p->x = draw(rng);
         p->group = drawn_group;
-      }
-      const int seeds = std::min(options_.icp_seeds, int(targets.size()));
-      if (seeds > 0) {
-        const auto begin = std::chrono::steady_clock::now();
-        SurfaceTerms terms(model_, inputs.observed,
-                           inputs.view.OutputCamera(),
-                           renderer_->options().background_depth,
-                           options_.surface);
-        for (int i = 0; i < seeds; ++i) {
-          const Coordinates c = RefineCoordinates(inputs, targets[i]->x);
-          Eigen::VectorXd seeded = c.pose_of(Icp(c, &terms, &out));
-          ApplyShape(&seeded);
-          clamp(&seeded);
-          targets[i]->x = seeded;
-        }
-        out.refine_seconds += Seconds(begin);
       }
       return;
     }

@@ -104,11 +104,6 @@ struct FitterOptions {
   // evaluation of the surface terms per step instead of one per
   // coordinate.
   bool icp_analytic_jacobian = true;
-  // Lost frames (no previous pose): before the swarm, the first icp_seeds
-  // of its reinitializer draws get the ICP stage (whatever `refine` says)
-  // and start from where it ends; its steps and time count as the
-  // refinement's.
-  int icp_seeds = 0;
   SurfaceTermOptions surface;
 
   std::string Validate() const;
@@ -153,7 +148,6 @@ struct FitterOptions {
     v("icp_central_differences", self.icp_central_differences);
     v("icp_step_scale", self.icp_step_scale);
     v("icp_analytic_jacobian", self.icp_analytic_jacobian);
-    v("icp_seeds", self.icp_seeds);
     v("surface", self.surface);
   }
 };
