@@ -81,6 +81,7 @@ std::string FitterOptions::Validate() const {
     return "icp_rounds and icp_iterations must be >= 1";
   }
   if (!(icp_step_scale > 0)) return "icp_step_scale must be > 0";
+  if (!(icp_coupling_weight >= 0)) return "icp_coupling_weight must be >= 0";
   const std::string surface_problem = surface.Validate();
   if (!surface_problem.empty()) return surface_problem;
   return perturbation.Validate();
@@ -224,6 +225,7 @@ ModelFitter::Coordinates ModelFitter::RefineCoordinates(
     if (!global && box.lower[i] < box.upper[i]) angles.push_back(i);
   }
   Coordinates c;
+  c.angles = angles;
   LmProblem& problem = c.problem;
   problem.dim = 6 + int(angles.size());
   problem.residuals = inputs.observed.width() * inputs.observed.height();
@@ -270,17 +272,50 @@ ModelFitter::Coordinates ModelFitter::RefineCoordinates(
 
 Eigen::VectorXd ModelFitter::Icp(const Coordinates& c, SurfaceTerms* terms,
                                  FitSummary* summary) const {
+  // The coupling prior's rows: (x index of the DIP, of the PIP) per finger.
+  std::vector<std::pair<int, int>> coupled;
+  if (options_.icp_coupling_weight > 0) {
+    const PoseLayout& layout = model_.layout();
+    auto coordinate = [&](const std::string& joint) {
+      const int i = layout.JointOffset(FindJoint(joint)) + kDofFlexion;
+      const auto it = std::find(c.angles.begin(), c.angles.end(), i);
+      return it == c.angles.end() ? -1 : 6 + int(it - c.angles.begin());
+    };
+    for (size_t d = 1; d < DigitNames().size(); ++d) {
+      const int dip = coordinate(DigitNames()[d] + "_dip");
+      const int pip = coordinate(DigitNames()[d] + "_pip");
+      if (dip >= 0 && pip >= 0) coupled.emplace_back(dip, pip);
+    }
+  }
+  const double weight = options_.icp_coupling_weight;
+  const double ratio = options_.icp_coupling_ratio;
+  const int prior_rows = int(coupled.size());
   LmProblem icp = c.problem;
   icp.evaluate = [&](const std::vector<const Eigen::VectorXd*>& x,
                      std::vector<Eigen::VectorXd>* r) {
     r->clear();
     for (const Eigen::VectorXd* xi : x) {
-      r->push_back(terms->Residuals(c.pose_of(*xi)));
+      const Eigen::VectorXd surface = terms->Residuals(c.pose_of(*xi));
+      Eigen::VectorXd all(surface.size() + prior_rows);
+      all.head(surface.size()) = surface;
+      for (int k = 0; k < prior_rows; ++k) {
+        const auto [dip, pip] = coupled[size_t(k)];
+        all[surface.size() + k] = weight * ((*xi)[dip] - ratio * (*xi)[pip]);
+      }
+      r->push_back(std::move(all));
     }
   };
   if (options_.icp_analytic_jacobian) {
     icp.jacobian = [&](const Eigen::VectorXd& x, Eigen::MatrixXd* j) {
-      *j = terms->Jacobian(DifferentiateSkinning(model_, c.pose_of, x));
+      const Eigen::MatrixXd surface =
+          terms->Jacobian(DifferentiateSkinning(model_, c.pose_of, x));
+      j->setZero(surface.rows() + prior_rows, surface.cols());
+      j->topRows(surface.rows()) = surface;
+      for (int k = 0; k < prior_rows; ++k) {
+        const auto [dip, pip] = coupled[size_t(k)];
+        (*j)(surface.rows() + k, dip) = weight;
+        (*j)(surface.rows() + k, pip) = -weight * ratio;
+      }
     };
   }
   LmOptions icp_options = options_.lm;
@@ -291,7 +326,7 @@ Eigen::VectorXd ModelFitter::Icp(const Coordinates& c, SurfaceTerms* terms,
   for (int round = 0; round < options_.icp_rounds; ++round) {
     terms->Correspond(c.pose_of(x));
     if (terms->NumDataPoints() == 0) break;
-    icp.residuals = terms->NumResiduals();
+    icp.residuals = terms->NumResiduals() + prior_rows;
     const LmSummary s = MinimizeLm(icp, x, icp_options);
     x = s.x;
     summary->icp_iterations += s.iterations;

@@ -104,6 +104,12 @@ struct FitterOptions {
   // evaluation of the surface terms per step instead of one per
   // coordinate.
   bool icp_analytic_jacobian = true;
+  // A pose prior in the ICP steps: for each finger (not the thumb), the
+  // residual icp_coupling_weight * (DIP flexion - icp_coupling_ratio * PIP
+  // flexion), the two joints' anatomical coupling (weight in metres per
+  // radian, against the data terms' metres; 0 = off).
+  double icp_coupling_weight = 0.0;
+  double icp_coupling_ratio = 2.0 / 3.0;
   SurfaceTermOptions surface;
 
   std::string Validate() const;
@@ -148,6 +154,8 @@ struct FitterOptions {
     v("icp_central_differences", self.icp_central_differences);
     v("icp_step_scale", self.icp_step_scale);
     v("icp_analytic_jacobian", self.icp_analytic_jacobian);
+    v("icp_coupling_weight", self.icp_coupling_weight);
+    v("icp_coupling_ratio", self.icp_coupling_ratio);
     v("surface", self.surface);
   }
 };
@@ -247,6 +255,7 @@ class ModelFitter {
   struct Coordinates {
     LmProblem problem;
     Eigen::VectorXd x0;
+    std::vector<int> angles;  // the pose parameter of x[6 + k]
     std::function<Eigen::VectorXd(const Eigen::VectorXd&)> pose_of;
   };
   Coordinates RefineCoordinates(const FitInputs& inputs,

@@ -496,6 +496,49 @@ TEST(ModelFitterRefine, IcpReachesFartherThanTheGoldenRefinement) {
   EXPECT_LT(errors[1], 0.005);
 }
 
+// The coupling prior pulls each finger's DIP flexion toward
+// icp_coupling_ratio times its PIP flexion: from a start whose DIPs are
+// 30 degrees off the ratio, the ICP stage alone leaves them closer to it
+// with the prior than without.
+TEST(ModelFitterRefine, CouplingPriorPullsTheDipTowardItsPip) {
+  Scene s;
+  const PoseLayout& layout = s.model.layout();
+  Eigen::VectorXd start = s.truth;
+  auto flexion = [&](const Eigen::VectorXd& pose, const std::string& joint) {
+    return pose[layout.JointOffset(FindJoint(joint)) + kDofFlexion];
+  };
+  const char* fingers[] = {"index", "middle", "ring", "little"};
+  for (const char* f : fingers) {
+    start[layout.JointOffset(FindJoint(std::string(f) + "_dip")) +
+          kDofFlexion] += 30 * kDeg;
+  }
+  s.model.limits.Clamp(layout, &start);
+  std::vector<double> gaps;
+  for (double weight : {0.0, 0.3}) {
+    FitterOptions o;
+    o.refine = Refinement::kIcp;
+    o.icp_golden = false;
+    o.icp_coupling_weight = weight;
+    ModelFitter fitter(s.model, nullptr, s.renderer.get(), o);
+    FitSummary r;
+    // A start energy every pose beats: the ICP pose comes back as it is.
+    fitter.Refine(s.inputs, start, 1e9, &r);
+    double gap = 0;
+    for (const char* f : fingers) {
+      gap += std::abs(flexion(r.pose, std::string(f) + "_dip") -
+                      o.icp_coupling_ratio *
+                          flexion(r.pose, std::string(f) + "_pip"));
+    }
+    gaps.push_back(gap / 4);
+  }
+  std::printf("DIP - ratio x PIP: %.1f deg without the prior, %.1f with\n",
+              gaps[0] / kDeg, gaps[1] / kDeg);
+  EXPECT_LT(gaps[1], 0.7 * gaps[0]);
+  FitterOptions bad;
+  bad.icp_coupling_weight = -1;
+  EXPECT_FALSE(bad.Validate().empty());
+}
+
 // Fits of the scene from the same perturbed start with options `o`, with
 // a 1- and a 2-thread renderer.
 std::vector<FitSummary> FitsWithOneAndTwoThreads(const FitterOptions& o) {
