@@ -83,7 +83,8 @@ struct Scene {
   }
 };
 
-// The refinement's coordinates (translation, rotation vector, angles).
+// The refinement's coordinates (translation, rotation vector, the angles
+// the joint limits leave free).
 std::function<Eigen::VectorXd(const Eigen::VectorXd&)> PoseOf(
     const Scene& s, std::vector<int>* angles) {
   const PoseLayout& layout = s.model.layout();
@@ -91,7 +92,8 @@ std::function<Eigen::VectorXd(const Eigen::VectorXd&)> PoseOf(
     const int offset = layout.JointOffset(j);
     if (offset < 0) continue;
     for (int dof = kDofFlexion; dof <= kDofTwist; ++dof) {
-      angles->push_back(offset + dof);
+      const auto& range = s.model.limits.ranges[size_t(j)][size_t(dof)];
+      if (range.min < range.max) angles->push_back(offset + dof);
     }
   }
   return [&s, &layout, a = *angles](const Eigen::VectorXd& x) {
