@@ -307,8 +307,12 @@ Eigen::VectorXd ModelFitter::Icp(const Coordinates& c, SurfaceTerms* terms,
   };
   if (options_.icp_analytic_jacobian) {
     icp.jacobian = [&](const Eigen::VectorXd& x, Eigen::MatrixXd* j) {
-      const Eigen::MatrixXd surface =
+      Eigen::MatrixXd surface =
           terms->Jacobian(DifferentiateSkinning(model_, c.pose_of, x));
+      if (prior_rows == 0) {
+        *j = std::move(surface);
+        return;
+      }
       j->setZero(surface.rows() + prior_rows, surface.cols());
       j->topRows(surface.rows()) = surface;
       for (int k = 0; k < prior_rows; ++k) {

@@ -261,8 +261,9 @@ class ModelFitter {
   Coordinates RefineCoordinates(const FitInputs& inputs,
                                 const Eigen::VectorXd& start) const;
   // The ICP stage from c.x0 on `terms` (their tile): icp_rounds rounds of
-  // correspondences and LM steps; returns the x reached and adds its steps
-  // to the summary.
+  // correspondences and LM steps on the surface terms and, with
+  // icp_coupling_weight, the coupling prior; returns the x reached and
+  // adds its steps to the summary.
   Eigen::VectorXd Icp(const Coordinates& c, SurfaceTerms* terms,
                       FitSummary* summary) const;
   // The search box: fixed scales, the wrist within translation_range of
