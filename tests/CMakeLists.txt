@@ -325,15 +325,18 @@ synthetic_test(synthetic_not_a_benchmark fail "not a SYNTHETIC benchmark" ${RBEN
 synthetic_test(synthetic_bad_ablate fail "--ablate must be none, reinit, particles, optimizer or convergence" ${RBENCH}
   synthetic --input ${SI}/syn --out ${WORK}/synthetic_bad_ablate/res --ablate colour --quick --quiet)
 # config.json holds every tracker option ("tracker"): a run with --config
-# <first>/config.json gives the same per-frame results (without timings).
+# <first>/config.json gives the same per-frame results (without timings),
+# the true pose's energy included (a number wherever a hand was found).
 set(SG ${WORK}/synthetic_config_rerun)
 synthetic_test(synthetic_config_rerun ok "full +6 frames" sh -c
   "${RBENCH} synthetic --input ${SI}/syn --out ${SG}/a --quick --backend cpu --no-fill-holes \
      --particles 20 --seed 7 --quiet && \
    ${RBENCH} synthetic --input ${SI}/syn --out ${SG}/b --quick --config ${SG}/a/config.json --quiet && \
    cmp ${SG}/a/full/joint_errors.csv ${SG}/b/full/joint_errors.csv && \
-   cut -d, -f1-8 ${SG}/a/full/per_frame.csv > ${SG}/a.csv && \
-   cut -d, -f1-8 ${SG}/b/full/per_frame.csv > ${SG}/b.csv && cmp ${SG}/a.csv ${SG}/b.csv")
+   cut -d, -f1-8,12 ${SG}/a/full/per_frame.csv > ${SG}/a.csv && \
+   cut -d, -f1-8,12 ${SG}/b/full/per_frame.csv > ${SG}/b.csv && cmp ${SG}/a.csv ${SG}/b.csv && \
+   head -n 1 ${SG}/a.csv | grep -q ',truth_energy$' && \
+   awk -F, 'NR > 1 && $3 == 1 && !($9 ~ /^[0-9.]+(e[-+][0-9]+)?$/) { bad = 1 } END { exit bad }' ${SG}/a.csv")
 file(WRITE ${PROJECT_BINARY_DIR}/cli_test_inputs/unknown_tracker_option.json
   "{\"tracker\": {\"fitter\": {\"swarms\": 3}}}\n")
 synthetic_test(synthetic_config_unknown_option fail
