@@ -164,8 +164,8 @@ class FrameWriter {
     }
   }
 
-  void Write(const SyntheticFrame& f, const TrackResult& r,
-             double truth_energy, const Eigen::VectorXd& errors,
+  void Write(const SyntheticFrame& f, const TrackResult& r, double truth_energy,
+             const Eigen::VectorXd& errors,
              const std::vector<double>& generation_errors) {
     if (convergence_) {
       generations_ << f.index;
