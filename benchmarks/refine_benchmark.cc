@@ -84,19 +84,24 @@ struct Scene {
 };
 
 // The refinement's coordinates (translation, rotation vector, the angles
-// the joint limits leave free).
+// the joint limits leave free): the pose of an x, and *x0 at the start.
 std::function<Eigen::VectorXd(const Eigen::VectorXd&)> PoseOf(
-    const Scene& s, std::vector<int>* angles) {
+    const Scene& s, Eigen::VectorXd* x0) {
+  std::vector<int> list;
   const PoseLayout& layout = s.model.layout();
   for (int j = 0; j < s.model.skeleton.NumJoints(); ++j) {
     const int offset = layout.JointOffset(j);
     if (offset < 0) continue;
     for (int dof = kDofFlexion; dof <= kDofTwist; ++dof) {
       const auto& range = s.model.limits.ranges[size_t(j)][size_t(dof)];
-      if (range.min < range.max) angles->push_back(offset + dof);
+      if (range.min < range.max) list.push_back(offset + dof);
     }
   }
-  return [&s, &layout, a = *angles](const Eigen::VectorXd& x) {
+  *x0 = Eigen::VectorXd::Zero(6 + long(list.size()));
+  x0->head<3>() = s.start.segment<3>(PoseLayout::kTranslation);
+  for (size_t k = 0; k < list.size(); ++k)
+    (*x0)[6 + long(k)] = s.start[list[k]];
+  return [&s, &layout, a = list](const Eigen::VectorXd& x) {
     Eigen::VectorXd theta = s.start;
     theta.segment<3>(layout.kTranslation) = x.head<3>();
     const Eigen::Vector3d w = x.segment<3>(3);
@@ -128,12 +133,8 @@ BENCHMARK(BM_SurfaceResiduals)->Unit(benchmark::kMicrosecond);
 
 void BM_DifferentiateSkinning(benchmark::State& state) {
   const Scene s;
-  std::vector<int> angles;
-  const auto pose_of = PoseOf(s, &angles);
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(6 + long(angles.size()));
-  x.head<3>() = s.start.segment<3>(PoseLayout::kTranslation);
-  for (size_t k = 0; k < angles.size(); ++k)
-    x[6 + long(k)] = s.start[angles[k]];
+  Eigen::VectorXd x;
+  const auto pose_of = PoseOf(s, &x);
   for (auto _ : state) {
     benchmark::DoNotOptimize(DifferentiateSkinning(s.model, pose_of, x));
   }
@@ -144,12 +145,8 @@ BENCHMARK(BM_DifferentiateSkinning)->Unit(benchmark::kMicrosecond);
 void BM_SurfaceJacobian(benchmark::State& state) {
   const Scene s;
   const SurfaceTerms terms = s.Terms();
-  std::vector<int> angles;
-  const auto pose_of = PoseOf(s, &angles);
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(6 + long(angles.size()));
-  x.head<3>() = s.start.segment<3>(PoseLayout::kTranslation);
-  for (size_t k = 0; k < angles.size(); ++k)
-    x[6 + long(k)] = s.start[angles[k]];
+  Eigen::VectorXd x;
+  const auto pose_of = PoseOf(s, &x);
   const SkinningJacobian skinning = DifferentiateSkinning(s.model, pose_of, x);
   for (auto _ : state) benchmark::DoNotOptimize(terms.Jacobian(skinning));
 }
