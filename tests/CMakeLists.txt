@@ -406,6 +406,11 @@ foreign_test(foreign_unknown_subject fail "--subjects: 'octopus' is not in" ${RB
 cli_test(bench_speed ok "cpu +16 +4 " sh -c
   "${RBENCH} speed --frames 3 --settings 16x4,8x3 --backends cpu --csv ${WORK}/bench_speed/speed.csv && \
    test -s ${WORK}/bench_speed/speed.csv")
+# --tracker-hand: the sequence rendered with one mesh, tracked with another.
+cli_test(bench_track_tracker_hand ok "adult_medium \\(tracked as adult_small\\) at" ${RBENCH}
+  track --frames 2 --particles 8 --generations 2 --backend cpu --tracker-hand adult_small)
+cli_test(bench_track_bad_tracker_hand fail "hand mesh not found: .*/absent.glb" ${RBENCH}
+  track --frames 2 --backend cpu --tracker-hand ${WORK}/absent.glb)
 cli_test(bench_speed_bad_settings fail "--settings: '100by30' is not PARTICLESxGENERATIONS" ${RBENCH}
   speed --settings 100by30)
 

@@ -12,6 +12,7 @@
 #include "common/tracker_flags.h"
 #include "handtrack/eval/sequence_eval.h"
 #include "handtrack/hand/kinematics.h"
+#include "handtrack/io/config_io.h"
 #include "handtrack/io/data_path.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/output.h"
@@ -50,7 +51,11 @@ void AddFlags(cxxopts::Options& cli) {
       ("good", "A frame is good when its mean joint error is below this, metres",
        cxxopts::value<double>()->default_value("0.03"))
       ("csv", "Append a result row to this CSV", cxxopts::value<std::string>())
-      ("per-frame", "Print every frame's error");
+      ("per-frame", "Print every frame's error")
+      ("tracker-hand", "Hand mesh the tracker is given, a .glb path or a name "
+       "in models/hands/ (default: --hand, the one the sequence is rendered "
+       "with): e.g. the same shape with fewer triangles",
+       cxxopts::value<std::string>());
   // clang-format on
   AddSceneFlags(cli);
   AddTrackerFlags(cli);
@@ -209,10 +214,25 @@ void Track(int argc, char** argv) {
   GeneratorInputs in = SequenceInputs(args["camera"].as<std::string>(),
                                       args["noise"].as<std::string>(),
                                       args["hand"].as<std::string>(), *model);
+  // The tracker's hand: the rendered one unless --tracker-hand names
+  // another mesh (a level of detail, another shape).
+  HandModel tracked = in.model;
+  if (args.count("tracker-hand")) {
+    tracked =
+        LoadHandModel(ResolveHandMesh(args["tracker-hand"].as<std::string>()));
+    tracked.limits = in.limits;
+  }
   const TrackerOptions to0 = Options(args, in.render.background_depth);
-  const std::string hand =
+  std::string hand =
       ResolveHandMesh(args["hand"].as<std::string>()).stem().string() +
       (to0.side == HandSide::kLeft ? "_left" : "");
+  if (args.count("tracker-hand")) {
+    hand += " (tracked as " +
+            ResolveHandMesh(args["tracker-hand"].as<std::string>())
+                .stem()
+                .string() +
+            ")";
+  }
   const TrackerOptions to = Options(args, in.render.background_depth);
   in.render.backend = to.render.backend;
   in.render.num_threads = to.render.num_threads;
@@ -236,7 +256,7 @@ void Track(int argc, char** argv) {
   const std::vector<DepthImage> frames =
       RenderSequenceFrames(in, rendered, poses, fo.seed, 0);
 
-  Tracker tracker(model, in.model, in.camera, to);
+  Tracker tracker(model, tracked, in.camera, to);
   if (args.count("no-reinit"))
     tracker.SetPose(poses[0]);  // a pose of `rendered`
   SequenceEvalOptions options;
@@ -247,7 +267,7 @@ void Track(int argc, char** argv) {
       &tracker, frames, TruthKeypoints(rendered, poses), options,
       [&](int f, const TrackResult& r, double e) {
         if (per_frame) {
-          PrintFrame(tracker, in.model, f, r, e, poses[f]);
+          PrintFrame(tracker, tracked, f, r, e, poses[f]);
         } else if (f % 10 == 9 || f + 1 == fo.frames) {
           std::fprintf(stderr, "\rtracked %d/%d frames", f + 1, fo.frames);
         }
