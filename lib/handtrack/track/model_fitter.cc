@@ -295,7 +295,11 @@ Eigen::VectorXd ModelFitter::Icp(const Coordinates& c, SurfaceTerms* terms,
                      std::vector<Eigen::VectorXd>* r) {
     r->clear();
     for (const Eigen::VectorXd* xi : x) {
-      const Eigen::VectorXd surface = terms->Residuals(c.pose_of(*xi));
+      Eigen::VectorXd surface = terms->Residuals(c.pose_of(*xi));
+      if (prior_rows == 0) {
+        r->push_back(std::move(surface));
+        continue;
+      }
       Eigen::VectorXd all(surface.size() + prior_rows);
       all.head(surface.size()) = surface;
       for (int k = 0; k < prior_rows; ++k) {
