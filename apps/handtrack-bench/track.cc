@@ -11,7 +11,6 @@
 #include "common/app_main.h"
 #include "common/tracker_flags.h"
 #include "handtrack/eval/sequence_eval.h"
-#include "handtrack/hand/kinematics.h"
 #include "handtrack/io/config_io.h"
 #include "handtrack/io/data_path.h"
 #include "handtrack/util/error.h"
@@ -96,18 +95,9 @@ void ForceLoss(const cxxopts::ParseResult& args, const PoseLayout& layout,
 void PrintFrame(Tracker& tracker, const HandModel& hand, int f,
                 const TrackResult& r, double e, const Eigen::VectorXd& truth) {
   const PoseLayout& layout = hand.layout();
-  double rot_deg = NAN, wrist_mm = NAN, truth_energy = NAN;
+  const double truth_energy = EnergyOnFittedTile(tracker, hand, truth, r);
+  double rot_deg = NAN, wrist_mm = NAN;
   if (r.hand_found) {
-    PoseBatch batch;
-    // The truth's energy in the tracker's working frame (mirrored for a
-    // left hand), where the RoI is.
-    batch.Append(SkinningMatrices(
-        hand.skeleton,
-        ForwardKinematics(hand.skeleton, layout, tracker.WorkingPose(truth))));
-    std::vector<float> e_truth;
-    tracker.renderer().Energies(r.roi.View(tracker.camera()), batch, r.roi.tile,
-                                &e_truth);
-    truth_energy = e_truth[0];
     rot_deg = layout.Rotation(r.pose).angularDistance(layout.Rotation(truth)) *
               180.0 / M_PI;
     wrist_mm =

@@ -10,6 +10,19 @@
 
 namespace handtrack {
 
+double EnergyOnFittedTile(Tracker& tracker, const HandModel& hand,
+                          const Eigen::VectorXd& pose, const TrackResult& r) {
+  if (!r.hand_found) return NAN;
+  PoseBatch batch;
+  batch.Append(SkinningMatrices(hand.skeleton,
+                                ForwardKinematics(hand.skeleton, hand.layout(),
+                                                  tracker.WorkingPose(pose))));
+  std::vector<float> energy;
+  tracker.renderer().Energies(r.roi.View(tracker.camera()), batch, r.roi.tile,
+                              &energy);
+  return energy.front();
+}
+
 std::vector<Eigen::Matrix3Xd> TruthKeypoints(
     const HandModel& model, const std::vector<Eigen::VectorXd>& poses) {
   std::vector<Eigen::Matrix3Xd> out;

@@ -19,6 +19,13 @@ std::vector<Eigen::Matrix3Xd> TruthKeypoints(
 // in the last bit.)
 double MeanJointError(const TrackResult& r, const Eigen::Matrix3Xd& truth);
 
+// The golden energy of `pose` (of `hand`, the tracker's model) on the RoI
+// tile `tracker` fitted for `r`, in its working frame (mirrored for a left
+// hand): against r.energy it tells a search failure (the true pose scores
+// lower) from the energy's. NaN when no hand was found.
+double EnergyOnFittedTile(Tracker& tracker, const HandModel& hand,
+                          const Eigen::VectorXd& pose, const TrackResult& r);
+
 // Adds `t` to `sum`, stage by stage.
 void AddTimings(const TrackTimings& t, TrackTimings* sum);
 

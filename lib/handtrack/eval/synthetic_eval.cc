@@ -7,7 +7,7 @@
 #include <map>
 #include <sstream>
 
-#include "handtrack/hand/kinematics.h"
+#include "handtrack/eval/sequence_eval.h"
 #include "handtrack/io/depth_io.h"
 #include "handtrack/track/tracker.h"
 #include "handtrack/util/error.h"
@@ -195,23 +195,6 @@ class FrameWriter {
   std::ofstream errors_, frames_, generations_;
 };
 
-// The golden energy of the frame's true pose on the RoI tile the tracker
-// fitted (in its working frame: mirrored for a left hand), so that a
-// failure can be told apart as the search's (the truth scores lower than
-// the fit) or the energy's; NaN without a hand or a true pose.
-double TruthEnergy(Tracker& tracker, const HandModel& hand,
-                   const SyntheticFrame& f, const TrackResult& r) {
-  if (!r.hand_found || f.pose.size() != hand.layout().Size()) return NAN;
-  PoseBatch batch;
-  batch.Append(SkinningMatrices(
-      hand.skeleton, ForwardKinematics(hand.skeleton, hand.layout(),
-                                       tracker.WorkingPose(f.pose))));
-  std::vector<float> energy;
-  tracker.renderer().Energies(r.roi.View(tracker.camera()), batch, r.roi.tile,
-                              &energy);
-  return energy.front();
-}
-
 }  // namespace
 
 json SyntheticVariantResult::Json() const {
@@ -275,7 +258,11 @@ SyntheticVariantResult EvaluateSyntheticVariant(
       tracker.SetPose(f.start_pose);
       const TrackResult r = tracker.Track(depth);
       if (r.hand_found) errors[k] = JointErrors(r.joints, f.joints);
-      const double truth_energy = TruthEnergy(tracker, inputs.hand, f, r);
+      // NaN without a true pose (older benchmarks' ground truth).
+      const double truth_energy =
+          f.pose.size() == inputs.hand.layout().Size()
+              ? EnergyOnFittedTile(tracker, inputs.hand, f.pose, r)
+              : NAN;
       if (convergence) {
         for (const Eigen::Matrix3Xd& j : r.generation_joints) {
           generation_errors[k].push_back(JointErrors(j, f.joints).mean());
