@@ -1,6 +1,5 @@
 #include "handtrack/mesh/mesh_builder.h"
 
-#include <meshoptimizer.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tools/VolumeToMesh.h>
@@ -9,10 +8,10 @@
 #include <array>
 #include <chrono>
 #include <cmath>
-#include <map>
 #include <mutex>
 #include <numeric>
 
+#include "handtrack/hand/mesh_simplify.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/parallel.h"
 
@@ -228,58 +227,6 @@ openvdb::FloatGrid::Ptr SampleLevelSet(const ImplicitHand& hand,
   return grid;
 }
 
-// Quadric edge-collapse simplification to about `target` triangles, then
-// vertex-cache and vertex-fetch reordering for the renderers. Keeps the
-// surface closed (meshoptimizer collapses only edges that keep topology).
-void Simplify(int target, HandMesh* mesh) {
-  std::vector<unsigned> indices;
-  indices.reserve(3 * mesh->triangles.size());
-  for (const auto& t : mesh->triangles) {
-    for (int k = 0; k < 3; ++k) indices.push_back(unsigned(t[k]));
-  }
-  const size_t num_vertices = size_t(mesh->NumVertices());
-  std::vector<unsigned> simplified(indices.size());
-  size_t count = meshopt_simplify(
-      simplified.data(), indices.data(), indices.size(),
-      mesh->rest_vertices.data(), num_vertices, 3 * sizeof(float),
-      size_t(target) * 3, /*target_error=*/1.0f, /*options=*/0, nullptr);
-  simplified.resize(count);
-  // Edge collapse occasionally leaves a "fin": two triangles on the same
-  // three vertices, facing each other, whose edges are then used four times.
-  // They enclose nothing; dropping both keeps the surface manifold.
-  std::map<std::array<unsigned, 3>, int> uses;
-  auto key = [&](size_t t) {
-    std::array<unsigned, 3> k = {simplified[3 * t], simplified[3 * t + 1],
-                                 simplified[3 * t + 2]};
-    std::sort(k.begin(), k.end());
-    return k;
-  };
-  for (size_t t = 0; t < count / 3; ++t) uses[key(t)]++;
-  size_t kept_indices = 0;
-  for (size_t t = 0; t < count / 3; ++t) {
-    if (uses[key(t)] > 1) continue;
-    for (int k = 0; k < 3; ++k) {
-      simplified[kept_indices++] = simplified[3 * t + k];
-    }
-  }
-  simplified.resize(kept_indices);
-  count = kept_indices;
-  meshopt_optimizeVertexCache(simplified.data(), simplified.data(), count,
-                              num_vertices);
-  std::vector<float> positions(3 * num_vertices);
-  const size_t kept = meshopt_optimizeVertexFetch(
-      positions.data(), simplified.data(), count, mesh->rest_vertices.data(),
-      num_vertices, 3 * sizeof(float));
-  mesh->rest_vertices =
-      Eigen::Map<Eigen::Matrix3Xf>(positions.data(), 3, long(kept));
-  mesh->triangles.resize(count / 3);
-  for (size_t t = 0; t < count / 3; ++t) {
-    mesh->triangles[t] =
-        Eigen::Vector3i(int(simplified[3 * t]), int(simplified[3 * t + 1]),
-                        int(simplified[3 * t + 2]));
-  }
-}
-
 }  // namespace
 
 std::string MeshBuildOptions::Validate() const {
@@ -353,7 +300,7 @@ HandModel BuildHandModel(const HandShape& shape_in,
   }
   if (options.target_triangles > 0 &&
       mesh.NumTriangles() > options.target_triangles) {
-    Simplify(options.target_triangles, &mesh);
+    mesh = SimplifyMesh(mesh, options.target_triangles);
   }
 
   // Skin weights and labels from the distance to each joint's primitives.
