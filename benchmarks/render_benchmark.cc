@@ -8,6 +8,7 @@
 
 #include "handtrack/geometry/rotation.h"
 #include "handtrack/hand/kinematics.h"
+#include "handtrack/hand/mesh_simplify.h"
 #include "handtrack/io/config_io.h"
 #include "handtrack/io/data_path.h"
 #include "handtrack/render/cpu/cpu_renderer.h"
@@ -74,10 +75,21 @@ Scene MakeScene(int tile_size) {
   return scene;
 }
 
+// With `level_of_detail`, the mesh the model fitter renders for this tile
+// (FitterOptions' defaults: 4 levels, at most 0.8 pixels of surface error),
+// else the full mesh.
 void RunBenchmark(benchmark::State& state, DepthRenderer& renderer,
-                  bool energies) {
+                  bool energies, bool level_of_detail = false) {
   const Scene scene = MakeScene(static_cast<int>(state.range(0)));
-  renderer.SetMesh(scene.model.mesh);
+  HandMesh mesh = scene.model.mesh;
+  if (level_of_detail) {
+    MeshLevels levels = BuildMeshLevels(mesh, 4);
+    // Metres per tile pixel at the RoI's depth (0.6 m).
+    const double pixel =
+        scene.view.box.Width() / scene.view.width * 0.6 / scene.view.camera.fx;
+    mesh = levels.meshes[ChooseMeshLevel(levels, pixel, 1.0, 0.8)];
+  }
+  renderer.SetMesh(mesh);
   std::vector<DepthImage> depths;
   renderer.Render(scene.view, scene.batch, &depths, nullptr);
   const DepthImage observed = depths[0];
@@ -92,7 +104,7 @@ void RunBenchmark(benchmark::State& state, DepthRenderer& renderer,
     }
   }
   state.SetItemsProcessed(state.iterations() * kPosesPerBatch);
-  state.counters["triangles"] = scene.model.mesh.NumTriangles();
+  state.counters["triangles"] = mesh.NumTriangles();
   if (renderer.Name() == "cpu") {
     state.counters["threads"] = NumThreads(renderer.options().num_threads);
   }
@@ -105,6 +117,18 @@ void BM_CpuEnergies(benchmark::State& state) {
   RunBenchmark(state, *renderer, true);
 }
 BENCHMARK(BM_CpuEnergies)
+    ->ArgsProduct({{64, 128}, {1, 0}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// As the model fitter scores tiles: the level of detail it picks.
+void BM_CpuEnergiesLod(benchmark::State& state) {
+  RendererOptions options;
+  options.num_threads = static_cast<int>(state.range(1));
+  auto renderer = CreateCpuRenderer(options);
+  RunBenchmark(state, *renderer, true, true);
+}
+BENCHMARK(BM_CpuEnergiesLod)
     ->ArgsProduct({{64, 128}, {1, 0}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();

@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <array>
+#include <limits>
 #include <map>
 
+#include "handtrack/geometry/triangle.h"
 #include "handtrack/util/error.h"
 
 namespace handtrack {
@@ -121,15 +123,125 @@ MeshLevels BuildMeshLevels(const HandMesh& mesh, int levels) {
   constexpr int kMinTriangles = 64;
   MeshLevels out;
   out.meshes.push_back(mesh);
+  out.error.push_back(0.0);
   for (int l = 1; l < levels; ++l) {
     const int target = mesh.NumTriangles() >> l;
     if (target < kMinTriangles) break;
     out.meshes.push_back(SimplifyMesh(mesh, target));
+    FitToSurface(mesh, &out.meshes.back());
+    out.error.push_back(SurfaceDeviation(mesh, out.meshes.back()));
   }
   for (const HandMesh& m : out.meshes) {
     out.median_edge.push_back(MedianEdgeLength(m));
   }
   return out;
+}
+
+int ChooseMeshLevel(const MeshLevels& levels, double pixel_size, double scale,
+                    double max_error_pixels) {
+  int level = 0;
+  while (level + 1 < levels.NumLevels() &&
+         levels.error[level + 1] * scale <= max_error_pixels * pixel_size) {
+    ++level;
+  }
+  return level;
+}
+
+namespace {
+
+// For each rest-pose vertex of `from`, the nearest point of `to`'s surface:
+// its triangle and barycentric coordinates. Triangles' bounding spheres
+// (centroid, radius) rule them out for a vertex already closer to another.
+struct Nearest {
+  int triangle;
+  Eigen::Vector3d weights;
+  Eigen::Vector3d point;
+};
+std::vector<Nearest> NearestOnSurface(const HandMesh& from,
+                                      const HandMesh& to) {
+  HT_CHECK(!to.triangles.empty(), "surface distance: no triangles");
+  const int n = to.NumTriangles();
+  std::vector<Eigen::Vector3d> centre(n);
+  std::vector<double> radius(n);
+  for (int t = 0; t < n; ++t) {
+    const auto& tri = to.triangles[t];
+    centre[t] = (to.rest_vertices.col(tri[0]) + to.rest_vertices.col(tri[1]) +
+                 to.rest_vertices.col(tri[2]))
+                    .cast<double>() /
+                3.0;
+    radius[t] = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      radius[t] = std::max(
+          radius[t],
+          (to.rest_vertices.col(tri[k]).cast<double>() - centre[t]).norm());
+    }
+  }
+  std::vector<Nearest> out(from.NumVertices());
+  for (int v = 0; v < from.NumVertices(); ++v) {
+    const Eigen::Vector3d p = from.rest_vertices.col(v).cast<double>();
+    double best = std::numeric_limits<double>::infinity();
+    for (int t = 0; t < n; ++t) {
+      if ((p - centre[t]).norm() - radius[t] >= best) continue;
+      const auto& tri = to.triangles[t];
+      const Eigen::Vector3d a = to.rest_vertices.col(tri[0]).cast<double>();
+      const Eigen::Vector3d b = to.rest_vertices.col(tri[1]).cast<double>();
+      const Eigen::Vector3d c = to.rest_vertices.col(tri[2]).cast<double>();
+      const Eigen::Vector3d w = ClosestOnTriangle(p, a, b, c);
+      const Eigen::Vector3d q = w[0] * a + w[1] * b + w[2] * c;
+      const double d = (p - q).norm();
+      if (d < best) {
+        best = d;
+        out[v] = {t, w, q};
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+double SurfaceDeviation(const HandMesh& from, const HandMesh& to) {
+  const std::vector<Nearest> nearest = NearestOnSurface(from, to);
+  double worst = 0.0;
+  for (int v = 0; v < from.NumVertices(); ++v) {
+    worst = std::max(
+        worst,
+        (from.rest_vertices.col(v).cast<double>() - nearest[v].point).norm());
+  }
+  return worst;
+}
+
+void FitToSurface(const HandMesh& full, HandMesh* coarse) {
+  const std::vector<Nearest> nearest = NearestOnSurface(full, *coarse);
+  const int m = coarse->NumVertices();
+  // Outward unit face normals and area-weighted vertex normals.
+  std::vector<Eigen::Vector3d> face(coarse->triangles.size());
+  std::vector<Eigen::Vector3d> normal(m, Eigen::Vector3d::Zero());
+  for (size_t t = 0; t < coarse->triangles.size(); ++t) {
+    const auto& tri = coarse->triangles[t];
+    const Eigen::Vector3d a = coarse->rest_vertices.col(tri[0]).cast<double>();
+    const Eigen::Vector3d n =
+        (coarse->rest_vertices.col(tri[1]).cast<double>() - a)
+            .cross(coarse->rest_vertices.col(tri[2]).cast<double>() - a);
+    face[t] = n.normalized();
+    for (int k = 0; k < 3; ++k) normal[tri[k]] += n;
+  }
+  std::vector<double> sum(m, 0.0), weight(m, 0.0);
+  for (int v = 0; v < full.NumVertices(); ++v) {
+    const Nearest& q = nearest[v];
+    const double d = (full.rest_vertices.col(v).cast<double>() - q.point)
+                         .dot(face[q.triangle]);
+    const auto& tri = coarse->triangles[q.triangle];
+    for (int k = 0; k < 3; ++k) {
+      sum[tri[k]] += q.weights[k] * d;
+      weight[tri[k]] += q.weights[k];
+    }
+  }
+  for (int v = 0; v < m; ++v) {
+    if (weight[v] <= 0.0 || normal[v].squaredNorm() == 0.0) continue;
+    coarse->rest_vertices.col(v) +=
+        (sum[v] / weight[v] * normal[v].normalized()).cast<float>();
+  }
 }
 
 double MedianEdgeLength(const HandMesh& mesh) {

@@ -19,20 +19,43 @@ namespace handtrack {
 // above the mesh's triangle count returns the mesh unchanged.
 HandMesh SimplifyMesh(const HandMesh& mesh, int target_triangles);
 
-// A hand mesh at several levels of detail, finest first, and the median
-// rest-pose edge length of each (metres), by which a renderer of tiles picks
-// one.
+// A hand mesh at several levels of detail, finest first, with the median
+// rest-pose edge length and the simplification error of each (metres), by
+// which a renderer of tiles picks one.
 struct MeshLevels {
   std::vector<HandMesh> meshes;
   std::vector<double> median_edge;  // metres, per level
+  // SurfaceDeviation(level 0, level), metres; 0 for level 0.
+  std::vector<double> error;
 
   int NumLevels() const { return static_cast<int>(meshes.size()); }
 };
 
-// `mesh` itself, then simplified to half its triangles, to a quarter, ...:
-// `levels` meshes in all (at least 1), never below 64 triangles (fewer
-// levels then).
+// `mesh` itself, then simplified to half its triangles, to a quarter, ...
+// (SimplifyMesh, then FitToSurface): `levels` meshes in all (at least 1),
+// never below 64 triangles (fewer levels then).
 MeshLevels BuildMeshLevels(const HandMesh& mesh, int levels);
+
+// The coarsest level whose error, at the hand's `scale`, is at most
+// max_error_pixels pixels of `pixel_size` metres (0 when none is, or for
+// one level): the level of detail for tiles of that pixel size.
+int ChooseMeshLevel(const MeshLevels& levels, double pixel_size, double scale,
+                    double max_error_pixels);
+
+// Moves each vertex of `coarse`, a simplification of `full`, along its
+// normal by the mean signed distance (barycentric-weighted) of the full
+// mesh's vertices nearest to its triangles: one least-squares step toward
+// the full surface. Edge collapse keeps vertices where they are, on the
+// full surface, so the coarse surface cuts inside every convex part
+// (fingers lose about 3 % of the hand's volume at a quarter of the
+// triangles); a tracker fitting it to depth would then pull the hand
+// toward the camera.
+void FitToSurface(const HandMesh& full, HandMesh* coarse);
+
+// The largest distance of a rest-pose vertex of `from` from the surface of
+// `to` (metres): for a simplification, how far its surface strays from the
+// full one (kept vertices are at distance 0).
+double SurfaceDeviation(const HandMesh& from, const HandMesh& to);
 
 // Median rest-pose length of the mesh's edges, each edge counted once per
 // triangle that uses it (0 for a mesh without triangles).

@@ -110,6 +110,36 @@ void ParticleSwarm::Evaluate(PsoSummary* summary) {
   }
 }
 
+void ParticleSwarm::Rescore(PsoSummary* summary) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<const Eigen::VectorXd*> xs;
+  xs.reserve(particles_.size() + 1);
+  for (const Particle& p : particles_) xs.push_back(&p.best_x);
+  const bool have_best = summary->best_x.size() == problem_.dim;
+  if (have_best) xs.push_back(&summary->best_x);
+  std::vector<double> f(xs.size(), std::numeric_limits<double>::quiet_NaN());
+  problem_.evaluate(xs, &f);
+  summary->evaluate_seconds += Seconds(start);
+  summary->evaluations += long(xs.size());
+  HT_CHECK(f.size() == xs.size(),
+           "PSO evaluate must return one energy per position");
+  auto energy = [](double e) {
+    return std::isnan(e) ? std::numeric_limits<double>::infinity() : e;
+  };
+  summary->best_f =
+      have_best ? energy(f.back()) : std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < particles_.size(); ++i) {
+    Particle& p = particles_[i];
+    // Fresh particles have no personal best yet.
+    if (fresh_[i]) continue;
+    p.best_f = energy(f[i]);
+    if (p.best_f < summary->best_f) {
+      summary->best_f = p.best_f;
+      summary->best_x = p.best_x;
+    }
+  }
+}
+
 void ParticleSwarm::Move(Rng& rng) {
   // The best personal best of every swarm: particles of one (age, group).
   auto swarm_of = [&](const Particle& p) {
@@ -205,6 +235,9 @@ PsoSummary MinimizePso(const PsoProblem& problem, const PsoOptions& options) {
   swarm.Initialize(rng);
   swarm.Evaluate(&summary);
   for (int g = 1; g < options.generations; ++g) {
+    if (problem.change_objective && problem.change_objective(g)) {
+      swarm.Rescore(&summary);
+    }
     // Re-randomization ranks by the energies just evaluated; the particles
     // it replaces sit out this generation's move and mutation.
     if (options.rerandomize_every > 0 && g % options.rerandomize_every == 0) {

@@ -112,6 +112,12 @@ struct PsoProblem {
   std::function<void(const std::vector<int>& worst,
                      std::vector<Particle>* particles, Rng& rng)>
       rerandomize;
+  // Optional: called at the start of every generation g >= 1; returns true
+  // when `evaluate` has just changed (e.g. to a finer model, coarse to
+  // fine). Every personal best and the overall best are then re-scored with
+  // it (ParticleSwarm::Rescore), so that the rest of the run compares
+  // energies of one objective.
+  std::function<bool(int generation)> change_objective;
 };
 
 struct PsoSummary {
@@ -140,6 +146,10 @@ class ParticleSwarm {
   void Initialize(Rng& rng);
   // Evaluates every particle and updates personal and overall bests.
   void Evaluate(PsoSummary* summary);
+  // Re-evaluates every personal best and the overall best (one batch, with
+  // the overall best last; counted in the summary's evaluations), for a
+  // changed objective.
+  void Rescore(PsoSummary* summary);
   // The PSO velocity and position update of every particle (but those
   // re-randomized since the last evaluation), then bounds and projection.
   void Move(Rng& rng);

@@ -48,6 +48,34 @@ PsoOptions Plain(int particles, int generations) {
   return o;
 }
 
+TEST(Pso, AChangedObjectiveRescoresTheBests) {
+  // Coarse to fine: a sphere about the origin for 10 generations, then one
+  // about (1, 1, 1). Without the re-scoring, personal bests would keep
+  // their old, lower energies and hold the swarm near the origin.
+  const Eigen::VectorXd target = Eigen::VectorXd::Ones(3);
+  bool fine = false;
+  PsoProblem p = Box(3, 5.0, [&](const Eigen::VectorXd& x) {
+    return fine ? (x - target).squaredNorm() : x.squaredNorm();
+  });
+  std::vector<int> asked;
+  p.change_objective = [&](int g) {
+    asked.push_back(g);
+    if (g != 10) return false;
+    fine = true;
+    return true;
+  };
+  const PsoSummary s = MinimizePso(p, Plain(30, 60));
+  ASSERT_EQ(asked.size(), 59u);
+  EXPECT_EQ(asked.front(), 1);
+  // One extra population and the overall best.
+  EXPECT_EQ(s.evaluations, 30 * 60 + 30 + 1);
+  EXPECT_LT((s.best_x - target).norm(), 1e-3);
+  EXPECT_NEAR(s.best_f, (s.best_x - target).squaredNorm(), 1e-12);
+  for (const Particle& q : s.particles) {
+    EXPECT_NEAR(q.best_f, (q.best_x - target).squaredNorm(), 1e-12);
+  }
+}
+
 TEST(Pso, MinimizesSphere) {
   const PsoProblem p = Box(5, 5.0, Sphere);
   const PsoSummary s = MinimizePso(p, Plain(40, 200));

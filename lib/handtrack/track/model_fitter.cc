@@ -82,6 +82,13 @@ std::string FitterOptions::Validate() const {
   }
   if (!(icp_step_scale > 0)) return "icp_step_scale must be > 0";
   if (!(icp_coupling_weight >= 0)) return "icp_coupling_weight must be >= 0";
+  if (lod_levels < 1) return "lod_levels must be >= 1";
+  if (!(lod_max_error_pixels >= 0) || !(lod_coarse_max_error_pixels >= 0)) {
+    return "lod_max_error_pixels and lod_coarse_max_error_pixels must be >= 0";
+  }
+  if (!(lod_coarse_share >= 0 && lod_coarse_share < 1)) {
+    return "lod_coarse_share must be in [0, 1)";
+  }
   const std::string surface_problem = surface.Validate();
   if (!surface_problem.empty()) return surface_problem;
   return perturbation.Validate();
@@ -98,7 +105,7 @@ ModelFitter::ModelFitter(const HandModel& model,
   shape_ = shape.size() > 0 ? shape : layout.RestPose();
   const std::string bad_shape = layout.Validate(shape_);
   HT_CHECK(bad_shape.empty(), "model fitter shape: ", bad_shape);
-  renderer_->SetMesh(model_.mesh);
+  UseMeshLevel(0);
   for (int i = 0; i < 3; ++i) global_params_.push_back(layout.kTranslation + i);
   for (int i = 0; i < 4; ++i) global_params_.push_back(layout.kRotation + i);
   const auto& joints = model_.skeleton.joints;
@@ -126,6 +133,37 @@ void ModelFitter::set_options(const FitterOptions& options) {
   const std::string problem = options.Validate();
   HT_CHECK(problem.empty(), "fitter options: ", problem);
   options_ = options;
+  if (options_.lod_levels != built_lod_levels_) {
+    levels_ = BuildMeshLevels(model_.mesh, options_.lod_levels);
+    built_lod_levels_ = options_.lod_levels;
+    if (renderer_level_ >= 0) {
+      renderer_level_ = -1;
+      UseMeshLevel(0);
+    }
+  }
+}
+
+int ModelFitter::MeshLevel(const RenderView& view, double z,
+                           double max_error_pixels) const {
+  const int n = levels_.NumLevels();
+  if (n <= 1 || !(z > 0.0)) return 0;
+  // Metres per tile pixel at depth z; the hand's scale as the geometric
+  // mean of its global scales.
+  const double pixel =
+      view.box.Width() / double(view.width) * z / view.camera.fx;
+  const Eigen::Vector3d s =
+      shape_.segment<3>(PoseLayout::kGlobalScale).cwiseAbs();
+  const double scale = std::cbrt(s.x() * s.y() * s.z());
+  return ChooseMeshLevel(levels_, pixel, scale,
+                         max_error_pixels >= 0.0
+                             ? max_error_pixels
+                             : options_.lod_max_error_pixels);
+}
+
+void ModelFitter::UseMeshLevel(int level) const {
+  if (level == renderer_level_) return;
+  renderer_->SetMesh(levels_.meshes[level]);
+  renderer_level_ = level;
 }
 
 void ModelFitter::ApplyShape(Eigen::VectorXd* theta) const {
@@ -517,6 +555,15 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
     previous = *inputs.previous;
     ApplyShape(&previous);
   }
+  const int level = MeshLevel(inputs.view, inputs.roi_centre.z());
+  const int coarse_generations =
+      int(std::lround(options_.lod_coarse_share * options_.pso.generations));
+  const int coarse_level =
+      coarse_generations > 0
+          ? std::max(level, MeshLevel(inputs.view, inputs.roi_centre.z(),
+                                      options_.lod_coarse_max_error_pixels))
+          : level;
+  UseMeshLevel(coarse_level);
 
   PsoProblem problem;
   problem.dim = dim;
@@ -590,6 +637,15 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
 
   // Refinements during the swarm add their cost to `out`.
   FitSummary out;
+  out.mesh_triangles = levels_.meshes[level].NumTriangles();
+  out.coarse_mesh_triangles = levels_.meshes[coarse_level].NumTriangles();
+  if (coarse_level != level) {
+    problem.change_objective = [&](int g) {
+      if (g != coarse_generations) return false;
+      UseMeshLevel(level);
+      return true;
+    };
+  }
   problem.initialize = [&](std::vector<Particle>* particles, Rng& rng) {
     std::vector<Particle*> targets;
     for (Particle& p : *particles) targets.push_back(&p);

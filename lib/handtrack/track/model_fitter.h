@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "handtrack/hand/hand_model.h"
+#include "handtrack/hand/mesh_simplify.h"
 #include "handtrack/hand/pose_perturbation.h"
 #include "handtrack/image/image.h"
 #include "handtrack/optim/levenberg_marquardt.h"
@@ -112,6 +113,23 @@ struct FitterOptions {
   double icp_coupling_ratio = 2.0 / 3.0;
   SurfaceTermOptions surface;
 
+  // Level of detail (issue 17; not in the paper): the hand's mesh is also
+  // simplified to 1/2, 1/4, ... of its triangles (lod_levels meshes in all;
+  // 1 = the full mesh only; BuildMeshLevels), and each fit renders the
+  // coarsest whose surface strays from the full mesh's by at most
+  // lod_max_error_pixels tile pixels at the hand's scale and the RoI
+  // centre's depth (SurfaceDeviation), so that triangles much smaller than
+  // a pixel are not drawn. ICP surface terms always use the full mesh.
+  int lod_levels = 4;
+  double lod_max_error_pixels = 0.35;
+  // Coarse to fine: the first round(lod_coarse_share * generations)
+  // generations render the level lod_coarse_max_error_pixels picks; then
+  // every personal best is re-scored with the level above (PsoProblem::
+  // change_objective: one more population of renders) and the swarm goes
+  // on with it. 0 = one level throughout.
+  double lod_coarse_share = 0.0;
+  double lod_coarse_max_error_pixels = 0.8;
+
   std::string Validate() const;
 
   // 10 iterations, central differences; the rest LmOptions' defaults.
@@ -157,6 +175,10 @@ struct FitterOptions {
     v("icp_coupling_weight", self.icp_coupling_weight);
     v("icp_coupling_ratio", self.icp_coupling_ratio);
     v("surface", self.surface);
+    v("lod_levels", self.lod_levels);
+    v("lod_max_error_pixels", self.lod_max_error_pixels);
+    v("lod_coarse_share", self.lod_coarse_share);
+    v("lod_coarse_max_error_pixels", self.lod_coarse_max_error_pixels);
   }
 };
 
@@ -192,6 +214,10 @@ struct FitSummary {
   bool refined = false;
   long refine_evaluations = 0;
   double refine_seconds = 0.0;
+  // Triangles of the level of detail rendered (at the end), and of the
+  // coarse generations' (FitterOptions::lod_coarse_share).
+  int mesh_triangles = 0;
+  int coarse_mesh_triangles = 0;
 };
 
 class ModelFitter {
@@ -231,6 +257,8 @@ class ModelFitter {
       const std::vector<const Eigen::VectorXd*>& poses, const RenderView& view,
       const DepthImage& observed) const;
 
+  // Residuals and Energies render the level of detail the last Fit chose
+  // (the full mesh before any).
   // The golden energies of poses against a tile (as the fitter scores).
   std::vector<double> Energies(const std::vector<const Eigen::VectorXd*>& poses,
                                const RenderView& view,
@@ -242,6 +270,14 @@ class ModelFitter {
               Rng& rng) const;
   // Copies the shape's scales into theta and clamps joints to the limits.
   void ApplyShape(Eigen::VectorXd* theta) const;
+  // The level of detail a fit of `view` with the hand at depth z renders
+  // (0 = the full mesh; options().lod_*) for a surface error of at most
+  // max_error_pixels (negative: options().lod_max_error_pixels), and its
+  // mesh.
+  int MeshLevel(const RenderView& view, double z,
+                double max_error_pixels = -1.0) const;
+  const HandMesh& LevelMesh(int level) const { return levels_.meshes[level]; }
+  int NumMeshLevels() const { return levels_.NumLevels(); }
 
  private:
   // The skinning matrices of poses, for the renderer.
@@ -276,9 +312,15 @@ class ModelFitter {
                    const Draw& draw, std::vector<Particle>* particles,
                    Rng& rng) const;
 
+  // Sets the renderer's mesh to `level`'s unless it has it already.
+  void UseMeshLevel(int level) const;
+
   HandModel model_;
   std::shared_ptr<const ReinitModel> reinit_;
   DepthRenderer* renderer_;
+  MeshLevels levels_;
+  int built_lod_levels_ = 0;         // options_.lod_levels of levels_
+  mutable int renderer_level_ = -1;  // the level the renderer holds
   FitterOptions options_;
   Eigen::VectorXd shape_;
   std::vector<int> global_params_;  // translation, rotation, wrist angles

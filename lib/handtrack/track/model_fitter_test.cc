@@ -662,6 +662,133 @@ TEST(ModelFitterRefine, MoreCandidatesNeverRaiseTheEnergy) {
   EXPECT_THROW(ModelFitter(s.model, nullptr, s.renderer.get(), o), Error);
 }
 
+// The RoI view of a square of `half` metres around the centre.
+RenderView ViewOfHalfSide(const CameraIntrinsics& camera,
+                          const Eigen::Vector3d& centre, double half_m) {
+  RenderView view = ViewAround(camera, centre);
+  const Eigen::Vector2d c = camera.Project(centre);
+  const double half = half_m * camera.fx / centre.z();
+  view.box = {c.x() - half, c.y() - half, c.x() + half, c.y() + half};
+  return view;
+}
+
+TEST(ModelFitterLevelOfDetail, CoarserAsTilePixelsGrowAndOffWhenAsked) {
+  Scene s;
+  const double z = s.inputs.roi_centre.z();
+  ModelFitter fitter(s.model, nullptr, s.renderer.get(), FitterOptions());
+  const int n = fitter.NumMeshLevels();
+  ASSERT_EQ(n, 4);
+  for (int l = 1; l < n; ++l) {
+    EXPECT_LT(fitter.LevelMesh(l).NumTriangles(),
+              fitter.LevelMesh(l - 1).NumTriangles());
+  }
+  EXPECT_EQ(fitter.LevelMesh(0).triangles, s.model.mesh.triangles);
+  // Tile pixels from 0.3 mm to 3 cm: never finer as they grow, the full
+  // mesh at the finest, the coarsest at the largest.
+  int previous = 0;
+  for (double half = 0.01; half <= 1.0; half *= 1.25) {
+    const int level = fitter.MeshLevel(
+        ViewOfHalfSide(s.camera, s.inputs.roi_centre, half), z);
+    EXPECT_GE(level, previous) << half;
+    previous = level;
+  }
+  EXPECT_EQ(
+      fitter.MeshLevel(ViewOfHalfSide(s.camera, s.inputs.roi_centre, 0.01), z),
+      0);
+  EXPECT_EQ(previous, n - 1);
+  // A smaller hand (global scale 0.6) in the same tile: never finer.
+  Eigen::VectorXd small = s.model.layout().RestPose();
+  small.segment<3>(PoseLayout::kGlobalScale).setConstant(0.6);
+  ModelFitter small_fitter(s.model, nullptr, s.renderer.get(), FitterOptions(),
+                           small);
+  EXPECT_GE(small_fitter.MeshLevel(s.inputs.view, z),
+            fitter.MeshLevel(s.inputs.view, z));
+  // Off: one level, or no error allowed.
+  FitterOptions off;
+  off.lod_levels = 1;
+  ModelFitter full(s.model, nullptr, s.renderer.get(), off);
+  EXPECT_EQ(full.NumMeshLevels(), 1);
+  EXPECT_EQ(full.MeshLevel(s.inputs.view, z), 0);
+  off.lod_levels = 4;
+  off.lod_max_error_pixels = 0.0;
+  ModelFitter exact(s.model, nullptr, s.renderer.get(), off);
+  EXPECT_EQ(exact.MeshLevel(s.inputs.view, z), 0);
+  off.lod_levels = 0;
+  EXPECT_THROW(ModelFitter(s.model, nullptr, s.renderer.get(), off), Error);
+}
+
+TEST(ModelFitterLevelOfDetail, FitRendersTheChosenLevelAndScoresLikeTheFull) {
+  Scene s;
+  ModelFitter fitter(s.model, nullptr, s.renderer.get(), FitterOptions());
+  const int level = fitter.MeshLevel(s.inputs.view, s.inputs.roi_centre.z());
+  // The 24 cm RoI at 64 x 64 (3.75 mm pixels) takes a simplified mesh.
+  EXPECT_GT(level, 0);
+  // Coarse to fine: half the generations at a coarser level, then the
+  // personal bests re-scored (10 more renders, and the overall best's).
+  FitterOptions c2f;
+  c2f.pso.particles = 10;
+  c2f.pso.generations = 4;
+  c2f.lod_coarse_share = 0.5;
+  c2f.lod_coarse_max_error_pixels = 1.5;
+  fitter.set_options(c2f);
+  {
+    FitInputs in = s.inputs;
+    in.previous = &s.truth;
+    const FitSummary r = fitter.Fit(in, 1);
+    EXPECT_EQ(r.mesh_triangles, fitter.LevelMesh(level).NumTriangles());
+    EXPECT_LT(r.coarse_mesh_triangles, r.mesh_triangles);
+    EXPECT_EQ(r.evaluations, 10 * 4 + 10 + 1);
+    // The reported energy is the final level's.
+    EXPECT_NEAR(r.energy,
+                fitter.Energies({&r.pose}, s.inputs.view, s.inputs.observed)[0],
+                1e-3);
+  }
+  FitterOptions quick;
+  quick.pso.particles = 10;
+  quick.pso.generations = 2;
+  fitter.set_options(quick);
+  FitInputs in = s.inputs;
+  in.previous = &s.truth;
+  const FitSummary r = fitter.Fit(in, 1);
+  EXPECT_EQ(r.mesh_triangles, fitter.LevelMesh(level).NumTriangles());
+  // Poses near the truth: the simplified mesh's energies follow the full
+  // mesh's (the fitter's choice rests on this; docs/performance.md has the
+  // figures for the shipped hand).
+  FitterOptions off;
+  off.lod_levels = 1;
+  auto other = CpuRenderer();
+  ModelFitter full(s.model, nullptr, other.get(), off);
+  std::vector<Eigen::VectorXd> poses;
+  Rng rng(5);
+  for (int i = 0; i < 40; ++i) {
+    poses.push_back(
+        PerturbPose(s.truth, PerturbationOptions(), s.model.limits, rng));
+  }
+  std::vector<const Eigen::VectorXd*> ptrs;
+  for (const auto& p : poses) ptrs.push_back(&p);
+  const std::vector<double> lod =
+      fitter.Energies(ptrs, s.inputs.view, s.inputs.observed);
+  const std::vector<double> exact =
+      full.Energies(ptrs, s.inputs.view, s.inputs.observed);
+  double difference = 0.0, total = 0.0;
+  int agree = 0, pairs = 0;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    difference += std::abs(lod[i] - exact[i]);
+    total += exact[i];
+    for (size_t j = 0; j < i; ++j) {
+      if (std::abs(exact[i] - exact[j]) < 0.05 * exact[i]) continue;
+      ++pairs;
+      agree += (lod[i] < lod[j]) == (exact[i] < exact[j]);
+    }
+  }
+  std::printf(
+      "level %d (%d triangles): mean |dE| / E %.3f, %d of %d pairs "
+      "ordered alike\n",
+      level, r.mesh_triangles, difference / total, agree, pairs);
+  EXPECT_LT(difference / total, 0.05);
+  EXPECT_GE(agree, 0.95 * pairs);
+}
+
 TEST(ModelFitter, RejectsMissingStartsAndBadInputs) {
   Scene s;
   ModelFitter fitter(s.model, nullptr, s.renderer.get(), FitterOptions());

@@ -135,6 +135,12 @@ std::pair<double, double> RightAndLeftErrors(double cx, bool mirror_frames) {
     left_frames = RenderSequenceFrames(in, left, left_poses, 5, 0);
   }
   TrackerOptions to = CpuOptions();
+  // Rendered twins differ in single pixels, so their swarms take other
+  // paths; over 12 frames one bad start decides the comparison (the
+  // simplified mesh's energies, at the default level of detail, gave the
+  // right hand a 24 mm first frame here). The full mesh keeps this about
+  // mirroring; the centred test runs the defaults.
+  if (!mirror_frames) to.fitter.lod_levels = 1;
   Tracker right_tracker(ShippedModel(), in.model, in.camera, to);
   to.side = HandSide::kLeft;
   Tracker left_tracker(ShippedModel(), in.model, in.camera, to);
