@@ -96,6 +96,25 @@ TEST(MeshLevels, HalveTheTrianglesAndLengthenTheEdges) {
   EXPECT_THROW(SimplifyMesh(full, 0), Error);
 }
 
+TEST(MeshLevels, FittingToTheFullSurfaceUndoesTheShrinking) {
+  const HandMesh full = LoadHandMesh(kHand).mesh;
+  const HandMesh kept = SimplifyMesh(full, 500);
+  HandMesh fitted = kept;
+  FitToSurface(full, &fitted);
+  // Kept vertices lie on the full surface, so the coarse one cuts inside:
+  // the volume shrinks by a few percent. Fitted, it is within 2 %, and the
+  // full surface's largest distance from it falls.
+  const double v = SignedVolume(full);
+  EXPECT_LT(SignedVolume(kept), 0.98 * v);
+  EXPECT_NEAR(SignedVolume(fitted), v, 0.02 * v);
+  EXPECT_LT(std::abs(SignedVolume(fitted) - v),
+            0.5 * std::abs(SignedVolume(kept) - v));
+  EXPECT_LT(SurfaceDeviation(full, fitted), 0.9 * SurfaceDeviation(full, kept));
+  EXPECT_EQ(SurfaceDeviation(full, full), 0.0);
+  EXPECT_EQ(CountNonManifoldEdges(fitted), 0);
+  EXPECT_EQ(fitted.weights, kept.weights);
+}
+
 TEST(MeshLevels, MedianEdgeOfAKnownTriangle) {
   HandMesh mesh;
   mesh.rest_vertices.resize(3, 3);
