@@ -6,6 +6,8 @@
 //   build/bin/render_benchmark [--benchmark_filter=Cpu]
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+
 #include "handtrack/geometry/rotation.h"
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/hand/mesh_simplify.h"
@@ -76,18 +78,19 @@ Scene MakeScene(int tile_size) {
 }
 
 // With `level_of_detail`, the mesh the model fitter renders for this tile
-// (FitterOptions' defaults: 4 levels, at most 0.8 pixels of surface error),
-// else the full mesh.
+// (FitterOptions' defaults: kDefaultLodLevels levels, at most
+// kDefaultLodMaxErrorPixels of surface error), else the full mesh.
 void RunBenchmark(benchmark::State& state, DepthRenderer& renderer,
                   bool energies, bool level_of_detail = false) {
   const Scene scene = MakeScene(static_cast<int>(state.range(0)));
   HandMesh mesh = scene.model.mesh;
   if (level_of_detail) {
-    MeshLevels levels = BuildMeshLevels(mesh, 4);
+    MeshLevels levels = BuildMeshLevels(mesh, kDefaultLodLevels);
     // Metres per tile pixel at the RoI's depth (0.6 m).
     const double pixel =
         scene.view.box.Width() / scene.view.width * 0.6 / scene.view.camera.fx;
-    mesh = levels.meshes[ChooseMeshLevel(levels, pixel, 1.0, 0.8)];
+    mesh = levels.meshes[ChooseMeshLevel(levels, pixel, 1.0,
+                                         kDefaultLodMaxErrorPixels)];
   }
   renderer.SetMesh(mesh);
   std::vector<DepthImage> depths;
@@ -130,6 +133,27 @@ void BM_CpuEnergiesLod(benchmark::State& state) {
 }
 BENCHMARK(BM_CpuEnergiesLod)
     ->ArgsProduct({{64, 128}, {1, 0}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// One thread per instruction-set path (0 baseline, 1 sse4, 2 avx2;
+// CpuSimd), each on the full mesh: what the SIMD paths give.
+void BM_CpuEnergiesSimd(benchmark::State& state) {
+  const CpuSimd simd =
+      static_cast<CpuSimd>(int(CpuSimd::kBaseline) + int(state.range(1)));
+  const std::vector<CpuSimd> paths = SupportedCpuSimd();
+  if (std::find(paths.begin(), paths.end(), simd) == paths.end()) {
+    state.SkipWithError(("no " + CpuSimdName(simd) + " on this CPU").c_str());
+    return;
+  }
+  RendererOptions options;
+  options.num_threads = 1;
+  auto renderer = CreateCpuRenderer(options, simd);
+  state.SetLabel(CpuSimdName(simd));
+  RunBenchmark(state, *renderer, true);
+}
+BENCHMARK(BM_CpuEnergiesSimd)
+    ->ArgsProduct({{64}, {0, 1, 2}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

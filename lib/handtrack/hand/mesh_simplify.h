@@ -36,6 +36,12 @@ struct MeshLevels {
 // never below 64 triangles (fewer levels then).
 MeshLevels BuildMeshLevels(const HandMesh& mesh, int levels);
 
+// The tracker's default surface error of a level of detail, in tile pixels
+// (FitterOptions::lod_max_error_pixels; chosen on validation data, see
+// docs/performance.md), and its default number of levels.
+inline constexpr double kDefaultLodMaxErrorPixels = 0.35;
+inline constexpr int kDefaultLodLevels = 4;
+
 // The coarsest level whose error, at the hand's `scale`, is at most
 // max_error_pixels pixels of `pixel_size` metres (0 when none is, or for
 // one level): the level of detail for tiles of that pixel size.

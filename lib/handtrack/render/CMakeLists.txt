@@ -9,6 +9,11 @@ handtrack_add_library(NAME render
   SOURCES ${render_sources}
   PUBLIC_LIBS handtrack_hand handtrack_image handtrack_util
   PRIVATE_LIBS ${render_private_libs})
+# The CPU kernels' instruction-set paths must give the same bits (see
+# cpu_renderer.cc): no fused multiply-adds, even where a global -march
+# would allow them.
+set_source_files_properties(cpu/cpu_renderer.cc PROPERTIES
+  COMPILE_OPTIONS "-ffp-contract=off")
 handtrack_add_test(NAME render/depth_renderer SOURCES depth_renderer_test.cc LIBS handtrack_render)
 handtrack_add_test(NAME render/cpu_renderer SOURCES cpu/cpu_renderer_test.cc LIBS handtrack_render handtrack_mesh)
 handtrack_add_test(NAME render/golden_energy SOURCES golden_energy_test.cc LIBS handtrack_render handtrack_mesh)

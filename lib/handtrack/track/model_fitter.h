@@ -120,8 +120,8 @@ struct FitterOptions {
   // lod_max_error_pixels tile pixels at the hand's scale and the RoI
   // centre's depth (SurfaceDeviation), so that triangles much smaller than
   // a pixel are not drawn. ICP surface terms always use the full mesh.
-  int lod_levels = 4;
-  double lod_max_error_pixels = 0.35;
+  int lod_levels = kDefaultLodLevels;
+  double lod_max_error_pixels = kDefaultLodMaxErrorPixels;
   // Coarse to fine: the first round(lod_coarse_share * generations)
   // generations render the level lod_coarse_max_error_pixels picks; then
   // every personal best is re-scored with the level above (PsoProblem::

@@ -13,6 +13,14 @@
 namespace handtrack {
 namespace {
 
+// The kernels below are compiled once per instruction set (CpuSimd): each
+// entry point carries its own target attribute, and everything it calls in
+// the per-pixel work is forced inline into it, so the same source, with the
+// same operations in the same order per lane, becomes SSE2, SSE4.1 or AVX2
+// code. No FMA is enabled (a fused multiply-add rounds once, a multiply and
+// an add twice), so every path gives bit-identical images and energies.
+#define HT_INLINE inline __attribute__((always_inline))
+
 // Four floats in one SSE register (GCC / Clang vector extension).
 typedef float Vec4 __attribute__((vector_size(16)));
 typedef int32_t Vec4i __attribute__((vector_size(16)));
@@ -21,22 +29,22 @@ typedef int16_t Vec8s __attribute__((vector_size(16)));
 typedef int64_t Vec2l __attribute__((vector_size(16)));
 
 // Eight bytes from p in the low half of a register, zeros above.
-inline Vec2l LoadLow(const void* p) {
+HT_INLINE Vec2l LoadLow(const void* p) {
   int64_t bits;
   std::memcpy(&bits, p, sizeof(bits));
   return Vec2l{bits, 0};
 }
 
-inline Vec4 Abs(Vec4 v) { return (Vec4)((Vec4i)v & 0x7fffffff); }
+HT_INLINE Vec4 Abs(Vec4 v) { return (Vec4)((Vec4i)v & 0x7fffffff); }
 
 // floor() for |x| < 2^30 without a libm call.
-inline int FloorToInt(float x) {
+HT_INLINE int FloorToInt(float x) {
   const int i = static_cast<int>(x);
   return i - (float(i) > x);
 }
 
 // FloorToInt of four lanes.
-inline Vec4i FloorToInt(Vec4 x) {
+HT_INLINE Vec4i FloorToInt(Vec4 x) {
   const Vec4i i = __builtin_convertvector(x, Vec4i);
   return i + (__builtin_convertvector(i, Vec4) > x);  // true lanes are -1
 }
@@ -66,7 +74,7 @@ inline bool ExactlyInside(double x0, double y0, double x1, double y1, double x2,
 }
 
 // Any lane set.
-inline bool Any(Vec4i mask) {
+HT_INLINE bool Any(Vec4i mask) {
 #if defined(__SSE__)
   return __builtin_ia32_movmskps((Vec4)mask) != 0;
 #else
@@ -76,8 +84,8 @@ inline bool Any(Vec4i mask) {
 
 // Narrows [lo, hi] to where a * (x - x0) + c >= 0 (r = 1 / a, or 0 when
 // a = 0); false when that is empty.
-inline bool ClipSpan(float a, float c, float r, float x0, float* lo,
-                     float* hi) {
+HT_INLINE bool ClipSpan(float a, float c, float r, float x0, float* lo,
+                        float* hi) {
   if (a > 0.0f) {
     *lo = std::max(*lo, x0 - c * r);
   } else if (a < 0.0f) {
@@ -93,8 +101,9 @@ inline bool ClipSpan(float a, float c, float r, float x0, float* lo,
 // added in double: the order is fixed, so results do not depend on threads.
 // Pixels outside [first, last) must be background in both images: they
 // contribute exactly 0, so skipping them leaves every sum unchanged.
-float TileEnergy(const float* observed, const float* inv_depth, size_t n,
-                 size_t first, size_t last, float z_bg, float tau) {
+HT_INLINE float TileEnergy(const float* observed, const float* inv_depth,
+                           size_t n, size_t first, size_t last, float z_bg,
+                           float tau) {
   Vec4 sum = {0.0f, 0.0f, 0.0f, 0.0f};
   const size_t n4 = n / 4 * 4;
   // Whole groups of four, so that each pixel keeps its lane.
@@ -152,8 +161,8 @@ struct Scratch {
 
 class CpuRenderer final : public DepthRenderer {
  public:
-  explicit CpuRenderer(const RendererOptions& options)
-      : DepthRenderer(options) {}
+  CpuRenderer(const RendererOptions& options, CpuSimd simd)
+      : DepthRenderer(options), simd_(simd) {}
 
   std::string Name() const override { return "cpu"; }
 
@@ -281,15 +290,9 @@ class CpuRenderer final : public DepthRenderer {
     while (observed_last > observed_first && z[observed_last - 1] == z_bg) {
       --observed_last;
     }
+    const EnergyInputs in{z, n, observed_first, observed_last, z_bg, tau};
     ParallelFor(0, batch.num_poses, options_.num_threads, [&](long p, int t) {
-      Scratch& s = scratch_[t];
-      RenderOne<false>(camera, batch.Pose(int(p)), s);
-      size_t first = observed_first, last = observed_last;
-      if (s.rows_first < s.rows_last) {
-        first = std::min(first, size_t(s.rows_first) * view.width);
-        last = std::max(last, size_t(s.rows_last) * view.width);
-      }
-      (*energies)[p] = TileEnergy(z, s.depth.data(), n, first, last, z_bg, tau);
+      (*energies)[p] = EnergyOne(camera, batch.Pose(int(p)), in, scratch_[t]);
     });
   }
 
@@ -325,11 +328,84 @@ class CpuRenderer final : public DepthRenderer {
     height_ = view.height;
   }
 
-  // Renders one pose into s.depth (and s.label if kLabels) and sets
-  // s.rows_first, s.rows_last.
+  // What the golden energy of a tile needs besides its render.
+  struct EnergyInputs {
+    const float* observed;
+    size_t n;
+    // Pixels outside [first, last) are background in the observation.
+    size_t observed_first, observed_last;
+    float z_bg, tau;
+  };
+
+  // One pose's golden energy: RenderOneImpl, then TileEnergy over the
+  // pixels either image covers.
+  HT_INLINE float EnergyImpl(const CameraIntrinsics& camera,
+                             const SkinMatrix* matrices, const EnergyInputs& in,
+                             Scratch& s) const {
+    RenderOneImpl<false>(camera, matrices, s);
+    size_t first = in.observed_first, last = in.observed_last;
+    if (s.rows_first < s.rows_last) {
+      first = std::min(first, size_t(s.rows_first) * width_);
+      last = std::max(last, size_t(s.rows_last) * width_);
+    }
+    return TileEnergy(in.observed, s.depth.data(), in.n, first, last, in.z_bg,
+                      in.tau);
+  }
+
+  // The entry points of each instruction set (see HT_INLINE).
+#define HT_CPU_KERNELS(suffix, attributes)                                    \
+  template <bool kLabels>                                                     \
+  attributes void Render##suffix(const CameraIntrinsics& camera,              \
+                                 const SkinMatrix* matrices, Scratch& s)      \
+      const {                                                                 \
+    RenderOneImpl<kLabels>(camera, matrices, s);                              \
+  }                                                                           \
+  attributes float Energy##suffix(const CameraIntrinsics& camera,             \
+                                  const SkinMatrix* matrices,                 \
+                                  const EnergyInputs& in, Scratch& s) const { \
+    return EnergyImpl(camera, matrices, in, s);                               \
+  }
+  HT_CPU_KERNELS(Baseline, )
+#if defined(__x86_64__)
+  HT_CPU_KERNELS(Sse4, __attribute__((target("sse4.1"))))
+  HT_CPU_KERNELS(Avx2, __attribute__((target("avx2"))))
+#endif
+#undef HT_CPU_KERNELS
+
   template <bool kLabels>
   void RenderOne(const CameraIntrinsics& camera, const SkinMatrix* matrices,
                  Scratch& s) const {
+    switch (simd_) {
+#if defined(__x86_64__)
+      case CpuSimd::kAvx2:
+        return RenderAvx2<kLabels>(camera, matrices, s);
+      case CpuSimd::kSse4:
+        return RenderSse4<kLabels>(camera, matrices, s);
+#endif
+      default:
+        return RenderBaseline<kLabels>(camera, matrices, s);
+    }
+  }
+
+  float EnergyOne(const CameraIntrinsics& camera, const SkinMatrix* matrices,
+                  const EnergyInputs& in, Scratch& s) const {
+    switch (simd_) {
+#if defined(__x86_64__)
+      case CpuSimd::kAvx2:
+        return EnergyAvx2(camera, matrices, in, s);
+      case CpuSimd::kSse4:
+        return EnergySse4(camera, matrices, in, s);
+#endif
+      default:
+        return EnergyBaseline(camera, matrices, in, s);
+    }
+  }
+
+  // Renders one pose into s.depth (and s.label if kLabels) and sets
+  // s.rows_first, s.rows_last.
+  template <bool kLabels>
+  HT_INLINE void RenderOneImpl(const CameraIntrinsics& camera,
+                               const SkinMatrix* matrices, Scratch& s) const {
     // Fold the intrinsics into the skinning matrices: K M_j maps a rest
     // vertex to homogeneous pixel coordinates (u z, v z, z).
     Eigen::Matrix3f k = Eigen::Matrix3f::Identity();
@@ -377,7 +453,8 @@ class CpuRenderer final : public DepthRenderer {
       // Snap to the 1/256-pixel grid of hardware rasterizers (8 bits of
       // subpixel precision), so both backends cover the same pixels. In
       // 1/256 units, floor and ceil of the pixel coordinate are shifts.
-      auto clamp = [&](Vec4 x) {  // std::clamp, NaN included
+      auto clamp = [&](Vec4 x)
+          __attribute__((always_inline)) {  // std::clamp, NaN included
         const Vec4 hi = kClamp < x ? Vec4{} + kClamp : x;
         return x < -kClamp ? Vec4{} - kClamp : hi;
       };
@@ -388,7 +465,7 @@ class CpuRenderer final : public DepthRenderer {
           behind ? nan : __builtin_convertvector(qx, Vec4) * (1.0f / 256.0f);
       const Vec4 sy =
           behind ? nan : __builtin_convertvector(qy, Vec4) * (1.0f / 256.0f);
-      auto pair = [](Vec4i lo, Vec4i hi) {
+      auto pair = [](Vec4i lo, Vec4i hi) __attribute__((always_inline)) {
         return ((Vec4u)lo & 0xffffu) | (Vec4u)hi << 16;
       };
       const Vec4u ceil = pair((qx + 255) >> 8, (qy + 255) >> 8);
@@ -488,7 +565,7 @@ class CpuRenderer final : public DepthRenderer {
       // coordinates and their depth-buffer values dst, without
       // data-dependent branches; returns the new depth-buffer values.
       auto shade = [&](Vec4 px, Vec4 py, Vec4 l0, Vec4 l1, Vec4 l2, Vec4i valid,
-                       Vec4 dst) {
+                       Vec4 dst) __attribute__((always_inline)) {
         const Vec4 w = l0 * w0 + l1 * w1 + l2 * w2;
         // Within float round-off of an edge, decide exactly: snapped
         // coordinates make the unnormalized edge functions exact in double.
@@ -524,7 +601,7 @@ class CpuRenderer final : public DepthRenderer {
       // Four pixels of row y from x (the depth buffer has 4 floats of
       // padding); lanes beyond are written back unchanged.
       auto shade_row = [&](int x, int y, Vec4 px, Vec4 l0, Vec4 l1, Vec4 l2,
-                           Vec4i valid) {
+                           Vec4i valid) __attribute__((always_inline)) {
         float* row = depth + y * stride + x;
         Vec4 dst;
         std::memcpy(&dst, row, sizeof(dst));
@@ -642,15 +719,49 @@ class CpuRenderer final : public DepthRenderer {
   int max_joint_ = 0;
   int width_ = 0, height_ = 0;
   std::vector<Scratch> scratch_;
+  CpuSimd simd_;
 };
 
 }  // namespace
 
-std::unique_ptr<DepthRenderer> CreateCpuRenderer(
-    const RendererOptions& options) {
+std::string CpuSimdName(CpuSimd simd) {
+  switch (simd) {
+    case CpuSimd::kAuto:
+      return "auto";
+    case CpuSimd::kBaseline:
+      return "baseline";
+    case CpuSimd::kSse4:
+      return "sse4";
+    case CpuSimd::kAvx2:
+      return "avx2";
+  }
+  return "?";
+}
+
+std::vector<CpuSimd> SupportedCpuSimd() {
+  std::vector<CpuSimd> out = {CpuSimd::kBaseline};
+#if defined(__x86_64__)
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("sse4.1")) out.push_back(CpuSimd::kSse4);
+  if (__builtin_cpu_supports("avx2")) out.push_back(CpuSimd::kAvx2);
+#endif
+  return out;
+}
+
+CpuSimd ResolveCpuSimd(CpuSimd simd) {
+  const std::vector<CpuSimd> supported = SupportedCpuSimd();
+  if (simd == CpuSimd::kAuto) return supported.back();
+  HT_CHECK(
+      std::find(supported.begin(), supported.end(), simd) != supported.end(),
+      "cpu renderer: this CPU cannot run the ", CpuSimdName(simd), " kernels");
+  return simd;
+}
+
+std::unique_ptr<DepthRenderer> CreateCpuRenderer(const RendererOptions& options,
+                                                 CpuSimd simd) {
   const std::string problem = options.Validate();
   HT_CHECK(problem.empty(), "renderer options: ", problem);
-  return std::make_unique<CpuRenderer>(options);
+  return std::make_unique<CpuRenderer>(options, ResolveCpuSimd(simd));
 }
 
 }  // namespace handtrack

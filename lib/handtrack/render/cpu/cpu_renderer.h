@@ -1,6 +1,8 @@
 #pragma once
 
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "handtrack/render/depth_renderer.h"
 
@@ -14,7 +16,25 @@ namespace handtrack {
 // plane are dropped, other fragments nearer than camera.min_depth or farther
 // than camera.max_depth are discarded. One call at a time per renderer
 // (the calls parallelize internally).
-std::unique_ptr<DepthRenderer> CreateCpuRenderer(
-    const RendererOptions& options);
+//
+// The kernels are compiled for several instruction sets; `simd` picks one
+// (kAuto: the widest this CPU runs). Every path performs the same
+// operations in the same order per pixel, so all give bit-identical images
+// and energies: a run does not depend on the CPU it ran on. Throws if the
+// CPU cannot run the path asked for.
+enum class CpuSimd {
+  kAuto,
+  kBaseline,  // SSE2 on x86-64 (the architecture's minimum), else generic
+  kSse4,      // SSE4.1 (blends for the selects)
+  kAvx2,      // AVX2 (three-operand VEX encoding)
+};
+std::string CpuSimdName(CpuSimd simd);  // "auto", "baseline", "sse4", "avx2"
+// The paths this CPU runs, narrowest first (kBaseline always).
+std::vector<CpuSimd> SupportedCpuSimd();
+// The path kAuto resolves to on this CPU, or `simd` itself if supported.
+CpuSimd ResolveCpuSimd(CpuSimd simd);
+
+std::unique_ptr<DepthRenderer> CreateCpuRenderer(const RendererOptions& options,
+                                                 CpuSimd simd = CpuSimd::kAuto);
 
 }  // namespace handtrack

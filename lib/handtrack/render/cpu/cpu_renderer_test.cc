@@ -224,6 +224,51 @@ TEST_F(HandRenderTest, SameOutputWhateverTheThreadCount) {
   EXPECT_EQ(energies[0], energies[2]);
 }
 
+// Every instruction-set path of this CPU renders the same bits: depth,
+// labels and energies, at tile and full-image sizes, with fragments on
+// triangle edges and near the camera planes.
+TEST_F(HandRenderTest, EveryInstructionSetRendersTheSameBits) {
+  const std::vector<CpuSimd> paths = SupportedCpuSimd();
+  ASSERT_FALSE(paths.empty());
+  EXPECT_EQ(paths.front(), CpuSimd::kBaseline);
+  EXPECT_EQ(ResolveCpuSimd(CpuSimd::kAuto), paths.back());
+  std::printf("paths:");
+  for (CpuSimd p : paths) std::printf(" %s", CpuSimdName(p).c_str());
+  std::printf("\n");
+  Rng rng(21);
+  PoseBatch batch;
+  for (int i = 0; i < 24; ++i) batch.Append(RandomPose(rng));
+  const std::vector<RenderView> views = {
+      {camera_, {150, 100, 350, 300}, 64, 64},
+      {camera_, {120.5, 80.25, 380.5, 340.25}, 128, 128},
+      RenderView::FullImage(camera_)};
+  for (const RenderView& view : views) {
+    std::vector<DepthImage> reference, depths;
+    std::vector<LabelImage> reference_labels, labels;
+    std::vector<float> reference_energies, energies;
+    for (CpuSimd path : paths) {
+      RendererOptions options;
+      options.num_threads = 2;
+      auto renderer = CreateCpuRenderer(options, path);
+      renderer->SetMesh(model_->mesh);
+      renderer->Render(view, batch, &depths, &labels);
+      // Scored against another pose's render, so that energies are large.
+      renderer->Energies(view, batch, depths[1], &energies);
+      if (path == CpuSimd::kBaseline) {
+        reference = depths;
+        reference_labels = labels;
+        reference_energies = energies;
+        continue;
+      }
+      // Bit for bit: == on the floats, not a tolerance.
+      EXPECT_EQ(depths, reference) << CpuSimdName(path) << " " << view.width;
+      EXPECT_EQ(labels, reference_labels) << CpuSimdName(path);
+      EXPECT_EQ(energies, reference_energies) << CpuSimdName(path);
+    }
+    EXPECT_GT(reference_energies[0], 1.0f);
+  }
+}
+
 TEST_F(HandRenderTest, LabelsCoverEveryVisiblePartOfAnOpenHand) {
   auto renderer = CreateCpuRenderer({});
   renderer->SetMesh(model_->mesh);
