@@ -7,6 +7,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "handtrack/geometry/rotation.h"
 #include "handtrack/hand/kinematics.h"
@@ -165,6 +166,112 @@ void BM_CpuRender(benchmark::State& state) {
 }
 BENCHMARK(BM_CpuRender)
     ->ArgsProduct({{64, 128}, {0}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The yardstick of issue 17: a plain scalar tile rasterizer, as one would
+// first write it, so that speed can be stated as a ratio on any machine.
+// Per pose: linear blend skinning of every vertex, pinhole projection, then
+// per front-facing triangle its clipped bounding box scanned pixel by pixel
+// with edge functions, 1/z interpolated and z-tested; then the golden
+// energy. No SIMD, no snapping, no tie rule (so its images differ from the
+// renderers' in single edge pixels); only for timing.
+class PlainRasterizer {
+ public:
+  explicit PlainRasterizer(const HandMesh& mesh) : mesh_(mesh) {}
+
+  float Energy(const RenderView& view, const SkinMatrix* matrices,
+               const DepthImage& observed, float z_bg, float tau) {
+    const CameraIntrinsics c = view.OutputCamera();
+    const int w = view.width, h = view.height, m = mesh_.NumVertices();
+    u_.resize(m);
+    v_.resize(m);
+    iz_.resize(m);
+    for (int i = 0; i < m; ++i) {
+      Eigen::Vector3f p = Eigen::Vector3f::Zero();
+      for (int k = 0; k < kMaxInfluences; ++k) {
+        const float wk = mesh_.weights(k, i);
+        if (wk == 0.0f) continue;
+        p += wk * (matrices[mesh_.joints(k, i)] *
+                   mesh_.rest_vertices.col(i).homogeneous());
+      }
+      iz_[i] = p.z() > 1e-6f ? 1.0f / p.z() : 0.0f;
+      u_[i] = float(c.fx) * p.x() * iz_[i] + float(c.cx);
+      v_[i] = float(c.fy) * p.y() * iz_[i] + float(c.cy);
+    }
+    depth_.assign(size_t(w) * h, 0.0f);  // 1/z, 0 = empty
+    for (const Eigen::Vector3i& t : mesh_.triangles) {
+      const int a = t[0], b = t[1], d = t[2];
+      if (iz_[a] == 0.0f || iz_[b] == 0.0f || iz_[d] == 0.0f) continue;
+      const float area =
+          (u_[b] - u_[a]) * (v_[d] - v_[a]) - (v_[b] - v_[a]) * (u_[d] - u_[a]);
+      if (!(area < 0.0f)) continue;  // back-facing (y down) or degenerate
+      const int x0 =
+          std::max(0, int(std::ceil(std::min({u_[a], u_[b], u_[d]}) - 0.5f)));
+      const int x1 = std::min(
+          w - 1, int(std::floor(std::max({u_[a], u_[b], u_[d]}) - 0.5f)));
+      const int y0 =
+          std::max(0, int(std::ceil(std::min({v_[a], v_[b], v_[d]}) - 0.5f)));
+      const int y1 = std::min(
+          h - 1, int(std::floor(std::max({v_[a], v_[b], v_[d]}) - 0.5f)));
+      for (int y = y0; y <= y1; ++y) {
+        for (int x = x0; x <= x1; ++x) {
+          const float px = x + 0.5f, py = y + 0.5f;
+          const float l0 = ((u_[d] - u_[b]) * (py - v_[b]) -
+                            (v_[d] - v_[b]) * (px - u_[b])) /
+                           area;
+          const float l1 = ((u_[a] - u_[d]) * (py - v_[d]) -
+                            (v_[a] - v_[d]) * (px - u_[d])) /
+                           area;
+          const float l2 = 1.0f - l0 - l1;
+          if (l0 < 0.0f || l1 < 0.0f || l2 < 0.0f) continue;
+          const float iz = l0 * iz_[a] + l1 * iz_[b] + l2 * iz_[d];
+          float& dst = depth_[size_t(y) * w + x];
+          if (iz > dst) dst = iz;
+        }
+      }
+    }
+    double e = 0.0;
+    for (size_t i = 0; i < depth_.size(); ++i) {
+      const float r = depth_[i] > 0.0f ? 1.0f / depth_[i] : z_bg;
+      e += std::min(std::abs(observed.data()[i] - r), tau);
+    }
+    return float(e);
+  }
+
+ private:
+  const HandMesh& mesh_;
+  std::vector<float> u_, v_, iz_, depth_;
+};
+
+// Golden-energy tiles of the plain rasterizer, one per thread's copy, over
+// the same scene as BM_CpuEnergies.
+void BM_PlainRasterizerEnergies(benchmark::State& state) {
+  const Scene scene = MakeScene(static_cast<int>(state.range(0)));
+  const int threads = NumThreads(static_cast<int>(state.range(1)));
+  RendererOptions options;
+  auto reference = CreateCpuRenderer(options);
+  reference->SetMesh(scene.model.mesh);
+  std::vector<DepthImage> depths;
+  reference->Render(scene.view, scene.batch, &depths, nullptr);
+  const DepthImage observed = depths[0];
+  std::vector<PlainRasterizer> rasterizers(threads,
+                                           PlainRasterizer(scene.model.mesh));
+  std::vector<float> e(kPosesPerBatch);
+  for (auto _ : state) {
+    ParallelFor(0, kPosesPerBatch, threads, [&](long p, int t) {
+      e[p] =
+          rasterizers[t].Energy(scene.view, scene.batch.Pose(int(p)), observed,
+                                options.background_depth, options.truncation);
+    });
+    benchmark::DoNotOptimize(e.data());
+  }
+  state.SetItemsProcessed(state.iterations() * kPosesPerBatch);
+  state.counters["triangles"] = scene.model.mesh.NumTriangles();
+  state.counters["threads"] = threads;
+}
+BENCHMARK(BM_PlainRasterizerEnergies)
+    ->ArgsProduct({{64}, {1, 0}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
