@@ -207,27 +207,29 @@ class PlainRasterizer {
           (u_[b] - u_[a]) * (v_[d] - v_[a]) - (v_[b] - v_[a]) * (u_[d] - u_[a]);
       if (!(area < 0.0f)) continue;  // back-facing (y down) or degenerate
       const int x0 =
-          std::max(0, int(std::ceil(std::min({u_[a], u_[b], u_[d]}) - 0.5f)));
-      const int x1 = std::min(
-          w - 1, int(std::floor(std::max({u_[a], u_[b], u_[d]}) - 0.5f)));
+          std::max(0, int(std::ceil(std::min({u_[a], u_[b], u_[d]}))));
+      const int x1 =
+          std::min(w - 1, int(std::floor(std::max({u_[a], u_[b], u_[d]}))));
       const int y0 =
-          std::max(0, int(std::ceil(std::min({v_[a], v_[b], v_[d]}) - 0.5f)));
-      const int y1 = std::min(
-          h - 1, int(std::floor(std::max({v_[a], v_[b], v_[d]}) - 0.5f)));
+          std::max(0, int(std::ceil(std::min({v_[a], v_[b], v_[d]}))));
+      const int y1 =
+          std::min(h - 1, int(std::floor(std::max({v_[a], v_[b], v_[d]}))));
+      // Barycentric edge functions l_k(x, y) = a_k x + b_k y + c_k, stepped
+      // along each row.
+      const float inv = 1.0f / area;
+      const float a0 = -(v_[d] - v_[b]) * inv, b0 = (u_[d] - u_[b]) * inv;
+      const float c0 = -(a0 * u_[b] + b0 * v_[b]);
+      const float a1 = -(v_[a] - v_[d]) * inv, b1 = (u_[a] - u_[d]) * inv;
+      const float c1 = -(a1 * u_[d] + b1 * v_[d]);
       for (int y = y0; y <= y1; ++y) {
-        for (int x = x0; x <= x1; ++x) {
-          const float px = x + 0.5f, py = y + 0.5f;
-          const float l0 = ((u_[d] - u_[b]) * (py - v_[b]) -
-                            (v_[d] - v_[b]) * (px - u_[b])) /
-                           area;
-          const float l1 = ((u_[a] - u_[d]) * (py - v_[d]) -
-                            (v_[a] - v_[d]) * (px - u_[d])) /
-                           area;
+        const float py = float(y), px0 = float(x0);  // pixel centres
+        float l0 = a0 * px0 + b0 * py + c0, l1 = a1 * px0 + b1 * py + c1;
+        float* row = &depth_[size_t(y) * w];
+        for (int x = x0; x <= x1; ++x, l0 += a0, l1 += a1) {
           const float l2 = 1.0f - l0 - l1;
           if (l0 < 0.0f || l1 < 0.0f || l2 < 0.0f) continue;
           const float iz = l0 * iz_[a] + l1 * iz_[b] + l2 * iz_[d];
-          float& dst = depth_[size_t(y) * w + x];
-          if (iz > dst) dst = iz;
+          if (iz > row[x]) row[x] = iz;
         }
       }
     }
@@ -269,6 +271,16 @@ void BM_PlainRasterizerEnergies(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * kPosesPerBatch);
   state.counters["triangles"] = scene.model.mesh.NumTriangles();
   state.counters["threads"] = threads;
+  // It renders the same scene: its energies against the renderer's, as the
+  // mean relative difference (edge pixels only).
+  std::vector<float> exact;
+  reference->Energies(scene.view, scene.batch, observed, &exact);
+  double difference = 0.0, total = 0.0;
+  for (int p = 0; p < kPosesPerBatch; ++p) {
+    difference += std::abs(e[p] - exact[p]);
+    total += exact[p];
+  }
+  state.counters["energy_rel_diff"] = difference / total;
 }
 BENCHMARK(BM_PlainRasterizerEnergies)
     ->ArgsProduct({{64}, {1, 0}})
