@@ -153,16 +153,20 @@ void ParticleSwarm::Move(Rng& rng) {
       it->second = i;
     }
   }
-  std::vector<Eigen::VectorXd> social(particles_.size());
+  // Whose personal best each particle follows; its own and the social
+  // attractor are copied into buffers reused across particles (align may
+  // flip their quaternions).
+  std::vector<int> social(particles_.size());
   for (int i = 0; i < int(particles_.size()); ++i) {
     const auto it = swarm_best.find(swarm_of(particles_[i]));
-    social[i] = particles_[it != swarm_best.end() ? it->second : i].best_x;
+    social[i] = it != swarm_best.end() ? it->second : i;
   }
+  Eigen::VectorXd own(problem_.dim), best(problem_.dim), before(problem_.dim);
   for (int i = 0; i < int(particles_.size()); ++i) {
     if (fresh_[i]) continue;
     Particle& p = particles_[i];
-    Eigen::VectorXd own = p.best_x;
-    Eigen::VectorXd& best = social[i];
+    own = p.best_x;
+    best = particles_[social[i]].best_x;
     if (problem_.align) {
       problem_.align(p.x, &own);
       problem_.align(p.x, &best);
@@ -173,7 +177,7 @@ void ParticleSwarm::Move(Rng& rng) {
                options_.cognitive * r1 * (own[d] - p.x[d]) +
                options_.social * r2 * (best[d] - p.x[d]);
     }
-    const Eigen::VectorXd before = p.x;
+    before = p.x;
     p.x += p.v;
     Constrain(&p.x);
     // Velocity stays consistent with the move actually made (zero along a

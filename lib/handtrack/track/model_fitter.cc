@@ -198,11 +198,13 @@ void ModelFitter::Splice(const Eigen::VectorXd& donor, Eigen::VectorXd* theta,
   for (int i : part) (*theta)[i] = donor[i];
 }
 
-PoseBatch ModelFitter::Batch(
+const PoseBatch& ModelFitter::Batch(
     const std::vector<const Eigen::VectorXd*>& poses) const {
   const int n = int(poses.size());
   const int num_joints = model_.skeleton.NumJoints();
-  PoseBatch batch;
+  // Reused across calls: a population's matrices are 100 kB, zeroed and
+  // freed 30 times a frame otherwise.
+  PoseBatch& batch = batch_;
   batch.num_poses = n;
   batch.num_joints = num_joints;
   batch.matrices.resize(size_t(n) * num_joints);

@@ -280,8 +280,10 @@ class ModelFitter {
   int NumMeshLevels() const { return levels_.NumLevels(); }
 
  private:
-  // The skinning matrices of poses, for the renderer.
-  PoseBatch Batch(const std::vector<const Eigen::VectorXd*>& poses) const;
+  // The skinning matrices of poses, for the renderer (in batch_, valid
+  // until the next call).
+  const PoseBatch& Batch(
+      const std::vector<const Eigen::VectorXd*>& poses) const;
   // A pose drawn from the reinitializer; *group receives its swarm.
   using Draw = std::function<Eigen::VectorXd(Rng& rng, int* group)>;
   // The refinement's coordinates around `start`: the translation, a
@@ -321,6 +323,7 @@ class ModelFitter {
   MeshLevels levels_;
   int built_lod_levels_ = 0;         // options_.lod_levels of levels_
   mutable int renderer_level_ = -1;  // the level the renderer holds
+  mutable PoseBatch batch_;          // Batch's
   FitterOptions options_;
   Eigen::VectorXd shape_;
   std::vector<int> global_params_;  // translation, rotation, wrist angles

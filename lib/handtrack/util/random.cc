@@ -15,11 +15,6 @@ uint64_t MixSeed(uint64_t seed, uint64_t stream) {
 
 // Distributions are written out rather than taken from <random> because the
 // standard library's distributions are not specified bit-for-bit.
-double Rng::Uniform(double lo, double hi) {
-  const double u = static_cast<double>(engine_() >> 11) * 0x1.0p-53;
-  return lo + (hi - lo) * u;
-}
-
 double Rng::Normal(double mean, double sigma) {
   // Box-Muller; u1 in (0, 1].
   const double u1 = 1.0 - Uniform();

@@ -20,8 +20,11 @@ class Rng {
   static constexpr result_type max() { return std::mt19937_64::max(); }
   result_type operator()() { return engine_(); }
 
-  // Uniform in [lo, hi).
-  double Uniform(double lo = 0.0, double hi = 1.0);
+  // Uniform in [lo, hi). Inline: the swarm draws two per coordinate.
+  double Uniform(double lo = 0.0, double hi = 1.0) {
+    const double u = static_cast<double>(engine_() >> 11) * 0x1.0p-53;
+    return lo + (hi - lo) * u;
+  }
   // Standard normal times sigma plus mean.
   double Normal(double mean = 0.0, double sigma = 1.0);
   // Uniform integer in [0, n).
