@@ -20,6 +20,9 @@ namespace {
 // code. No FMA is enabled (a fused multiply-add rounds once, a multiply and
 // an add twice), so every path gives bit-identical images and energies.
 #define HT_INLINE inline __attribute__((always_inline))
+// The eight-lane values live only inside the AVX2 entry points (everything
+// is inlined there), so GCC's note on passing them without AVX is moot.
+#pragma GCC diagnostic ignored "-Wpsabi"
 
 // Four floats in one SSE register (GCC / Clang vector extension).
 typedef float Vec4 __attribute__((vector_size(16)));
@@ -27,6 +30,9 @@ typedef int32_t Vec4i __attribute__((vector_size(16)));
 typedef uint32_t Vec4u __attribute__((vector_size(16)));
 typedef int16_t Vec8s __attribute__((vector_size(16)));
 typedef int64_t Vec2l __attribute__((vector_size(16)));
+// Eight lanes, for the AVX2 path's wider chunks of pixels.
+typedef float Vec8 __attribute__((vector_size(32)));
+typedef int32_t Vec8i __attribute__((vector_size(32)));
 
 // Eight bytes from p in the low half of a register, zeros above.
 HT_INLINE Vec2l LoadLow(const void* p) {
@@ -35,7 +41,11 @@ HT_INLINE Vec2l LoadLow(const void* p) {
   return Vec2l{bits, 0};
 }
 
-HT_INLINE Vec4 Abs(Vec4 v) { return (Vec4)((Vec4i)v & 0x7fffffff); }
+template <class V>
+HT_INLINE V Abs(V v) {
+  using Mask = decltype(v < v);
+  return (V)((Mask)v & 0x7fffffff);
+}
 
 // floor() for |x| < 2^30 without a libm call.
 HT_INLINE int FloorToInt(float x) {
@@ -80,6 +90,10 @@ HT_INLINE bool Any(Vec4i mask) {
 #else
   return (mask[0] | mask[1] | mask[2] | mask[3]) != 0;
 #endif
+}
+HT_INLINE bool Any(Vec8i mask) {
+  return Any(Vec4i(__builtin_shufflevector(mask, mask, 0, 1, 2, 3) |
+                   __builtin_shufflevector(mask, mask, 4, 5, 6, 7)));
 }
 
 // Narrows [lo, hi] to where a * (x - x0) + c >= 0 (r = 1 / a, or 0 when
@@ -339,10 +353,11 @@ class CpuRenderer final : public DepthRenderer {
 
   // One pose's golden energy: RenderOneImpl, then TileEnergy over the
   // pixels either image covers.
+  template <bool kWide>
   HT_INLINE float EnergyImpl(const CameraIntrinsics& camera,
                              const SkinMatrix* matrices, const EnergyInputs& in,
                              Scratch& s) const {
-    RenderOneImpl<false>(camera, matrices, s);
+    RenderOneImpl<false, kWide>(camera, matrices, s);
     size_t first = in.observed_first, last = in.observed_last;
     if (s.rows_first < s.rows_last) {
       first = std::min(first, size_t(s.rows_first) * width_);
@@ -352,23 +367,25 @@ class CpuRenderer final : public DepthRenderer {
                       in.tau);
   }
 
-  // The entry points of each instruction set (see HT_INLINE).
-#define HT_CPU_KERNELS(suffix, attributes)                                    \
+  // The entry points of each instruction set (see HT_INLINE). AVX2 also
+  // shades eight pixels at a time where a box is two columns or more wide
+  // (kWide); each pixel's arithmetic is the same as in four lanes.
+#define HT_CPU_KERNELS(suffix, attributes, wide)                              \
   template <bool kLabels>                                                     \
   attributes void Render##suffix(const CameraIntrinsics& camera,              \
                                  const SkinMatrix* matrices, Scratch& s)      \
       const {                                                                 \
-    RenderOneImpl<kLabels>(camera, matrices, s);                              \
+    RenderOneImpl<kLabels, wide>(camera, matrices, s);                        \
   }                                                                           \
   attributes float Energy##suffix(const CameraIntrinsics& camera,             \
                                   const SkinMatrix* matrices,                 \
                                   const EnergyInputs& in, Scratch& s) const { \
-    return EnergyImpl(camera, matrices, in, s);                               \
+    return EnergyImpl<wide>(camera, matrices, in, s);                         \
   }
-  HT_CPU_KERNELS(Baseline, )
+  HT_CPU_KERNELS(Baseline, , false)
 #if defined(__x86_64__)
-  HT_CPU_KERNELS(Sse4, __attribute__((target("sse4.1"))))
-  HT_CPU_KERNELS(Avx2, __attribute__((target("avx2"))))
+  HT_CPU_KERNELS(Sse4, __attribute__((target("sse4.1"))), false)
+  HT_CPU_KERNELS(Avx2, __attribute__((target("avx2"))), true)
 #endif
 #undef HT_CPU_KERNELS
 
@@ -403,7 +420,7 @@ class CpuRenderer final : public DepthRenderer {
 
   // Renders one pose into s.depth (and s.label if kLabels) and sets
   // s.rows_first, s.rows_last.
-  template <bool kLabels>
+  template <bool kLabels, bool kWide>
   HT_INLINE void RenderOneImpl(const CameraIntrinsics& camera,
                                const SkinMatrix* matrices, Scratch& s) const {
     // Fold the intrinsics into the skinning matrices: K M_j maps a rest
@@ -564,18 +581,21 @@ class CpuRenderer final : public DepthRenderer {
       // Shades pixel centres (px, py) where `valid`, given their barycentric
       // coordinates and their depth-buffer values dst, without
       // data-dependent branches; returns the new depth-buffer values.
-      auto shade = [&](Vec4 px, Vec4 py, Vec4 l0, Vec4 l1, Vec4 l2, Vec4i valid,
-                       Vec4 dst) __attribute__((always_inline)) {
-        const Vec4 w = l0 * w0 + l1 * w1 + l2 * w2;
+      auto shade = [&](auto px, auto py, auto l0, auto l1, auto l2, auto valid,
+                       auto dst) __attribute__((always_inline)) {
+        using V = decltype(px);
+        using Mask = decltype(valid);
+        constexpr int kLanes = sizeof(V) / sizeof(float);
+        const V w = l0 * w0 + l1 * w1 + l2 * w2;
         // Within float round-off of an edge, decide exactly: snapped
         // coordinates make the unnormalized edge functions exact in double.
         // Elsewhere no lambda is zero (nor NaN: coordinates are clamped and
         // the area is not 0), so lambda < 0 is a set sign bit.
-        const Vec4 d01 = Abs(l0) < Abs(l1) ? Abs(l0) : Abs(l1);
-        const Vec4i near_edge = (d01 < Abs(l2) ? d01 : Abs(l2)) < kEdgeEpsilon;
-        Vec4i outside = ((Vec4i)l0 | (Vec4i)l1 | (Vec4i)l2) >> 31;
+        const V d01 = Abs(l0) < Abs(l1) ? Abs(l0) : Abs(l1);
+        const Mask near_edge = (d01 < Abs(l2) ? d01 : Abs(l2)) < kEdgeEpsilon;
+        Mask outside = ((Mask)l0 | (Mask)l1 | (Mask)l2) >> 31;
         if (Any(near_edge)) {
-          for (int k = 0; k < 4; ++k) {
+          for (int k = 0; k < kLanes; ++k) {
             if (near_edge[k]) {
               outside[k] =
                   ExactlyInside(x0, y0, x1, y1, x2, y2, area, px[k], py[k])
@@ -584,10 +604,10 @@ class CpuRenderer final : public DepthRenderer {
             }
           }
         }
-        const Vec4i pass = ~outside & valid & (w <= near_w) & (w >= far_w);
+        const Mask pass = ~outside & valid & (w <= near_w) & (w >= far_w);
         if (kLabels) {
-          const Vec4i mask = pass & (w > dst);
-          for (int k = 0; k < 4; ++k) {
+          const Mask mask = pass & (w > dst);
+          for (int k = 0; k < kLanes; ++k) {
             if (mask[k]) {
               s.label[size_t(py[k]) * stride + size_t(px[k])] = label;
             }
@@ -595,20 +615,22 @@ class CpuRenderer final : public DepthRenderer {
         }
         // The depth test: dst holds 0 or earlier w > 0, so this is
         // pass & (w > dst) ? w : dst.
-        const Vec4 fragment = (Vec4)(pass & (Vec4i)w);
+        const V fragment = (V)(pass & (Mask)w);
         return dst > fragment ? dst : fragment;
       };
       // Four pixels of row y from x (the depth buffer has 4 floats of
       // padding); lanes beyond are written back unchanged.
-      auto shade_row = [&](int x, int y, Vec4 px, Vec4 l0, Vec4 l1, Vec4 l2,
-                           Vec4i valid) __attribute__((always_inline)) {
+      auto shade_row = [&](int x, int y, auto px, auto l0, auto l1, auto l2,
+                           auto valid) __attribute__((always_inline)) {
+        using V = decltype(px);
         float* row = depth + y * stride + x;
-        Vec4 dst;
+        V dst;
         std::memcpy(&dst, row, sizeof(dst));
-        const Vec4 out = shade(px, Vec4{} + float(y), l0, l1, l2, valid, dst);
+        const V out = shade(px, V{} + float(y), l0, l1, l2, valid, dst);
         std::memcpy(row, &out, sizeof(out));
       };
       const Vec4 lane = {0.0f, 1.0f, 2.0f, 3.0f};
+      const Vec8 lane8 = {0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f};
       // Narrow boxes are cheaper to test pixel by pixel, in chunks of four
       // pixel centres whose terms a_k (px - x_k) are the same for every
       // chunk; lambda_k = a_k (px - x_k) + b_k (py - y_k).
@@ -632,6 +654,33 @@ class CpuRenderer final : public DepthRenderer {
         }
         continue;
       }
+      if (kWide && xb - xa == 1) {
+        // Two columns: four rows at a time, in eight lanes.
+        const Vec8 px =
+            float(xa) + Vec8{0.0f, 1.0f, 0.0f, 1.0f, 0.0f, 1.0f, 0.0f, 1.0f};
+        const Vec8 e0 = a12 * (px - x1), e1 = a20 * (px - x2),
+                   e2 = a01 * (px - x0);
+        for (int y = ya; y <= yb; y += 4) {
+          const Vec8 py =
+              float(y) + Vec8{0.0f, 0.0f, 1.0f, 1.0f, 2.0f, 2.0f, 3.0f, 3.0f};
+          float* p = depth + y * stride + xa;
+          const Vec4 top = (Vec4)__builtin_shufflevector(
+              LoadLow(p), LoadLow(p + stride), 0, 2);
+          const Vec4 bottom = (Vec4)__builtin_shufflevector(
+              LoadLow(p + 2 * stride), LoadLow(p + 3 * stride), 0, 2);
+          const Vec8 dst =
+              __builtin_shufflevector(top, bottom, 0, 1, 2, 3, 4, 5, 6, 7);
+          const Vec8 out =
+              shade(px, py, e0 + b12 * (py - y1), e1 + b20 * (py - y2),
+                    e2 + b01 * (py - y0), py <= float(yb), dst);
+          const char* bytes = reinterpret_cast<const char*>(&out);
+          std::memcpy(p, bytes, 8);
+          std::memcpy(p + stride, bytes + 8, 8);
+          std::memcpy(p + 2 * stride, bytes + 16, 8);
+          std::memcpy(p + 3 * stride, bytes + 24, 8);
+        }
+        continue;
+      }
       if (xb - xa == 1) {
         // Two columns: two rows at a time.
         const Vec4 px = float(xa) + Vec4{0.0f, 1.0f, 0.0f, 1.0f};
@@ -647,6 +696,21 @@ class CpuRenderer final : public DepthRenderer {
                     e2 + b01 * (py - y0), py <= float(yb), dst);
           std::memcpy(p, &out, 8);
           std::memcpy(p + stride, reinterpret_cast<const char*>(&out) + 8, 8);
+        }
+        continue;
+      }
+      if (kWide && xb - xa < 8) {
+        // One chunk of eight per row.
+        const Vec8 px = float(xa) + lane8;
+        const Vec8 e0 = a12 * (px - x1), e1 = a20 * (px - x2),
+                   e2 = a01 * (px - x0);
+        const Vec8i valid = px <= float(xb);
+        for (int y = ya; y <= yb; ++y) {
+          const float py = float(y);
+          const float c0 = b12 * (py - y1);
+          const float c1 = b20 * (py - y2);
+          const float c2 = b01 * (py - y0);
+          shade_row(xa, y, px, e0 + c0, e1 + c1, e2 + c2, valid);
         }
         continue;
       }
@@ -692,6 +756,14 @@ class CpuRenderer final : public DepthRenderer {
         // per-pixel test decides coverage.
         const int x_begin = std::max(xa, FloorToInt(lo));
         const int x_end = std::min(xb, FloorToInt(hi) + 1);
+        if (kWide) {
+          for (int x = x_begin; x <= x_end; x += 8) {
+            const Vec8 px = float(x) + lane8;
+            shade_row(x, y, px, a12 * (px - x1) + c0, a20 * (px - x2) + c1,
+                      a01 * (px - x0) + c2, px <= float(x_end));
+          }
+          continue;
+        }
         for (int x = x_begin; x <= x_end; x += 4) {
           const Vec4 px = float(x) + lane;
           shade_row(x, y, px, a12 * (px - x1) + c0, a20 * (px - x2) + c1,
