@@ -114,10 +114,11 @@ HT_INLINE bool ClipSpan(float a, float c, float r, float x0, float* lo,
 // Four float lanes, each summing at most a quarter of the pixels, then
 // added in double: the order is fixed, so results do not depend on threads.
 // Pixels outside [first, last) must be background in both images: they
-// contribute exactly 0, so skipping them leaves every sum unchanged.
-HT_INLINE float TileEnergy(const float* observed, const float* inv_depth,
-                           size_t n, size_t first, size_t last, float z_bg,
-                           float tau) {
+// contribute exactly 0, so skipping them leaves every sum unchanged. The
+// pixels read are cleared to 0 on the way (one pass instead of a separate
+// clear before the next pose).
+HT_INLINE float TileEnergy(const float* observed, float* inv_depth, size_t n,
+                           size_t first, size_t last, float z_bg, float tau) {
   Vec4 sum = {0.0f, 0.0f, 0.0f, 0.0f};
   const size_t n4 = n / 4 * 4;
   // Whole groups of four, so that each pixel keeps its lane.
@@ -126,6 +127,8 @@ HT_INLINE float TileEnergy(const float* observed, const float* inv_depth,
     Vec4 w, z;
     std::memcpy(&w, inv_depth + i, sizeof(w));
     std::memcpy(&z, observed + i, sizeof(z));
+    const Vec4 zero = {};
+    std::memcpy(inv_depth + i, &zero, sizeof(zero));
     const Vec4i covered = w > 0.0f;
     const Vec4 depth = covered ? 1.0f / (covered ? w : 1.0f) : Vec4{} + z_bg;
     const Vec4 d = (Vec4)((Vec4i)(z - depth) & 0x7fffffff);  // |z - r|
@@ -135,6 +138,7 @@ HT_INLINE float TileEnergy(const float* observed, const float* inv_depth,
   for (size_t i = n4; i < n; ++i) {
     const float r = inv_depth[i] > 0.0f ? 1.0f / inv_depth[i] : z_bg;
     e += std::min(std::abs(observed[i] - r), tau);
+    inv_depth[i] = 0.0f;
   }
   return static_cast<float>(e);
 }
@@ -363,8 +367,11 @@ class CpuRenderer final : public DepthRenderer {
       first = std::min(first, size_t(s.rows_first) * width_);
       last = std::max(last, size_t(s.rows_last) * width_);
     }
-    return TileEnergy(in.observed, s.depth.data(), in.n, first, last, in.z_bg,
-                      in.tau);
+    const float e = TileEnergy(in.observed, s.depth.data(), in.n, first, last,
+                               in.z_bg, in.tau);
+    // The pose's rows lie within [first, last): all clear again.
+    s.dirty_first = s.dirty_last = 0;
+    return e;
   }
 
   // The entry points of each instruction set (see HT_INLINE). AVX2 also
