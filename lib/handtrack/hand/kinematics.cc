@@ -67,6 +67,63 @@ std::vector<SkinMatrix> SkinningMatrices(
   return out;
 }
 
+SkinningChain::SkinningChain(const Skeleton& skeleton, const PoseLayout& layout)
+    : layout_(&layout), anchor_(AnchorJoint()) {
+  const int n = skeleton.NumJoints();
+  const auto& rest = skeleton.model_from_joint_rest;
+  for (int j = 0; j < n; ++j) {
+    const int parent = skeleton.joints[j].parent;
+    parents_.push_back(parent);
+    offsets_.push_back(layout.JointOffset(j));
+    // As ForwardKinematics and SkinningMatrices derive them.
+    parent_from_joint_rest_.push_back(
+        parent < 0 ? Eigen::Affine3d(rest[j])
+                   : Eigen::Affine3d(rest[parent].inverse() * rest[j]));
+    joint_from_model_rest_.push_back(Eigen::Affine3d(rest[j].inverse()));
+  }
+  model_from_anchor_rest_ = Eigen::Affine3d(rest[anchor_]);
+  anchor_from_model_rest_ = Eigen::Affine3d(rest[anchor_].inverse());
+}
+
+void SkinningChain::Matrices(const Eigen::VectorXd& theta,
+                             SkinMatrix* out) const {
+  const std::string problem = layout_->Validate(theta);
+  HT_CHECK(problem.empty(), "invalid pose: ", problem);
+  const int n = NumJoints();
+  // At most a few dozen joints: on the stack.
+  constexpr int kMaxJoints = 64;
+  HT_CHECK(n <= kMaxJoints, "SkinningChain: ", n, " joints");
+  Eigen::Affine3d model_from_joint[kMaxJoints];
+  Eigen::Matrix3d anchor_rotation = Eigen::Matrix3d::Identity();
+  for (int j = 0; j < n; ++j) {
+    const int parent = parents_[j];
+    Eigen::Affine3d local = parent_from_joint_rest_[j];
+    const int offset = offsets_[j];
+    if (offset >= 0) {
+      const Eigen::Matrix3d r = JointRotation(theta[offset + kDofFlexion],
+                                              theta[offset + kDofAbduction],
+                                              theta[offset + kDofTwist]);
+      if (j == anchor_) anchor_rotation = r;
+      local.linear() = local.linear() * r * theta[offset + kDofScale];
+    }
+    model_from_joint[j] = parent < 0 ? local : model_from_joint[parent] * local;
+  }
+  Eigen::Affine3d camera_from_model = Eigen::Affine3d::Identity();
+  camera_from_model.translate(PoseLayout::Translation(theta));
+  camera_from_model.rotate(PoseLayout::Rotation(theta).normalized());
+  camera_from_model.scale(PoseLayout::GlobalScale(theta));
+  Eigen::Affine3d unrotate_anchor = Eigen::Affine3d::Identity();
+  unrotate_anchor.linear() = anchor_rotation.transpose();
+  const Eigen::Affine3d correction = camera_from_model *
+                                     model_from_anchor_rest_ * unrotate_anchor *
+                                     anchor_from_model_rest_;
+  for (int j = 0; j < n; ++j) {
+    const Eigen::Affine3d camera_from_joint = correction * model_from_joint[j];
+    const Eigen::Affine3d m = camera_from_joint * joint_from_model_rest_[j];
+    out[j] = m.matrix().topRows<3>().cast<float>();
+  }
+}
+
 Eigen::Matrix3Xf LinearBlendSkin(const HandMesh& mesh,
                                  const std::vector<SkinMatrix>& matrices) {
   const int m = mesh.NumVertices();

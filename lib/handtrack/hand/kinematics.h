@@ -34,6 +34,28 @@ std::vector<SkinMatrix> SkinningMatrices(
     const Skeleton& skeleton,
     const std::vector<Eigen::Affine3d>& camera_from_joint);
 
+// ForwardKinematics then SkinningMatrices, for many poses of one skeleton:
+// the rest-pose transforms they derive per call are derived once here, and
+// nothing is allocated per pose. Same operations in the same order, so the
+// matrices are bit-identical to SkinningMatrices(ForwardKinematics(...)).
+class SkinningChain {
+ public:
+  SkinningChain(const Skeleton& skeleton, const PoseLayout& layout);
+
+  int NumJoints() const { return int(parents_.size()); }
+  // Writes the NumJoints() skinning matrices of theta to out. Throws if
+  // theta does not fit the layout.
+  void Matrices(const Eigen::VectorXd& theta, SkinMatrix* out) const;
+
+ private:
+  const PoseLayout* layout_;
+  std::vector<int> parents_, offsets_;
+  int anchor_ = 0;
+  std::vector<Eigen::Affine3d> parent_from_joint_rest_;
+  std::vector<Eigen::Affine3d> joint_from_model_rest_;
+  Eigen::Affine3d model_from_anchor_rest_, anchor_from_model_rest_;
+};
+
 // Linear blend skinning of the whole mesh: v'_i = sum_k w_ik M_{j_ik} v_i.
 Eigen::Matrix3Xf LinearBlendSkin(const HandMesh& mesh,
                                  const std::vector<SkinMatrix>& matrices);

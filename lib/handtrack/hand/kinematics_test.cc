@@ -157,5 +157,41 @@ TEST_F(KinematicsTest, RejectsMalformedPose) {
   EXPECT_THROW(ForwardKinematics(skeleton, layout, bad), Error);
 }
 
+TEST_F(KinematicsTest, SkinningChainGivesTheSameBits) {
+  // Random global poses, joint angles and scales: == on every float.
+  const SkinningChain chain(skeleton, layout);
+  ASSERT_EQ(chain.NumJoints(), skeleton.NumJoints());
+  std::vector<SkinMatrix> out(chain.NumJoints());
+  for (int trial = 0; trial < 50; ++trial) {
+    Eigen::VectorXd t = layout.RestPose();
+    t.segment<3>(PoseLayout::kTranslation) =
+        Vector3d(0.01 * trial, -0.2 + 0.007 * trial, 0.4 + 0.01 * trial);
+    PoseLayout::SetRotation(
+        Eigen::Quaterniond(Eigen::AngleAxisd(
+            0.13 * trial, Vector3d(1.0, 0.3 * trial, -0.5).normalized())),
+        &t);
+    t.segment<3>(PoseLayout::kGlobalScale) =
+        Vector3d(0.9 + 0.004 * trial, 1.0, 1.1 - 0.003 * trial);
+    for (int j = 0; j < skeleton.NumJoints(); ++j) {
+      const int offset = layout.JointOffset(j);
+      if (offset < 0) continue;
+      t[offset + kDofFlexion] = std::sin(0.7 * trial + j);
+      t[offset + kDofAbduction] = 0.2 * std::cos(1.3 * trial + j);
+      t[offset + kDofTwist] = 0.1 * std::sin(2.1 * trial - j);
+      t[offset + kDofScale] = 1.0 + 0.05 * std::cos(0.5 * trial + j);
+    }
+    const std::vector<SkinMatrix> expected =
+        SkinningMatrices(skeleton, ForwardKinematics(skeleton, layout, t));
+    chain.Matrices(t, out.data());
+    for (int j = 0; j < chain.NumJoints(); ++j) {
+      ASSERT_TRUE((out[j].array() == expected[j].array()).all())
+          << "trial " << trial << " joint " << j;
+    }
+  }
+  Eigen::VectorXd bad = theta;
+  bad.setZero();
+  EXPECT_THROW(chain.Matrices(bad, out.data()), Error);
+}
+
 }  // namespace
 }  // namespace handtrack

@@ -98,7 +98,10 @@ ModelFitter::ModelFitter(const HandModel& model,
                          std::shared_ptr<const ReinitModel> reinit,
                          DepthRenderer* renderer, const FitterOptions& options,
                          const Eigen::VectorXd& shape)
-    : model_(model), reinit_(std::move(reinit)), renderer_(renderer) {
+    : model_(model),
+      reinit_(std::move(reinit)),
+      renderer_(renderer),
+      chain_(model_.skeleton, model_.layout()) {
   HT_CHECK(renderer_ != nullptr, "model fitter: no renderer");
   set_options(options);
   const PoseLayout& layout = model_.layout();
@@ -211,11 +214,8 @@ const PoseBatch& ModelFitter::Batch(
   ParallelFor(
       0, n, renderer_->options().num_threads,
       [&](long p, int) {
-        const std::vector<SkinMatrix> m = SkinningMatrices(
-            model_.skeleton,
-            ForwardKinematics(model_.skeleton, model_.layout(), *poses[p]));
-        std::copy(m.begin(), m.end(),
-                  batch.matrices.begin() + size_t(p) * num_joints);
+        chain_.Matrices(*poses[p],
+                        batch.matrices.data() + size_t(p) * num_joints);
       },
       8);
   return batch;

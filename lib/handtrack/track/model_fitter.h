@@ -320,6 +320,7 @@ class ModelFitter {
   HandModel model_;
   std::shared_ptr<const ReinitModel> reinit_;
   DepthRenderer* renderer_;
+  SkinningChain chain_;  // model_'s skeleton
   MeshLevels levels_;
   int built_lod_levels_ = 0;         // options_.lod_levels of levels_
   mutable int renderer_level_ = -1;  // the level the renderer holds
