@@ -558,8 +558,10 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
     ApplyShape(&previous);
   }
   const int level = MeshLevel(inputs.view, inputs.roi_centre.z());
-  const int coarse_generations =
-      int(std::lround(options_.lod_coarse_share * options_.pso.generations));
+  // At least the last generation renders the fine level.
+  const int coarse_generations = std::min(
+      int(std::lround(options_.lod_coarse_share * options_.pso.generations)),
+      options_.pso.generations - 1);
   const int coarse_level =
       coarse_generations > 0
           ? std::max(level, MeshLevel(inputs.view, inputs.roi_centre.z(),

@@ -22,7 +22,9 @@ namespace {
 #define HT_INLINE inline __attribute__((always_inline))
 // The eight-lane values live only inside the AVX2 entry points (everything
 // is inlined there), so GCC's note on passing them without AVX is moot.
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wpsabi"
+#endif
 
 // Four floats in one SSE register (GCC / Clang vector extension).
 typedef float Vec4 __attribute__((vector_size(16)));
