@@ -8,47 +8,9 @@ namespace handtrack {
 std::vector<Eigen::Affine3d> ForwardKinematics(const Skeleton& skeleton,
                                                const PoseLayout& layout,
                                                const Eigen::VectorXd& theta) {
-  const std::string problem = layout.Validate(theta);
-  HT_CHECK(problem.empty(), "invalid pose: ", problem);
-  const int n = skeleton.NumJoints();
-  const auto& rest = skeleton.model_from_joint_rest;
-
-  // Posed frames in the model frame, rooted at the forearm.
-  std::vector<Eigen::Affine3d> model_from_joint(n);
-  Eigen::Matrix3d anchor_rotation = Eigen::Matrix3d::Identity();
-  const int anchor = AnchorJoint();
-  for (int j = 0; j < n; ++j) {
-    const int parent = skeleton.joints[j].parent;
-    const Eigen::Affine3d parent_from_joint_rest =
-        parent < 0 ? Eigen::Affine3d(rest[j])
-                   : Eigen::Affine3d(rest[parent].inverse() * rest[j]);
-    Eigen::Affine3d local = parent_from_joint_rest;
-    const int offset = layout.JointOffset(j);
-    if (offset >= 0) {
-      const Eigen::Matrix3d r = JointRotation(theta[offset + kDofFlexion],
-                                              theta[offset + kDofAbduction],
-                                              theta[offset + kDofTwist]);
-      if (j == anchor) anchor_rotation = r;
-      local.linear() = local.linear() * r * theta[offset + kDofScale];
-    }
-    model_from_joint[j] = parent < 0 ? local : model_from_joint[parent] * local;
-  }
-
-  // Re-anchor: undo the anchor's rotation about its rest frame, then apply
-  // the global transform.
-  Eigen::Affine3d camera_from_model = Eigen::Affine3d::Identity();
-  camera_from_model.translate(PoseLayout::Translation(theta));
-  camera_from_model.rotate(PoseLayout::Rotation(theta).normalized());
-  camera_from_model.scale(PoseLayout::GlobalScale(theta));
-  Eigen::Affine3d unrotate_anchor = Eigen::Affine3d::Identity();
-  unrotate_anchor.linear() = anchor_rotation.transpose();
-  const Eigen::Affine3d correction =
-      camera_from_model * Eigen::Affine3d(rest[anchor]) * unrotate_anchor *
-      Eigen::Affine3d(rest[anchor].inverse());
-  std::vector<Eigen::Affine3d> camera_from_joint(n);
-  for (int j = 0; j < n; ++j) {
-    camera_from_joint[j] = correction * model_from_joint[j];
-  }
+  const SkinningChain chain(skeleton, layout);
+  std::vector<Eigen::Affine3d> camera_from_joint(chain.NumJoints());
+  chain.Frames(theta, camera_from_joint.data());
   return camera_from_joint;
 }
 
@@ -85,15 +47,14 @@ SkinningChain::SkinningChain(const Skeleton& skeleton, const PoseLayout& layout)
   anchor_from_model_rest_ = Eigen::Affine3d(rest[anchor_].inverse());
 }
 
-void SkinningChain::Matrices(const Eigen::VectorXd& theta,
-                             SkinMatrix* out) const {
+void SkinningChain::Frames(const Eigen::VectorXd& theta,
+                           Eigen::Affine3d* camera_from_joint) const {
   const std::string problem = layout_->Validate(theta);
   HT_CHECK(problem.empty(), "invalid pose: ", problem);
   const int n = NumJoints();
-  // At most a few dozen joints: on the stack.
-  constexpr int kMaxJoints = 64;
-  HT_CHECK(n <= kMaxJoints, "SkinningChain: ", n, " joints");
-  Eigen::Affine3d model_from_joint[kMaxJoints];
+  // Posed frames in the model frame, rooted at the forearm (kept in the
+  // output until the re-anchoring below).
+  Eigen::Affine3d* model_from_joint = camera_from_joint;
   Eigen::Matrix3d anchor_rotation = Eigen::Matrix3d::Identity();
   for (int j = 0; j < n; ++j) {
     const int parent = parents_[j];
@@ -108,6 +69,8 @@ void SkinningChain::Matrices(const Eigen::VectorXd& theta,
     }
     model_from_joint[j] = parent < 0 ? local : model_from_joint[parent] * local;
   }
+  // Re-anchor: undo the anchor's rotation about its rest frame, then apply
+  // the global transform.
   Eigen::Affine3d camera_from_model = Eigen::Affine3d::Identity();
   camera_from_model.translate(PoseLayout::Translation(theta));
   camera_from_model.rotate(PoseLayout::Rotation(theta).normalized());
@@ -118,8 +81,21 @@ void SkinningChain::Matrices(const Eigen::VectorXd& theta,
                                      model_from_anchor_rest_ * unrotate_anchor *
                                      anchor_from_model_rest_;
   for (int j = 0; j < n; ++j) {
-    const Eigen::Affine3d camera_from_joint = correction * model_from_joint[j];
-    const Eigen::Affine3d m = camera_from_joint * joint_from_model_rest_[j];
+    camera_from_joint[j] = correction * model_from_joint[j];
+  }
+}
+
+void SkinningChain::Matrices(const Eigen::VectorXd& theta,
+                             SkinMatrix* out) const {
+  // At most a few dozen joints: on the stack.
+  constexpr int kMaxJoints = 64;
+  const int n = NumJoints();
+  HT_CHECK(n <= kMaxJoints, "SkinningChain: ", n, " joints");
+  Eigen::Affine3d camera_from_joint[kMaxJoints];
+  Frames(theta, camera_from_joint);
+  // As SkinningMatrices.
+  for (int j = 0; j < n; ++j) {
+    const Eigen::Affine3d m = camera_from_joint[j] * joint_from_model_rest_[j];
     out[j] = m.matrix().topRows<3>().cast<float>();
   }
 }

@@ -43,6 +43,10 @@ class SkinningChain {
   SkinningChain(const Skeleton& skeleton, const PoseLayout& layout);
 
   int NumJoints() const { return int(parents_.size()); }
+  // ForwardKinematics' camera_from_joint of theta, into NumJoints()
+  // transforms (ForwardKinematics is this on a chain built per call).
+  void Frames(const Eigen::VectorXd& theta,
+              Eigen::Affine3d* camera_from_joint) const;
   // Writes the NumJoints() skinning matrices of theta to out. Throws if
   // theta does not fit the layout.
   void Matrices(const Eigen::VectorXd& theta, SkinMatrix* out) const;
