@@ -26,7 +26,7 @@ enum class CpuSimd {
   kAuto,
   kBaseline,  // SSE2 on x86-64 (the architecture's minimum), else generic
   kSse4,      // SSE4.1 (blends for the selects)
-  kAvx2,      // AVX2 (three-operand VEX encoding)
+  kAvx2,      // AVX2: VEX encoding, eight pixels at a time in wider boxes
 };
 std::string CpuSimdName(CpuSimd simd);  // "auto", "baseline", "sse4", "avx2"
 // The paths this CPU runs, narrowest first (kBaseline always).
