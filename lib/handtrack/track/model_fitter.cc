@@ -105,10 +105,7 @@ ModelFitter::ModelFitter(const HandModel& model,
   HT_CHECK(renderer_ != nullptr, "model fitter: no renderer");
   set_options(options);
   const PoseLayout& layout = model_.layout();
-  shape_ = shape.size() > 0 ? shape : layout.RestPose();
-  const std::string bad_shape = layout.Validate(shape_);
-  HT_CHECK(bad_shape.empty(), "model fitter shape: ", bad_shape);
-  UseMeshLevel(0);
+  set_shape(shape);
   for (int i = 0; i < 3; ++i) global_params_.push_back(layout.kTranslation + i);
   for (int i = 0; i < 4; ++i) global_params_.push_back(layout.kRotation + i);
   const auto& joints = model_.skeleton.joints;
@@ -144,6 +141,15 @@ void ModelFitter::set_options(const FitterOptions& options) {
       UseMeshLevel(0);
     }
   }
+}
+
+void ModelFitter::set_shape(const Eigen::VectorXd& shape) {
+  const PoseLayout& layout = model_.layout();
+  Eigen::VectorXd theta = shape.size() > 0 ? shape : layout.RestPose();
+  const std::string bad_shape = layout.Validate(theta);
+  HT_CHECK(bad_shape.empty(), "model fitter shape: ", bad_shape);
+  shape_ = std::move(theta);
+  UseMeshLevel(0);
 }
 
 int ModelFitter::MeshLevel(const RenderView& view, double z,

@@ -232,6 +232,9 @@ class ModelFitter {
 
   const FitterOptions& options() const { return options_; }
   void set_options(const FitterOptions& options);
+  // A new shape, as the constructor's `shape` (the renderer gets the full
+  // mesh again); the levels of detail and the rest are kept.
+  void set_shape(const Eigen::VectorXd& shape);
 
   // Fits the pose to inputs.observed. At least one of inputs.previous and
   // inputs.distribution (with a reinitializer) is required. Deterministic

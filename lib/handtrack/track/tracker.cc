@@ -93,6 +93,7 @@ void Tracker::SetHand(const HandModel& hand) {
   hand_ = hand;
   output_hand_ =
       options_.side == HandSide::kLeft ? MirrorHandModel(hand) : hand;
+  fitter_.reset();  // a new mesh: SetShape builds a fitter for it
   SetShape(Eigen::VectorXd(shape_));
 }
 
@@ -100,8 +101,14 @@ void Tracker::SetShape(const Eigen::VectorXd& shape) {
   const std::string bad = hand_.layout().Validate(shape);
   HT_CHECK(bad.empty(), "tracker shape: ", bad);
   shape_ = shape;
-  fitter_ = std::make_unique<ModelFitter>(hand_, model_, renderer_.get(),
-                                          options_.fitter, shape_);
+  // The fitter's levels of detail depend on the mesh alone (building them
+  // takes about 20 ms, and calibration sets a shape per candidate).
+  if (fitter_) {
+    fitter_->set_shape(shape_);
+  } else {
+    fitter_ = std::make_unique<ModelFitter>(hand_, model_, renderer_.get(),
+                                            options_.fitter, shape_);
+  }
   roi_options_ = options_.roi;
   if (roi_options_.scale_with_hand) {
     // The threshold suits the shipped models (the child's included); a
