@@ -47,16 +47,15 @@ SkinningChain::SkinningChain(const Skeleton& skeleton, const PoseLayout& layout)
   anchor_from_model_rest_ = Eigen::Affine3d(rest[anchor_].inverse());
 }
 
-void SkinningChain::Frames(const Eigen::VectorXd& theta,
-                           Eigen::Affine3d* camera_from_joint) const {
+Eigen::Affine3d SkinningChain::ModelFrames(
+    const Eigen::VectorXd& theta, const std::vector<bool>* needed,
+    Eigen::Affine3d* model_from_joint) const {
   const std::string problem = layout_->Validate(theta);
   HT_CHECK(problem.empty(), "invalid pose: ", problem);
   const int n = NumJoints();
-  // Posed frames in the model frame, rooted at the forearm (kept in the
-  // output until the re-anchoring below).
-  Eigen::Affine3d* model_from_joint = camera_from_joint;
   Eigen::Matrix3d anchor_rotation = Eigen::Matrix3d::Identity();
   for (int j = 0; j < n; ++j) {
+    if (needed != nullptr && !(*needed)[j]) continue;
     const int parent = parents_[j];
     Eigen::Affine3d local = parent_from_joint_rest_[j];
     const int offset = offsets_[j];
@@ -77,11 +76,42 @@ void SkinningChain::Frames(const Eigen::VectorXd& theta,
   camera_from_model.scale(PoseLayout::GlobalScale(theta));
   Eigen::Affine3d unrotate_anchor = Eigen::Affine3d::Identity();
   unrotate_anchor.linear() = anchor_rotation.transpose();
-  const Eigen::Affine3d correction = camera_from_model *
-                                     model_from_anchor_rest_ * unrotate_anchor *
-                                     anchor_from_model_rest_;
-  for (int j = 0; j < n; ++j) {
-    camera_from_joint[j] = correction * model_from_joint[j];
+  return camera_from_model * model_from_anchor_rest_ * unrotate_anchor *
+         anchor_from_model_rest_;
+}
+
+void SkinningChain::Frames(const Eigen::VectorXd& theta,
+                           Eigen::Affine3d* camera_from_joint) const {
+  // Posed frames in the model frame, rooted at the forearm (kept in the
+  // output until the re-anchoring below).
+  const Eigen::Affine3d correction =
+      ModelFrames(theta, nullptr, camera_from_joint);
+  for (int j = 0; j < NumJoints(); ++j) {
+    camera_from_joint[j] = correction * camera_from_joint[j];
+  }
+}
+
+void SkinningChain::FramesOf(const Eigen::VectorXd& theta,
+                             const std::vector<int>& joints,
+                             Eigen::Affine3d* out) const {
+  constexpr int kMaxJoints = 64;
+  const int n = NumJoints();
+  HT_CHECK(n <= kMaxJoints, "SkinningChain: ", n, " joints");
+  // The joints asked for, the anchor, and their ancestors.
+  std::vector<bool> needed(n, false);
+  auto need = [&](int j) {
+    for (; j >= 0 && !needed[j]; j = parents_[j]) needed[j] = true;
+  };
+  need(anchor_);
+  for (int j : joints) {
+    HT_CHECK(j >= 0 && j < n, "SkinningChain: no joint ", j);
+    need(j);
+  }
+  Eigen::Affine3d model_from_joint[kMaxJoints];
+  const Eigen::Affine3d correction =
+      ModelFrames(theta, &needed, model_from_joint);
+  for (size_t k = 0; k < joints.size(); ++k) {
+    out[k] = correction * model_from_joint[joints[k]];
   }
 }
 

@@ -47,12 +47,23 @@ class SkinningChain {
   // transforms (ForwardKinematics is this on a chain built per call).
   void Frames(const Eigen::VectorXd& theta,
               Eigen::Affine3d* camera_from_joint) const;
+  // Frames' transform of joints[k] into out[k], computing only those joints'
+  // chains and the anchor's (the same operations, so the same bits as
+  // Frames); for solvers that need a few joints many times.
+  void FramesOf(const Eigen::VectorXd& theta, const std::vector<int>& joints,
+                Eigen::Affine3d* out) const;
   // Writes the NumJoints() skinning matrices of theta to out. Throws if
   // theta does not fit the layout.
   void Matrices(const Eigen::VectorXd& theta, SkinMatrix* out) const;
 
  private:
   const PoseLayout* layout_;
+  // Posed frames of the joints in `needed` (all when null) in the model
+  // frame, and the correction that re-anchors them in the camera frame.
+  Eigen::Affine3d ModelFrames(const Eigen::VectorXd& theta,
+                              const std::vector<bool>* needed,
+                              Eigen::Affine3d* model_from_joint) const;
+
   std::vector<int> parents_, offsets_;
   int anchor_ = 0;
   std::vector<Eigen::Affine3d> parent_from_joint_rest_;

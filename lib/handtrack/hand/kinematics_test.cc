@@ -180,12 +180,24 @@ TEST_F(KinematicsTest, SkinningChainGivesTheSameBits) {
       t[offset + kDofTwist] = 0.1 * std::sin(2.1 * trial - j);
       t[offset + kDofScale] = 1.0 + 0.05 * std::cos(0.5 * trial + j);
     }
-    const std::vector<SkinMatrix> expected =
-        SkinningMatrices(skeleton, ForwardKinematics(skeleton, layout, t));
+    const std::vector<Eigen::Affine3d> frames =
+        ForwardKinematics(skeleton, layout, t);
+    const std::vector<SkinMatrix> expected = SkinningMatrices(skeleton, frames);
     chain.Matrices(t, out.data());
     for (int j = 0; j < chain.NumJoints(); ++j) {
       ASSERT_TRUE((out[j].array() == expected[j].array()).all())
           << "trial " << trial << " joint " << j;
+    }
+    // A few joints alone (fingertips, which need most of the chain; the
+    // wrist; a joint before the anchor) are the same bits as all of them.
+    const std::vector<int> some = {FindJoint("thumb_tip"), AnchorJoint(),
+                                   FindJoint("index_tip"), 0};
+    Eigen::Affine3d only[4];
+    chain.FramesOf(t, some, only);
+    for (size_t k = 0; k < some.size(); ++k) {
+      ASSERT_TRUE(
+          (only[k].matrix().array() == frames[some[k]].matrix().array()).all())
+          << "trial " << trial << " joint " << some[k];
     }
   }
   Eigen::VectorXd bad = theta;

@@ -13,17 +13,19 @@ namespace {
 
 constexpr int kAngleDofs[3] = {kDofFlexion, kDofAbduction, kDofTwist};
 
-// Positions of the thumb and index tips in the model frame.
-Eigen::Vector3d TipGap(const Skeleton& skeleton, const Eigen::VectorXd& theta) {
+// The thumb tip minus the index tip in the model frame (the pose's global
+// transform set to identity), from a chain of `skeleton`.
+Eigen::Vector3d TipGap(const SkinningChain& chain,
+                       const Eigen::VectorXd& theta) {
   Eigen::VectorXd local = theta;
-  const PoseLayout& layout = PoseLayout::Hand();
   local.segment<3>(PoseLayout::kGlobalScale).setOnes();
   local.segment<3>(PoseLayout::kTranslation).setZero();
   PoseLayout::SetRotation(Eigen::Quaterniond::Identity(), &local);
-  const auto frames = ForwardKinematics(skeleton, layout, local);
-  static const int thumb_tip = FindJoint("thumb_tip");
-  static const int index_tip = FindJoint("index_tip");
-  return frames[thumb_tip].translation() - frames[index_tip].translation();
+  static const std::vector<int> tips = {FindJoint("thumb_tip"),
+                                        FindJoint("index_tip")};
+  Eigen::Affine3d frames[2];
+  chain.FramesOf(local, tips, frames);
+  return frames[0].translation() - frames[1].translation();
 }
 
 // Levenberg-Marquardt on the thumb's CMC flexion / abduction / twist, MCP
@@ -46,13 +48,14 @@ void SolvePinch(const Skeleton& skeleton, const JointLimits& limits,
       index_mcp + kDofFlexion, index_pip + kDofFlexion};
   constexpr double kStep = 1e-6;
   double damping = 1e-3;
-  Eigen::Vector3d r = TipGap(skeleton, *theta);
+  const SkinningChain chain(skeleton, layout);
+  Eigen::Vector3d r = TipGap(chain, *theta);
   for (int iteration = 0; iteration < 40 && r.norm() > 1e-4; ++iteration) {
     Eigen::Matrix<double, 3, kParams> jacobian;
     for (int k = 0; k < kParams; ++k) {
       Eigen::VectorXd moved = *theta;
       moved[params[k]] += kStep;
-      jacobian.col(k) = (TipGap(skeleton, moved) - r) / kStep;
+      jacobian.col(k) = (TipGap(chain, moved) - r) / kStep;
     }
     using Square = Eigen::Matrix<double, kParams, kParams>;
     const Square jtj = jacobian.transpose() * jacobian;
@@ -64,7 +67,7 @@ void SolvePinch(const Skeleton& skeleton, const JointLimits& limits,
     Eigen::VectorXd candidate = *theta;
     for (int k = 0; k < kParams; ++k) candidate[params[k]] += delta[k];
     limits.Clamp(layout, &candidate);
-    const Eigen::Vector3d r_new = TipGap(skeleton, candidate);
+    const Eigen::Vector3d r_new = TipGap(chain, candidate);
     if (r_new.norm() < r.norm()) {
       *theta = candidate;
       r = r_new;
@@ -154,7 +157,7 @@ void SampleProtoPose(const ProtoPose& proto, const Skeleton& skeleton,
 
 double ThumbIndexTipDistance(const Skeleton& skeleton,
                              const Eigen::VectorXd& theta) {
-  return TipGap(skeleton, theta).norm();
+  return TipGap(SkinningChain(skeleton, PoseLayout::Hand()), theta).norm();
 }
 
 }  // namespace handtrack
