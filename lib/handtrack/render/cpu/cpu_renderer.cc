@@ -708,6 +708,31 @@ class CpuRenderer final : public DepthRenderer {
         }
         continue;
       }
+      if (kWide && xb - xa < 4) {
+        // Three or four columns: two rows at a time, four lanes each.
+        const Vec8 px =
+            float(xa) + Vec8{0.0f, 1.0f, 2.0f, 3.0f, 0.0f, 1.0f, 2.0f, 3.0f};
+        const Vec8 e0 = a12 * (px - x1), e1 = a20 * (px - x2),
+                   e2 = a01 * (px - x0);
+        const Vec8i in_box = px <= float(xb);
+        for (int y = ya; y <= yb; y += 2) {
+          const Vec8 py =
+              float(y) + Vec8{0.0f, 0.0f, 0.0f, 0.0f, 1.0f, 1.0f, 1.0f, 1.0f};
+          float* p = depth + y * stride + xa;
+          Vec4 top, bottom;
+          std::memcpy(&top, p, sizeof(top));
+          std::memcpy(&bottom, p + stride, sizeof(bottom));
+          const Vec8 dst =
+              __builtin_shufflevector(top, bottom, 0, 1, 2, 3, 4, 5, 6, 7);
+          const Vec8 out =
+              shade(px, py, e0 + b12 * (py - y1), e1 + b20 * (py - y2),
+                    e2 + b01 * (py - y0), in_box & (py <= float(yb)), dst);
+          const char* bytes = reinterpret_cast<const char*>(&out);
+          std::memcpy(p, bytes, 16);
+          std::memcpy(p + stride, bytes + 16, 16);
+        }
+        continue;
+      }
       if (kWide && xb - xa < 8) {
         // One chunk of eight per row.
         const Vec8 px = float(xa) + lane8;
