@@ -3,9 +3,26 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 namespace handtrack {
 namespace {
+
+TEST(MersenneTwister64, GivesTheNumbersOfTheStandardEngine) {
+  // The standard's own check: the 10000th number of the default seed.
+  MersenneTwister64 standard(std::mt19937_64::default_seed);
+  for (int i = 1; i < 10000; ++i) standard();
+  EXPECT_EQ(standard(), 9981545732273789042ULL);
+  // Several seeds (0, all ones and mixed ones), across several refills.
+  for (const uint64_t seed :
+       {uint64_t(0), ~uint64_t(0), MixSeed(1, 0), MixSeed(7, 3)}) {
+    MersenneTwister64 ours(seed);
+    std::mt19937_64 theirs(seed);
+    for (int i = 0; i < 5 * MersenneTwister64::kStateSize + 7; ++i) {
+      ASSERT_EQ(ours(), theirs()) << "seed " << seed << " number " << i;
+    }
+  }
+}
 
 TEST(Rng, SameSeedAndStreamGiveSameSequence) {
   Rng a(42, 7), b(42, 7), c(42, 8);
