@@ -4,6 +4,7 @@
 #include <numeric>
 
 #include "handtrack/util/error.h"
+#include "handtrack/util/parallel.h"
 #include "handtrack/util/random.h"
 
 namespace handtrack {
@@ -123,7 +124,8 @@ BinEstimate ReinitModel::EstimateBin(
 PoseDistribution ReinitModel::Infer(const DepthImage& roi,
                                     const CameraIntrinsics& camera,
                                     uint64_t seed,
-                                    const ReinitAblation& ablation) const {
+                                    const ReinitAblation& ablation,
+                                    int num_threads) const {
   HT_CHECK(layer1.has_value(), "reinitializer: the model has no layer 1");
   HT_CHECK(roi.width() == roi_size_ && roi.height() == roi_size_,
            "reinitializer: RoI is ", roi.width(), "x", roi.height(),
@@ -148,13 +150,15 @@ PoseDistribution ReinitModel::Infer(const DepthImage& roi,
   for (int k = 0; k < top; ++k) mass += d.layer1[order[k]];
   const std::vector<PixelData::Pixel> pixels =
       SampleForegroundPixels(roi, 0, layer2_pixels.test_pixels, z_bg_, rng);
-  for (int k = 0; k < top; ++k) {
+  // The bins' estimates are independent of each other.
+  d.bins.resize(top);
+  ParallelFor(0, top, num_threads, [&](long k, int) {
     BinEstimate e = EstimateBin(order[k], roi, camera, pixels);
     e.probability = mass > 0 && !ablation.random_bins
                         ? d.layer1[order[k]] / mass
                         : 1.0 / top;
-    d.bins.push_back(std::move(e));
-  }
+    d.bins[k] = std::move(e);
+  });
   d.view = FrameRotation(rotation_frame, camera);
   long n = 0;
   for (int y = 0; y < roi.height(); ++y) {

@@ -65,11 +65,12 @@ class ReinitModel {
   size_t MemoryBytes() const;
 
   // Inference on one RoI (its camera gives the per-pixel focal length and
-  // back-projection). Deterministic for a seed. `ablation` replaces parts
-  // by random sampling (Fig. 9 a).
+  // back-projection). Deterministic for a seed, whatever `num_threads` (the
+  // top bins' layer-2 estimates run on up to that many; 0 = all cores).
+  // `ablation` replaces parts by random sampling (Fig. 9 a).
   PoseDistribution Infer(const DepthImage& roi, const CameraIntrinsics& camera,
-                         uint64_t seed,
-                         const ReinitAblation& ablation = {}) const;
+                         uint64_t seed, const ReinitAblation& ablation = {},
+                         int num_threads = 1) const;
   // Layer 2's estimate for a given bin (e.g. the true one, to evaluate layer
   // 2 alone).
   BinEstimate EstimateBin(int bin, const DepthImage& roi,

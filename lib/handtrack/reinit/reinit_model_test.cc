@@ -332,8 +332,10 @@ TEST(Reinitializer, SaveLoadGivesIdenticalInference) {
   const SmallSet& d = Data();
   for (long i = 0; i < 40; ++i) {
     const PoseDistribution a = m.Infer(d.test.rois[i], d.test.cameras[i], i);
+    // Loaded, and on two threads (the bins' estimates in parallel): the
+    // same inference.
     const PoseDistribution b =
-        loaded.Infer(d.test.rois[i], d.test.cameras[i], i);
+        loaded.Infer(d.test.rois[i], d.test.cameras[i], i, ReinitAblation(), 2);
     ASSERT_EQ(a.layer1, b.layer1);
     ASSERT_EQ(a.bins.size(), b.bins.size());
     for (size_t k = 0; k < a.bins.size(); ++k) {

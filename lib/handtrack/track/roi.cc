@@ -7,6 +7,7 @@
 #include "handtrack/image/depth_image.h"
 #include "handtrack/learn/depth_feature.h"
 #include "handtrack/util/error.h"
+#include "handtrack/util/parallel.h"
 
 namespace handtrack {
 namespace {
@@ -152,19 +153,25 @@ Window BestWindow(const WeightedPoints& data, const RoiOptions& options) {
 }
 
 // Mean per-tree hand probability of each listed pixel of images[0].
+// Pixels are independent (each sums its trees in order), so threads do not
+// change the result.
 std::vector<double> Probabilities(const SegmenterForest& segmenter,
                                   const std::vector<DepthImage>& images,
                                   float focal, float z_bg,
-                                  const std::vector<Eigen::Vector2i>& pixels) {
+                                  const std::vector<Eigen::Vector2i>& pixels,
+                                  int num_threads) {
   PixelData data(&images, {focal}, z_bg);
   for (const auto& p : pixels) data.Add({0, p.x(), p.y()});
   std::vector<double> out(pixels.size(), 0.0);
-  for (long i = 0; i < data.size(); ++i) {
-    for (const auto& tree : segmenter) {
-      out[i] += tree.Leaf(data, i).Probability(kSegmenterHand);
-    }
-    out[i] /= double(segmenter.size());
-  }
+  ParallelFor(
+      0, data.size(), num_threads,
+      [&](long i, int) {
+        for (const auto& tree : segmenter) {
+          out[i] += tree.Leaf(data, i).Probability(kSegmenterHand);
+        }
+        out[i] /= double(segmenter.size());
+      },
+      64);
   return out;
 }
 
@@ -283,7 +290,7 @@ WeightedPoints Weigh(WeightedPoints data, const std::vector<double>& prob,
 // Localizes the hand within r1 of x_hat.
 Roi Localize(const CleanDepth& depth, const CameraIntrinsics& camera,
              const SegmenterForest& segmenter, const Eigen::Vector3d& x_hat,
-             const RoiOptions& options) {
+             const RoiOptions& options, int num_threads) {
   Roi roi;
   roi.x_hat = x_hat;
   const float z_bg = depth.z_bg;
@@ -373,8 +380,8 @@ Roi Localize(const CleanDepth& depth, const CameraIntrinsics& camera,
       return roi;
     }
   }
-  const std::vector<double> prob =
-      Probabilities(segmenter, work, float(camera.fx), z_bg, pixels);
+  const std::vector<double> prob = Probabilities(
+      segmenter, work, float(camera.fx), z_bg, pixels, num_threads);
   const double pixel_area = double(stride) * stride / (camera.fx * camera.fy);
   const Window best =
       BestWindow(Weigh(std::move(data), prob, pixel_area, options), options);
@@ -447,7 +454,7 @@ Roi Localize(const CleanDepth& depth, const CameraIntrinsics& camera,
 // segmenter's hand probability.
 Window Detect(const CleanDepth& depth, const CameraIntrinsics& camera,
               const SegmenterForest& segmenter, const RoiOptions& options,
-              int s) {
+              int s, int num_threads) {
   const float z_bg = depth.z_bg;
   const int gw = (camera.width + s - 1) / s, gh = (camera.height + s - 1) / s;
   const Box2d grid_box{0.0, 0.0, double(gw) * s, double(gh) * s};
@@ -470,8 +477,8 @@ Window Detect(const CleanDepth& depth, const CameraIntrinsics& camera,
     }
   }
   grid[0] = std::move(masked);
-  const std::vector<double> prob =
-      Probabilities(segmenter, grid, float(grid_camera.fx), z_bg, pixels);
+  const std::vector<double> prob = Probabilities(
+      segmenter, grid, float(grid_camera.fx), z_bg, pixels, num_threads);
   const double pixel_area = 1.0 / (grid_camera.fx * grid_camera.fy);
   return BestWindow(Weigh(std::move(data), prob, pixel_area, options), options);
 }
@@ -541,7 +548,7 @@ RenderView Roi::View(const CameraIntrinsics& camera) const {
 Roi ExtractRoi(const DepthImage& frame, const CameraIntrinsics& camera,
                const SegmenterForest& segmenter, float z_bg,
                const std::optional<Eigen::Vector3d>& x_hat,
-               const RoiOptions& options) {
+               const RoiOptions& options, int num_threads) {
   const std::string problem = options.Validate();
   HT_CHECK(problem.empty(), "RoI options: ", problem);
   const std::string camera_problem = camera.Validate();
@@ -569,16 +576,18 @@ Roi ExtractRoi(const DepthImage& frame, const CameraIntrinsics& camera,
     roi.reason = "no valid depth";
     return roi;
   }
-  if (x_hat) return Localize(depth, camera, segmenter, *x_hat, options);
-  Window detected =
-      Detect(depth, camera, segmenter, options, options.detect_stride);
+  if (x_hat) {
+    return Localize(depth, camera, segmenter, *x_hat, options, num_threads);
+  }
+  Window detected = Detect(depth, camera, segmenter, options,
+                           options.detect_stride, num_threads);
   auto weak = [&](const Window& w) {
     return !(w.mass >= options.min_hand_mass) || w.mass == 0;
   };
   if (weak(detected) && options.detect_fine_stride > 0 &&
       options.detect_fine_stride != options.detect_stride) {
-    detected =
-        Detect(depth, camera, segmenter, options, options.detect_fine_stride);
+    detected = Detect(depth, camera, segmenter, options,
+                      options.detect_fine_stride, num_threads);
   }
   if (weak(detected)) {
     Roi roi;
@@ -587,7 +596,8 @@ Roi ExtractRoi(const DepthImage& frame, const CameraIntrinsics& camera,
         " m^2 of hand probability (min_hand_mass ", options.min_hand_mass, ")");
     return roi;
   }
-  Roi roi = Localize(depth, camera, segmenter, detected.center, options);
+  Roi roi =
+      Localize(depth, camera, segmenter, detected.center, options, num_threads);
   if (!roi.found) roi.reason = "hand detected, but " + roi.reason;
   return roi;
 }

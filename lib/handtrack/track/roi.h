@@ -162,10 +162,11 @@ struct Roi {
 // strongest window gives x_hat, then it localizes around that.
 // Never throws for frames without a hand (found = false with a reason);
 // throws handtrack::Error on invalid options, a non-finite x_hat or a frame
-// whose size differs from the camera's. Single-threaded.
+// whose size differs from the camera's. The segmenter runs on up to
+// `num_threads` threads (0 = all cores); the result does not depend on it.
 Roi ExtractRoi(const DepthImage& frame, const CameraIntrinsics& camera,
                const SegmenterForest& segmenter, float z_bg,
                const std::optional<Eigen::Vector3d>& x_hat,
-               const RoiOptions& options = RoiOptions());
+               const RoiOptions& options = RoiOptions(), int num_threads = 1);
 
 }  // namespace handtrack

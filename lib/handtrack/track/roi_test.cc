@@ -190,6 +190,16 @@ TEST(Roi, DetectsTheHandInFrontOfAWall) {
     const Roi roi = ExtractRoi(cluttered, Camera(), Segmenter(), kBg,
                                std::nullopt, options);
     near += roi.found && (roi.center - f.hand_center).norm() < 0.05;
+    if (i < 4) {
+      // The segmenter's threads do not change the result.
+      const Roi threaded = ExtractRoi(cluttered, Camera(), Segmenter(), kBg,
+                                      std::nullopt, options, 2);
+      EXPECT_EQ(threaded.found, roi.found);
+      EXPECT_EQ(threaded.center, roi.center);
+      EXPECT_EQ(threaded.hand_mass, roi.hand_mass);
+      EXPECT_EQ(threaded.search_pixels, roi.search_pixels);
+      EXPECT_TRUE(threaded.tile == roi.tile);
+    }
     const Roi clean =
         ExtractRoi(f.depth, Camera(), Segmenter(), kBg, std::nullopt, options);
     near_clean += clean.found && (clean.center - f.hand_center).norm() < 0.05;

@@ -203,12 +203,13 @@ TrackResult Tracker::TrackWorking(const DepthImage& input) {
   }
   const auto roi_start = std::chrono::steady_clock::now();
   const float z_bg = model_->background_depth();
-  Roi roi =
-      ExtractRoi(input, camera_, *model_->segmenter, z_bg, x_hat, roi_options_);
+  const int threads = options_.render.num_threads;
+  Roi roi = ExtractRoi(input, camera_, *model_->segmenter, z_bg, x_hat,
+                       roi_options_, threads);
   if (!roi.found && x_hat) {
     // Lost near the old location: look over the whole frame.
     roi = ExtractRoi(input, camera_, *model_->segmenter, z_bg, std::nullopt,
-                     roi_options_);
+                     roi_options_, threads);
     if (options_.use_reinitializer) previous_.reset();
   }
   result.timings.roi_ms = Ms(roi_start);
@@ -225,7 +226,7 @@ TrackResult Tracker::TrackWorking(const DepthImage& input) {
   std::optional<PoseDistribution> distribution;
   if (model_->Complete() && options_.use_reinitializer) {
     distribution = model_->Infer(roi.unfilled_tile, view.OutputCamera(),
-                                 frame_seed, options_.reinit_ablation);
+                                 frame_seed, options_.reinit_ablation, threads);
   }
   result.timings.reinit_ms = Ms(reinit_start);
 
