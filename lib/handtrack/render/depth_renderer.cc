@@ -8,6 +8,7 @@
 #endif
 #include "handtrack/util/error.h"
 #include "handtrack/util/logging.h"
+#include "handtrack/util/parallel.h"
 
 namespace handtrack {
 
@@ -30,6 +31,25 @@ void PoseBatch::Append(const std::vector<SkinMatrix>& pose_matrices) {
            num_joints);
   matrices.insert(matrices.end(), pose_matrices.begin(), pose_matrices.end());
   ++num_poses;
+}
+
+void DepthRenderer::EnergiesOf(const RenderView& view, int num_poses,
+                               int num_joints, const PoseMatrices& matrices,
+                               const DepthImage& observed,
+                               std::vector<float>* energies) {
+  HT_CHECK(num_poses >= 0 && num_joints > 0, "EnergiesOf: ", num_poses,
+           " poses of ", num_joints, " joints");
+  PoseBatch& batch = batch_;
+  batch.num_poses = num_poses;
+  batch.num_joints = num_joints;
+  batch.matrices.resize(size_t(num_poses) * size_t(num_joints));
+  ParallelFor(
+      0, num_poses, options_.num_threads,
+      [&](long p, int) {
+        matrices(int(p), batch.matrices.data() + size_t(p) * num_joints);
+      },
+      8);
+  Energies(view, batch, observed, energies);
 }
 
 RenderBackend ParseRenderBackend(const std::string& name) {

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -110,9 +111,25 @@ class DepthRenderer {
                         const DepthImage& observed,
                         std::vector<float>* energies) = 0;
 
+  // Writes pose p's num_joints skinning matrices to out; called
+  // concurrently for different poses.
+  using PoseMatrices = std::function<void(int p, SkinMatrix* out)>;
+  // Energies of num_poses poses whose matrices `matrices` makes on demand,
+  // the same as Energies of the batch they make. The CPU backend makes
+  // each pose's matrices on the thread that renders it (one parallel loop
+  // instead of two); the default makes the batch in parallel, then calls
+  // Energies.
+  virtual void EnergiesOf(const RenderView& view, int num_poses, int num_joints,
+                          const PoseMatrices& matrices,
+                          const DepthImage& observed,
+                          std::vector<float>* energies);
+
  protected:
   explicit DepthRenderer(const RendererOptions& options) : options_(options) {}
   RendererOptions options_;
+
+ private:
+  PoseBatch batch_;  // EnergiesOf's, reused
 };
 
 // Creates the backend options.backend names; throws with the reason if it

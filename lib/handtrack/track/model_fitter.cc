@@ -231,7 +231,11 @@ std::vector<double> ModelFitter::Energies(
     const std::vector<const Eigen::VectorXd*>& poses, const RenderView& view,
     const DepthImage& observed) const {
   std::vector<float> energies;
-  renderer_->Energies(view, Batch(poses), observed, &energies);
+  // Each pose's matrices are made where it is rendered.
+  renderer_->EnergiesOf(
+      view, int(poses.size()), model_.skeleton.NumJoints(),
+      [&](int p, SkinMatrix* out) { chain_.Matrices(*poses[p], out); },
+      observed, &energies);
   return std::vector<double>(energies.begin(), energies.end());
 }
 

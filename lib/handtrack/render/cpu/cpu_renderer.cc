@@ -177,6 +177,7 @@ struct Scratch {
   std::vector<uint8_t> label;
   // K * M_j per joint, row by row, each coefficient in four lanes.
   std::vector<Vec4> projection;
+  std::vector<SkinMatrix> matrices;  // EnergiesOf's pose
 };
 
 class CpuRenderer final : public DepthRenderer {
@@ -292,27 +293,29 @@ class CpuRenderer final : public DepthRenderer {
                 const DepthImage& observed,
                 std::vector<float>* energies) override {
     CheckInputs(view, batch);
-    HT_CHECK(observed.width() == view.width && observed.height() == view.height,
-             "energies: observed image is ", observed.width(), "x",
-             observed.height(), " but the view is ", view.width, "x",
-             view.height);
+    const EnergyInputs in =
+        PrepareEnergies(view, observed, batch.num_poses, energies);
     const CameraIntrinsics camera = view.OutputCamera();
-    energies->assign(batch.num_poses, 0.0f);
-    PrepareScratch(view);
-    const float z_bg = options_.background_depth;
-    const float tau = options_.truncation;
-    // Where the observation is not background (NaN included). Elsewhere,
-    // pixels the pose leaves empty cost |z_bg - z_bg| = 0 (z_bg is finite).
-    const float* z = observed.data();
-    const size_t n = observed.size();
-    size_t observed_first = 0, observed_last = n;
-    while (observed_first < n && z[observed_first] == z_bg) ++observed_first;
-    while (observed_last > observed_first && z[observed_last - 1] == z_bg) {
-      --observed_last;
-    }
-    const EnergyInputs in{z, n, observed_first, observed_last, z_bg, tau};
     ParallelFor(0, batch.num_poses, options_.num_threads, [&](long p, int t) {
       (*energies)[p] = EnergyOne(camera, batch.Pose(int(p)), in, scratch_[t]);
+    });
+  }
+
+  void EnergiesOf(const RenderView& view, int num_poses, int num_joints,
+                  const PoseMatrices& matrices, const DepthImage& observed,
+                  std::vector<float>* energies) override {
+    PoseBatch shape;  // what CheckInputs checks, without matrices
+    shape.num_joints = num_joints;
+    HT_CHECK(num_poses >= 0, "EnergiesOf: ", num_poses, " poses");
+    CheckInputs(view, shape);
+    const EnergyInputs in =
+        PrepareEnergies(view, observed, num_poses, energies);
+    const CameraIntrinsics camera = view.OutputCamera();
+    ParallelFor(0, num_poses, options_.num_threads, [&](long p, int t) {
+      Scratch& s = scratch_[t];
+      s.matrices.resize(size_t(num_joints));
+      matrices(int(p), s.matrices.data());
+      (*energies)[p] = EnergyOne(camera, s.matrices.data(), in, s);
     });
   }
 
@@ -356,6 +359,30 @@ class CpuRenderer final : public DepthRenderer {
     size_t observed_first, observed_last;
     float z_bg, tau;
   };
+
+  // Checks the observation, sizes the energies and the scratch.
+  EnergyInputs PrepareEnergies(const RenderView& view,
+                               const DepthImage& observed, int num_poses,
+                               std::vector<float>* energies) {
+    HT_CHECK(observed.width() == view.width && observed.height() == view.height,
+             "energies: observed image is ", observed.width(), "x",
+             observed.height(), " but the view is ", view.width, "x",
+             view.height);
+    energies->assign(num_poses, 0.0f);
+    PrepareScratch(view);
+    const float z_bg = options_.background_depth;
+    const float tau = options_.truncation;
+    // Where the observation is not background (NaN included). Elsewhere,
+    // pixels the pose leaves empty cost |z_bg - z_bg| = 0 (z_bg is finite).
+    const float* z = observed.data();
+    const size_t n = observed.size();
+    size_t observed_first = 0, observed_last = n;
+    while (observed_first < n && z[observed_first] == z_bg) ++observed_first;
+    while (observed_last > observed_first && z[observed_last - 1] == z_bg) {
+      --observed_last;
+    }
+    return EnergyInputs{z, n, observed_first, observed_last, z_bg, tau};
+  }
 
   // One pose's golden energy: RenderOneImpl, then TileEnergy over the
   // pixels either image covers.

@@ -269,6 +269,37 @@ TEST_F(HandRenderTest, EveryInstructionSetRendersTheSameBits) {
   }
 }
 
+// Matrices made on demand, on the rendering threads (the CPU backend) or
+// as a batch first (the default): the batch's energies either way.
+TEST_F(HandRenderTest, EnergiesOfMatricesMadeOnDemandAreTheBatchs) {
+  Rng rng(22);
+  PoseBatch batch;
+  for (int i = 0; i < 17; ++i) batch.Append(RandomPose(rng));
+  const RenderView view{camera_, {150, 100, 350, 300}, 64, 64};
+  RendererOptions options;
+  options.num_threads = 2;
+  auto renderer = CreateCpuRenderer(options);
+  renderer->SetMesh(model_->mesh);
+  std::vector<DepthImage> depths;
+  renderer->Render(view, batch, &depths, nullptr);
+  std::vector<float> expected, on_demand, by_default;
+  renderer->Energies(view, batch, depths[3], &expected);
+  const auto matrices = [&](int p, SkinMatrix* out) {
+    std::copy(batch.Pose(p), batch.Pose(p) + batch.num_joints, out);
+  };
+  renderer->EnergiesOf(view, batch.num_poses, batch.num_joints, matrices,
+                       depths[3], &on_demand);
+  renderer->DepthRenderer::EnergiesOf(view, batch.num_poses, batch.num_joints,
+                                      matrices, depths[3], &by_default);
+  EXPECT_EQ(on_demand, expected);
+  EXPECT_EQ(by_default, expected);
+  EXPECT_EQ(expected[3], 0.0f);
+  EXPECT_GT(expected[0], 1.0f);
+  // Too few joints for the mesh: rejected before anything is rendered.
+  EXPECT_THROW(
+      renderer->EnergiesOf(view, 2, 1, matrices, depths[3], &on_demand), Error);
+}
+
 TEST_F(HandRenderTest, LabelsCoverEveryVisiblePartOfAnOpenHand) {
   auto renderer = CreateCpuRenderer({});
   renderer->SetMesh(model_->mesh);
