@@ -6,6 +6,8 @@
 #include <cstring>
 #include <limits>
 #include <numeric>
+#include <tuple>
+#include <type_traits>
 
 #include "handtrack/util/error.h"
 #include "handtrack/util/parallel.h"
@@ -118,23 +120,43 @@ HT_INLINE bool ClipSpan(float a, float c, float r, float x0, float* lo,
 // Pixels outside [first, last) must be background in both images: they
 // contribute exactly 0, so skipping them leaves every sum unchanged. The
 // pixels read are cleared to 0 on the way (one pass instead of a separate
-// clear before the next pose).
+// clear before the next pose). kWide computes eight pixels at a time and
+// adds their two halves in turn: the same sums as four at a time.
+template <bool kWide>
 HT_INLINE float TileEnergy(const float* observed, float* inv_depth, size_t n,
                            size_t first, size_t last, float z_bg, float tau) {
+  // min(|z - r|, tau) per pixel, r = 1 / w where covered, z_bg elsewhere.
+  auto cost = [&](auto w, auto z) __attribute__((always_inline)) {
+    using V = decltype(w);
+    const auto covered = w > 0.0f;
+    const V depth = covered ? 1.0f / (covered ? w : 1.0f) : V{} + z_bg;
+    const V d = Abs(z - depth);
+    return d < tau ? d : V{} + tau;
+  };
   Vec4 sum = {0.0f, 0.0f, 0.0f, 0.0f};
   const size_t n4 = n / 4 * 4;
   // Whole groups of four, so that each pixel keeps its lane.
   const size_t end = std::min(n4, (last + 3) / 4 * 4);
-  for (size_t i = first / 4 * 4; i < end; i += 4) {
+  size_t i = first / 4 * 4;
+  if (kWide) {
+    for (; i + 8 <= end; i += 8) {
+      Vec8 w, z;
+      std::memcpy(&w, inv_depth + i, sizeof(w));
+      std::memcpy(&z, observed + i, sizeof(z));
+      const Vec8 zero = {};
+      std::memcpy(inv_depth + i, &zero, sizeof(zero));
+      const Vec8 c = cost(w, z);
+      sum += __builtin_shufflevector(c, c, 0, 1, 2, 3);
+      sum += __builtin_shufflevector(c, c, 4, 5, 6, 7);
+    }
+  }
+  for (; i < end; i += 4) {
     Vec4 w, z;
     std::memcpy(&w, inv_depth + i, sizeof(w));
     std::memcpy(&z, observed + i, sizeof(z));
     const Vec4 zero = {};
     std::memcpy(inv_depth + i, &zero, sizeof(zero));
-    const Vec4i covered = w > 0.0f;
-    const Vec4 depth = covered ? 1.0f / (covered ? w : 1.0f) : Vec4{} + z_bg;
-    const Vec4 d = (Vec4)((Vec4i)(z - depth) & 0x7fffffff);  // |z - r|
-    sum += d < tau ? d : Vec4{} + tau;
+    sum += cost(w, z);
   }
   double e = double(sum[0]) + double(sum[1]) + double(sum[2]) + double(sum[3]);
   for (size_t i = n4; i < n; ++i) {
@@ -193,6 +215,7 @@ class CpuRenderer final : public DepthRenderer {
     // weight 0.
     std::vector<std::array<int, kMaxInfluences>> joints(m);
     std::vector<std::array<float, kMaxInfluences>> weights(m);
+    std::vector<int> count(m, 0);  // influences used
     max_joint_ = 0;
     for (int v = 0; v < m; ++v) {
       std::array<std::pair<float, int>, kMaxInfluences> infl;
@@ -213,20 +236,25 @@ class CpuRenderer final : public DepthRenderer {
         ++n;
       }
       HT_CHECK(n > 0, "cpu renderer: vertex ", v, " has no skin weight");
+      count[v] = n;
     }
     // Vertices are renumbered into groups of four with the same joint in
     // every slot; unused lanes (at the origin, weight 0) project behind the
-    // camera and belong to no triangle.
+    // camera and belong to no triangle. Groups are ordered by how many
+    // influences they use, so that the skinning runs each count with a
+    // fixed trip count.
     std::vector<int> order(m);
     std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(),
-                     [&](int a, int b) { return joints[a] < joints[b]; });
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+      return std::tie(count[a], joints[a]) < std::tie(count[b], joints[b]);
+    });
     std::vector<int> index(m);
     groups_.clear();
     int lane = 4;
     for (int i = 0; i < m; ++i) {
       const int v = order[i];
-      if (lane == 4 || joints[v] != joints[order[i - 1]]) {
+      if (lane == 4 || joints[v] != joints[order[i - 1]] ||
+          count[v] != count[order[i - 1]]) {
         groups_.emplace_back();
         std::copy(joints[v].begin(), joints[v].end(), groups_.back().joints);
         lane = 0;
@@ -241,6 +269,16 @@ class CpuRenderer final : public DepthRenderer {
       index[v] = 4 * int(groups_.size() - 1) + lane;
       ++lane;
     }
+    // Groups [group_ends_[k - 1], group_ends_[k]) use k influences (counted
+    // at each group's lane 0; a group's vertices have equal counts).
+    group_ends_.fill(0);
+    for (int i = 0; i < m; ++i) {
+      if (index[order[i]] % 4 == 0) ++group_ends_[count[order[i]]];
+    }
+    for (int k = 1; k <= kMaxInfluences; ++k) {
+      group_ends_[k] += group_ends_[k - 1];
+    }
+    HT_CHECK(group_ends_[0] == 0, "cpu renderer: a skin group without weight");
     triangles_.resize(3 * mesh.triangles.size());
     for (size_t t = 0; t < mesh.triangles.size(); ++t) {
       for (int k = 0; k < 3; ++k) {
@@ -396,8 +434,8 @@ class CpuRenderer final : public DepthRenderer {
       first = std::min(first, size_t(s.rows_first) * width_);
       last = std::max(last, size_t(s.rows_last) * width_);
     }
-    const float e = TileEnergy(in.observed, s.depth.data(), in.n, first, last,
-                               in.z_bg, in.tau);
+    const float e = TileEnergy<kWide>(in.observed, s.depth.data(), in.n, first,
+                                      last, in.z_bg, in.tau);
     // The pose's rows lie within [first, last): all clear again.
     s.dirty_first = s.dirty_last = 0;
     return e;
@@ -481,21 +519,12 @@ class CpuRenderer final : public DepthRenderer {
     // pixels a side) so that they fit the 16-bit sample ranges.
     constexpr float kClamp = 32000.0f;
     const Vec4* projection = s.projection.data();
-    for (size_t g = 0; g < groups_.size(); ++g) {
-      // Transform by each influence and blend: sum_k w_k (K M_k) v, for the
-      // four vertices of the group at once. All slots are processed (unused
-      // ones have weight 0): a fixed trip count costs less than the
-      // mispredicted branches of a variable one.
-      const SkinGroup& group = groups_[g];
-      Vec4 px = {}, py = {}, pz = {};
-      for (int i = 0; i < kMaxInfluences; ++i) {
-        const Vec4* c = &projection[12 * size_t(group.joints[i])];
-        const Vec4 w = group.weights[i];
-        const Vec4 x = group.x, y = group.y, z = group.z;
-        px += w * (x * c[0] + y * c[1] + z * c[2] + c[3]);
-        py += w * (x * c[4] + y * c[5] + z * c[6] + c[7]);
-        pz += w * (x * c[8] + y * c[9] + z * c[10] + c[11]);
-      }
+    // Transforms by each influence and blends: sum_k w_k (K M_k) v, for the
+    // four vertices of a group at once. Each count of influences has its
+    // own loop (a fixed trip count, no mispredicted branches); the slots
+    // skipped have weight 0 and would add exactly 0.
+    auto project = [&](size_t g, Vec4 px, Vec4 py, Vec4 pz)
+        __attribute__((always_inline)) {
       const size_t v0 = 4 * g;
       // At or behind the camera (padding included): NaN coordinates, so
       // that the vertex's triangles have a NaN area and are never
@@ -533,7 +562,28 @@ class CpuRenderer final : public DepthRenderer {
                          __builtin_shufflevector(u2, u3, 0, 1, 4, 5),
                          __builtin_shufflevector(u2, u3, 2, 3, 6, 7)};
       std::memcpy(&s.vertices[v0], r, sizeof(r));
-    }
+    };
+    auto skin = [&](auto influences) __attribute__((always_inline)) {
+      constexpr int kCount = decltype(influences)::value;
+      for (size_t g = group_ends_[kCount - 1]; g < group_ends_[kCount]; ++g) {
+        const SkinGroup& group = groups_[g];
+        Vec4 px = {}, py = {}, pz = {};
+        for (int i = 0; i < kCount; ++i) {
+          const Vec4* c = &projection[12 * size_t(group.joints[i])];
+          const Vec4 w = group.weights[i];
+          const Vec4 x = group.x, y = group.y, z = group.z;
+          px += w * (x * c[0] + y * c[1] + z * c[2] + c[3]);
+          py += w * (x * c[4] + y * c[5] + z * c[6] + c[7]);
+          pz += w * (x * c[8] + y * c[9] + z * c[10] + c[11]);
+        }
+        project(g, px, py, pz);
+      }
+    };
+    static_assert(kMaxInfluences == 4);
+    skin(std::integral_constant<int, 1>());
+    skin(std::integral_constant<int, 2>());
+    skin(std::integral_constant<int, 3>());
+    skin(std::integral_constant<int, 4>());
 
     // Fragments change depth only inside their triangles' boxes (the
     // padding and the lanes beyond a box are written back unchanged), so
@@ -846,6 +896,7 @@ class CpuRenderer final : public DepthRenderer {
   };
 
   std::vector<SkinGroup> groups_;
+  std::array<size_t, kMaxInfluences + 1> group_ends_{};
   std::vector<int> triangles_;  // vertex indices as numbered in groups_
   std::vector<uint8_t> triangle_labels_;
   int num_vertices_ = 0;
