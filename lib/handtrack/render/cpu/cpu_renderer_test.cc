@@ -74,6 +74,75 @@ TEST(CpuRenderer, FlatSquareHasExactDepthAndCoverage) {
   EXPECT_EQ(covered, 20 * 20);
 }
 
+// The flat square of the test above, its corners each blended from a
+// different number of joints (4, 1, 3, 2 influences, so that the renderer's
+// grouping by count reorders them; corners 1 and 3 name the same joints in
+// their slots but use one and two of them). Each rest corner is placed so
+// that sum_k w_k M_k v lands on the square at depth 1.
+TEST(CpuRenderer, BlendsOneToFourInfluencesPerVertex) {
+  const std::vector<Eigen::Vector3d> joint_offsets = {{0.0, 0.0, 1.0},
+                                                      {0.03, -0.02, 0.7},
+                                                      {-0.05, 0.01, 1.6},
+                                                      {0.02, 0.04, 0.3}};
+  const std::vector<std::vector<std::pair<int, float>>> influences = {
+      {{3, 0.4f}, {2, 0.3f}, {1, 0.2f}, {0, 0.1f}},
+      {{1, 1.0f}},
+      {{2, 0.5f}, {1, 0.3f}, {3, 0.2f}},
+      {{1, 0.6f}, {0, 0.4f}}};
+  HandMesh mesh = Square(0.1f, true);
+  mesh.weights.setZero();
+  for (int v = 0; v < 4; ++v) {
+    Eigen::Vector3d target = mesh.rest_vertices.col(v).cast<double>();
+    target.z() = 1.0;
+    Eigen::Vector3d moved = Eigen::Vector3d::Zero();
+    for (size_t k = 0; k < influences[v].size(); ++k) {
+      const auto [joint, weight] = influences[v][k];
+      mesh.joints(int(k), v) = joint;
+      mesh.weights(int(k), v) = weight;
+      moved += double(weight) * joint_offsets[joint];
+    }
+    mesh.rest_vertices.col(v) = (target - moved).cast<float>();
+  }
+  PoseBatch batch;
+  std::vector<SkinMatrix> matrices;
+  for (const Eigen::Vector3d& t : joint_offsets) {
+    SkinMatrix m = SkinMatrix::Zero();
+    m.leftCols<3>().setIdentity();
+    m.col(3) = t.cast<float>();
+    matrices.push_back(m);
+  }
+  batch.Append(matrices);
+  RendererOptions options;
+  options.num_threads = 1;
+  CameraIntrinsics camera;
+  camera.width = 64;
+  camera.height = 48;
+  camera.fx = camera.fy = 100;
+  camera.cx = 31.5;
+  camera.cy = 23.5;
+  for (CpuSimd simd : SupportedCpuSimd()) {
+    SCOPED_TRACE(CpuSimdName(simd));
+    auto renderer = CreateCpuRenderer(options, simd);
+    renderer->SetMesh(mesh);
+    std::vector<DepthImage> depths;
+    renderer->Render(RenderView::FullImage(camera), batch, &depths, nullptr);
+    int covered = 0;
+    for (int y = 0; y < 48; ++y) {
+      for (int x = 0; x < 64; ++x) {
+        const bool inside = x >= 22 && x <= 41 && y >= 14 && y <= 33;
+        if (inside) {
+          EXPECT_NEAR(depths[0](x, y), 1.0f, 1e-5f) << x << ", " << y;
+          ++covered;
+        } else {
+          EXPECT_EQ(depths[0](x, y), options.background_depth)
+              << x << ", " << y;
+        }
+      }
+    }
+    EXPECT_EQ(covered, 20 * 20);
+  }
+}
+
 TEST(CpuRenderer, TiltedSquareDepthIsPerspectiveCorrect) {
   auto renderer = CreateCpuRenderer({});
   renderer->SetMesh(Square(0.2f, true));
