@@ -79,14 +79,16 @@ Scene MakeScene(int tile_size) {
 }
 
 // With `level_of_detail`, the mesh the model fitter renders for this tile
-// (FitterOptions' defaults: kDefaultLodLevels levels, at most
-// kDefaultLodMaxErrorPixels of surface error), else the full mesh.
+// (FitterOptions' defaults: kDefaultLodLevels levels kDefaultLodLevelRatio
+// apart, at most kDefaultLodMaxErrorPixels of surface error), else the full
+// mesh.
 void RunBenchmark(benchmark::State& state, DepthRenderer& renderer,
                   bool energies, bool level_of_detail = false) {
   const Scene scene = MakeScene(static_cast<int>(state.range(0)));
   HandMesh mesh = scene.model.mesh;
   if (level_of_detail) {
-    MeshLevels levels = BuildMeshLevels(mesh, kDefaultLodLevels);
+    MeshLevels levels =
+        BuildMeshLevels(mesh, kDefaultLodLevels, kDefaultLodLevelRatio);
     // Metres per tile pixel at the RoI's depth (0.6 m).
     const double pixel =
         scene.view.box.Width() / scene.view.width * 0.6 / scene.view.camera.fx;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <limits>
 #include <map>
 
@@ -118,14 +119,19 @@ HandMesh SimplifyMesh(const HandMesh& mesh, int target_triangles) {
   return out;
 }
 
-MeshLevels BuildMeshLevels(const HandMesh& mesh, int levels) {
+MeshLevels BuildMeshLevels(const HandMesh& mesh, int levels, double ratio) {
   HT_CHECK(levels >= 1, "mesh levels of detail: ", levels, " levels");
+  HT_CHECK(ratio > 1.0, "mesh levels of detail: ratio ", ratio, " must be > 1");
   constexpr int kMinTriangles = 64;
   MeshLevels out;
   out.meshes.push_back(mesh);
   out.error.push_back(0.0);
   for (int l = 1; l < levels; ++l) {
-    const int target = mesh.NumTriangles() >> l;
+    const int target =
+        // floor(N / ratio^l), with slack for ratio^l's round-off (sqrt(2)^2
+        // is a little above 2); for ratio 2 exactly N >> l.
+        int(std::floor(mesh.NumTriangles() / std::pow(ratio, double(l)) +
+                       1e-9));
     if (target < kMinTriangles) break;
     out.meshes.push_back(SimplifyMesh(mesh, target));
     FitToSurface(mesh, &out.meshes.back());

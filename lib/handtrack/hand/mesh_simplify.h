@@ -31,16 +31,22 @@ struct MeshLevels {
   int NumLevels() const { return static_cast<int>(meshes.size()); }
 };
 
-// `mesh` itself, then simplified to half its triangles, to a quarter, ...
-// (SimplifyMesh, then FitToSurface): `levels` meshes in all (at least 1),
-// never below 64 triangles (fewer levels then).
-MeshLevels BuildMeshLevels(const HandMesh& mesh, int levels);
+// `mesh` itself, then simplified to 1/ratio of its triangles, 1/ratio^2,
+// ... (ratio 2: half, a quarter, ...; SimplifyMesh, then FitToSurface):
+// `levels` meshes in all (at least 1), never below 64 triangles (fewer
+// levels then). ratio must be > 1.
+MeshLevels BuildMeshLevels(const HandMesh& mesh, int levels,
+                           double ratio = 2.0);
 
 // The tracker's default surface error of a level of detail, in tile pixels
 // (FitterOptions::lod_max_error_pixels; chosen on validation data, see
-// docs/performance.md), and its default number of levels.
+// docs/performance.md), its default number of levels and the default ratio
+// of triangles between neighbouring levels (2: 2000, 1000, 500, 250
+// triangles for the shipped hand; sqrt(2) with 7 levels adds 1414, 706 and
+// 352, see docs/fitter.md).
 inline constexpr double kDefaultLodMaxErrorPixels = 0.35;
 inline constexpr int kDefaultLodLevels = 4;
+inline constexpr double kDefaultLodLevelRatio = 2.0;
 
 // The coarsest level whose error, at the hand's `scale`, is at most
 // max_error_pixels pixels of `pixel_size` metres (0 when none is, or for

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <map>
 
@@ -94,6 +95,26 @@ TEST(MeshLevels, HalveTheTrianglesAndLengthenTheEdges) {
   EXPECT_LE(BuildMeshLevels(full, 12).NumLevels(), 5);
   EXPECT_THROW(BuildMeshLevels(full, 0), Error);
   EXPECT_THROW(SimplifyMesh(full, 0), Error);
+}
+
+TEST(MeshLevels, AFinerRatioGivesLevelsInBetweenWithGrowingErrors) {
+  const HandMesh full = LoadHandMesh(kHand).mesh;
+  const double ratio = std::sqrt(2.0);
+  const MeshLevels levels = BuildMeshLevels(full, 5, ratio);
+  ASSERT_EQ(levels.NumLevels(), 5);
+  for (int l = 1; l < 5; ++l) {
+    const double target = full.NumTriangles() / std::pow(ratio, l);
+    EXPECT_LE(levels.meshes[l].NumTriangles(), target + 1e-6) << l;
+    EXPECT_GE(levels.meshes[l].NumTriangles(), 0.8 * target) << l;
+    EXPECT_LT(levels.meshes[l].NumTriangles(),
+              levels.meshes[l - 1].NumTriangles())
+        << l;
+    EXPECT_GE(levels.error[l], levels.error[l - 1]) << l;
+  }
+  // Every other level is a halving, like ratio 2's levels.
+  const MeshLevels halves = BuildMeshLevels(full, 3);
+  EXPECT_EQ(levels.meshes[2].NumTriangles(), halves.meshes[1].NumTriangles());
+  EXPECT_THROW(BuildMeshLevels(full, 3, 1.0), Error);
 }
 
 TEST(MeshLevels, FittingToTheFullSurfaceUndoesTheShrinking) {

@@ -83,6 +83,7 @@ std::string FitterOptions::Validate() const {
   if (!(icp_step_scale > 0)) return "icp_step_scale must be > 0";
   if (!(icp_coupling_weight >= 0)) return "icp_coupling_weight must be >= 0";
   if (lod_levels < 1) return "lod_levels must be >= 1";
+  if (!(lod_level_ratio > 1.0)) return "lod_level_ratio must be > 1";
   if (!(lod_max_error_pixels >= 0) || !(lod_coarse_max_error_pixels >= 0)) {
     return "lod_max_error_pixels and lod_coarse_max_error_pixels must be >= 0";
   }
@@ -133,9 +134,12 @@ void ModelFitter::set_options(const FitterOptions& options) {
   const std::string problem = options.Validate();
   HT_CHECK(problem.empty(), "fitter options: ", problem);
   options_ = options;
-  if (options_.lod_levels != built_lod_levels_) {
-    levels_ = BuildMeshLevels(model_.mesh, options_.lod_levels);
+  if (options_.lod_levels != built_lod_levels_ ||
+      options_.lod_level_ratio != built_lod_ratio_) {
+    levels_ = BuildMeshLevels(model_.mesh, options_.lod_levels,
+                              options_.lod_level_ratio);
     built_lod_levels_ = options_.lod_levels;
+    built_lod_ratio_ = options_.lod_level_ratio;
     if (renderer_level_ >= 0) {
       renderer_level_ = -1;
       UseMeshLevel(0);

@@ -114,13 +114,15 @@ struct FitterOptions {
   SurfaceTermOptions surface;
 
   // Level of detail (issue 17; not in the paper): the hand's mesh is also
-  // simplified to 1/2, 1/4, ... of its triangles (lod_levels meshes in all;
-  // 1 = the full mesh only; BuildMeshLevels), and each fit renders the
+  // simplified to 1/r, 1/r^2, ... of its triangles (r = lod_level_ratio;
+  // lod_levels meshes in all; 1 = the full mesh only; BuildMeshLevels), and
+  // each fit renders the
   // coarsest whose surface strays from the full mesh's by at most
   // lod_max_error_pixels tile pixels at the hand's scale and the RoI
   // centre's depth (SurfaceDeviation), so that triangles much smaller than
   // a pixel are not drawn. ICP surface terms always use the full mesh.
   int lod_levels = kDefaultLodLevels;
+  double lod_level_ratio = kDefaultLodLevelRatio;
   double lod_max_error_pixels = kDefaultLodMaxErrorPixels;
   // Coarse to fine: the first round(lod_coarse_share * generations)
   // generations render the level lod_coarse_max_error_pixels picks; then
@@ -176,6 +178,7 @@ struct FitterOptions {
     v("icp_coupling_ratio", self.icp_coupling_ratio);
     v("surface", self.surface);
     v("lod_levels", self.lod_levels);
+    v("lod_level_ratio", self.lod_level_ratio);
     v("lod_max_error_pixels", self.lod_max_error_pixels);
     v("lod_coarse_share", self.lod_coarse_share);
     v("lod_coarse_max_error_pixels", self.lod_coarse_max_error_pixels);
@@ -326,6 +329,7 @@ class ModelFitter {
   SkinningChain chain_;  // model_'s skeleton
   MeshLevels levels_;
   int built_lod_levels_ = 0;         // options_.lod_levels of levels_
+  double built_lod_ratio_ = 0.0;     // options_.lod_level_ratio of levels_
   mutable int renderer_level_ = -1;  // the level the renderer holds
   mutable PoseBatch batch_;          // Batch's
   FitterOptions options_;

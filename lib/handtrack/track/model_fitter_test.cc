@@ -715,6 +715,9 @@ TEST(ModelFitterLevelOfDetail, CoarserAsTilePixelsGrowAndOffWhenAsked) {
   EXPECT_EQ(exact.MeshLevel(s.inputs.view, z), 0);
   off.lod_levels = 0;
   EXPECT_THROW(ModelFitter(s.model, nullptr, s.renderer.get(), off), Error);
+  off.lod_levels = 4;
+  off.lod_level_ratio = 1.0;
+  EXPECT_THROW(ModelFitter(s.model, nullptr, s.renderer.get(), off), Error);
 }
 
 TEST(ModelFitterLevelOfDetail, FitRendersTheChosenLevelAndScoresLikeTheFull) {
