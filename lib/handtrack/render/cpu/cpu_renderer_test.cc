@@ -33,6 +33,18 @@ HandMesh Square(float a, bool facing_camera) {
   return mesh;
 }
 
+// 64 x 48 pixels, f = 100, the principal point at the centre: the square
+// of side 0.2 at depth 1 covers pixel centres 22..41 x 14..33.
+CameraIntrinsics SmallCamera() {
+  CameraIntrinsics camera;
+  camera.width = 64;
+  camera.height = 48;
+  camera.fx = camera.fy = 100;
+  camera.cx = 31.5;
+  camera.cy = 23.5;
+  return camera;
+}
+
 PoseBatch RigidBatch(const Eigen::Affine3d& camera_from_model) {
   PoseBatch batch;
   batch.Append({camera_from_model.matrix().topRows<3>().cast<float>()});
@@ -44,12 +56,7 @@ TEST(CpuRenderer, FlatSquareHasExactDepthAndCoverage) {
   options.num_threads = 1;
   auto renderer = CreateCpuRenderer(options);
   renderer->SetMesh(Square(0.1f, true));
-  CameraIntrinsics camera;
-  camera.width = 64;
-  camera.height = 48;
-  camera.fx = camera.fy = 100;
-  camera.cx = 31.5;
-  camera.cy = 23.5;
+  const CameraIntrinsics camera = SmallCamera();
   Eigen::Affine3d pose = Eigen::Affine3d::Identity();
   pose.translation() = Eigen::Vector3d(0, 0, 1.0);
   std::vector<DepthImage> depths;
@@ -114,12 +121,7 @@ TEST(CpuRenderer, BlendsOneToFourInfluencesPerVertex) {
   batch.Append(matrices);
   RendererOptions options;
   options.num_threads = 1;
-  CameraIntrinsics camera;
-  camera.width = 64;
-  camera.height = 48;
-  camera.fx = camera.fy = 100;
-  camera.cx = 31.5;
-  camera.cy = 23.5;
+  const CameraIntrinsics camera = SmallCamera();
   for (CpuSimd simd : SupportedCpuSimd()) {
     SCOPED_TRACE(CpuSimdName(simd));
     auto renderer = CreateCpuRenderer(options, simd);
