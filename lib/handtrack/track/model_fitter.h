@@ -116,11 +116,10 @@ struct FitterOptions {
   // Level of detail (issue 17; not in the paper): the hand's mesh is also
   // simplified to 1/r, 1/r^2, ... of its triangles (r = lod_level_ratio;
   // lod_levels meshes in all; 1 = the full mesh only; BuildMeshLevels), and
-  // each fit renders the
-  // coarsest whose surface strays from the full mesh's by at most
-  // lod_max_error_pixels tile pixels at the hand's scale and the RoI
-  // centre's depth (SurfaceDeviation), so that triangles much smaller than
-  // a pixel are not drawn. ICP surface terms always use the full mesh.
+  // each fit renders the coarsest whose surface strays from the full mesh's
+  // by at most lod_max_error_pixels tile pixels at the hand's scale and the
+  // RoI centre's depth (SurfaceDeviation), so that triangles much smaller
+  // than a pixel are not drawn. ICP surface terms always use the full mesh.
   int lod_levels = kDefaultLodLevels;
   double lod_level_ratio = kDefaultLodLevelRatio;
   double lod_max_error_pixels = kDefaultLodMaxErrorPixels;
