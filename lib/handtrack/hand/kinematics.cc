@@ -48,14 +48,14 @@ SkinningChain::SkinningChain(const Skeleton& skeleton, const PoseLayout& layout)
 }
 
 Eigen::Affine3d SkinningChain::ModelFrames(
-    const Eigen::VectorXd& theta, const std::vector<bool>* needed,
+    const Eigen::VectorXd& theta, const bool* needed,
     Eigen::Affine3d* model_from_joint) const {
   const std::string problem = layout_->Validate(theta);
   HT_CHECK(problem.empty(), "invalid pose: ", problem);
   const int n = NumJoints();
   Eigen::Matrix3d anchor_rotation = Eigen::Matrix3d::Identity();
   for (int j = 0; j < n; ++j) {
-    if (needed != nullptr && !(*needed)[j]) continue;
+    if (needed != nullptr && !needed[j]) continue;
     const int parent = parents_[j];
     Eigen::Affine3d local = parent_from_joint_rest_[j];
     const int offset = offsets_[j];
@@ -98,7 +98,7 @@ void SkinningChain::FramesOf(const Eigen::VectorXd& theta,
   const int n = NumJoints();
   HT_CHECK(n <= kMaxJoints, "SkinningChain: ", n, " joints");
   // The joints asked for, the anchor, and their ancestors.
-  std::vector<bool> needed(n, false);
+  bool needed[kMaxJoints] = {};  // on the stack: solvers call this often
   auto need = [&](int j) {
     for (; j >= 0 && !needed[j]; j = parents_[j]) needed[j] = true;
   };
@@ -109,7 +109,7 @@ void SkinningChain::FramesOf(const Eigen::VectorXd& theta,
   }
   Eigen::Affine3d model_from_joint[kMaxJoints];
   const Eigen::Affine3d correction =
-      ModelFrames(theta, &needed, model_from_joint);
+      ModelFrames(theta, needed, model_from_joint);
   for (size_t k = 0; k < joints.size(); ++k) {
     out[k] = correction * model_from_joint[joints[k]];
   }

@@ -58,10 +58,9 @@ class SkinningChain {
 
  private:
   const PoseLayout* layout_;
-  // Posed frames of the joints in `needed` (all when null) in the model
+  // Posed frames of the joints j with needed[j] (all when null) in the model
   // frame, and the correction that re-anchors them in the camera frame.
-  Eigen::Affine3d ModelFrames(const Eigen::VectorXd& theta,
-                              const std::vector<bool>* needed,
+  Eigen::Affine3d ModelFrames(const Eigen::VectorXd& theta, const bool* needed,
                               Eigen::Affine3d* model_from_joint) const;
 
   std::vector<int> parents_, offsets_;
