@@ -23,7 +23,23 @@ struct Sample {
   // The reinitializer's distribution for the RoI (when the tracker uses
   // one): a refit with another shape may need a pose far from `pose`.
   std::optional<PoseDistribution> distribution;
+  // The fitter's level of detail for the sample at the starting size: every
+  // candidate shape renders it (ModelFitter::MeshLevel), as a candidate
+  // scored on a coarser mesh than another would gain or lose by the mesh.
+  int level = 0;
 };
+
+// The share of the observed hand's pixels (those of r's tile nearer than
+// z_bg) that r's fit explains to within tau: 1 - E / (tau * |observed|),
+// in [0, 1]. Unlike TrackResult::confidence, whose pixels include the
+// rendered hand's, the denominator does not grow with the hand's size, so
+// passes with hands of different sizes compare on the same pixels.
+double ObservedConfidence(const TrackResult& r, float z_bg, float tau) {
+  long pixels = 0;
+  for (float z : r.roi.tile.pixels()) pixels += z < z_bg;
+  if (pixels == 0) return 0.0;
+  return std::clamp(1.0 - r.energy / (double(tau) * double(pixels)), 0.0, 1.0);
+}
 
 // The shape parameters and where they go in the pose vector.
 class ShapeParams {
@@ -197,12 +213,14 @@ Eigen::VectorXd Reshaped(const HandModel& hand, const ShapeParams& params,
 
 // Summed golden energy of each parameter vector over the samples.
 void ShapeEnergies(const HandModel& hand, const ShapeParams& params,
-                   const std::vector<Sample>& samples, DepthRenderer* renderer,
+                   const std::vector<Sample>& samples,
+                   const ModelFitter& fitter, DepthRenderer* renderer,
                    const std::vector<const Eigen::VectorXd*>& x,
                    std::vector<double>* f) {
   f->assign(x.size(), 0.0);
   std::vector<float> e;
   for (const Sample& s : samples) {
+    fitter.UseMeshLevel(s.level);
     const Eigen::Vector3d centre = KeypointCentre(hand, s.pose);
     PoseBatch batch;
     for (const Eigen::VectorXd* p : x) {
@@ -222,13 +240,15 @@ void ShapeEnergies(const HandModel& hand, const ShapeParams& params,
 // `seed` and the sample, so candidates differ by their shapes (common
 // random numbers). With `fitted`, the samples get the refitted poses.
 double LocalRefit(const HandModel& hand, const ShapeParams& params,
-                  std::vector<Sample>* samples, DepthRenderer* renderer,
-                  const Eigen::VectorXd& p, const std::vector<LocalDof>& dofs,
-                  PsoOptions pso, uint64_t seed, bool fitted) {
+                  std::vector<Sample>* samples, const ModelFitter& fitter,
+                  DepthRenderer* renderer, const Eigen::VectorXd& p,
+                  const std::vector<LocalDof>& dofs, PsoOptions pso,
+                  uint64_t seed, bool fitted) {
   double energy = 0;
   std::vector<float> e;
   for (size_t i = 0; i < samples->size(); ++i) {
     Sample& s = (*samples)[i];
+    fitter.UseMeshLevel(s.level);
     const Eigen::VectorXd base =
         Reshaped(hand, params, s.pose, KeypointCentre(hand, s.pose), p);
     PsoProblem problem;
@@ -343,8 +363,8 @@ CalibrationResult CalibrateShape(Tracker* tracker,
   const ShapeParams params(hand, o);
 
   // 1. The first pass, once per starting size: the pass whose fits explain
-  // most of the hand (mean confidence, 0 for frames without a fit) gives
-  // the frames and the starting size. A hand far from the given one is
+  // most of the observed hand (ObservedConfidence summed, 0 for frames
+  // without a fit) gives the frames and the starting size. A hand far from the given one is
   // tracked too wrongly at that size for the later refits to recover.
   std::vector<Sample> tracked;
   double start_scale = 1.0, best_confidence = -1;
@@ -362,7 +382,11 @@ CalibrationResult CalibrateShape(Tracker* tracker,
     double confidence = 0;
     for (long i = 0; i < count; ++i) {
       const TrackResult r = tracker->Track(frame(i));
-      if (r.hand_found && !r.lost) confidence += r.confidence;
+      if (r.hand_found && !r.lost) {
+        confidence +=
+            ObservedConfidence(r, tracker->model()->background_depth(),
+                               tracker->renderer().options().truncation);
+      }
       if (r.hand_found && !r.lost && r.confidence >= o.min_confidence) {
         // The RoI is in the tracker's working frame; so must the pose be.
         pass.push_back({i, r.roi.tile, r.roi.unfilled_tile,
@@ -406,8 +430,17 @@ CalibrationResult CalibrateShape(Tracker* tracker,
   Eigen::VectorXd current = params.Read(layout.RestPose());
   current = params.ScaledGlobal(current, start_scale);
   {
+    Eigen::VectorXd theta = layout.RestPose();
+    params.Apply(current, &theta);
+    tracker->SetShape(theta);
+    for (Sample& s : samples) {
+      s.level = tracker->fitter().MeshLevel(s.view, s.centre.z());
+    }
+  }
+  {
     std::vector<double> f;
-    ShapeEnergies(hand, params, samples, renderer, {&current}, &f);
+    ShapeEnergies(hand, params, samples, tracker->fitter(), renderer,
+                  {&current}, &f);
     result.energy_start = f[0];
   }
   // Every sample's pose refitted with the shape of `p` from its pose
@@ -428,6 +461,7 @@ CalibrationResult CalibrateShape(Tracker* tracker,
       in.roi_centre = s.centre;
       in.previous = &s.pose;
       if (s.distribution) in.distribution = &*s.distribution;
+      in.mesh_level = s.level;
       const FitSummary fit = tracker->fitter().Fit(in, Rng(o.seed, i)());
       energy += fit.energy;
       if (fitted) {
@@ -537,17 +571,17 @@ CalibrationResult CalibrateShape(Tracker* tracker,
         if (dofs.empty()) continue;
         const uint64_t seed = Rng(o.seed, 2000 + uint64_t(round) * 16 + k)();
         Eigen::VectorXd best_p = current;
-        double best = LocalRefit(hand, params, &samples, renderer, current,
-                                 dofs, local, seed, false);
+        double best = LocalRefit(hand, params, &samples, tracker->fitter(),
+                                 renderer, current, dofs, local, seed, false);
         for (const double g : o.local_factors) {
           const Eigen::VectorXd p = params.Scaled(current, digits[k], g);
           if (p == current) continue;
-          const double e = LocalRefit(hand, params, &samples, renderer, p, dofs,
-                                      local, seed, false);
+          const double e = LocalRefit(hand, params, &samples, tracker->fitter(),
+                                      renderer, p, dofs, local, seed, false);
           if (e < best) best = e, best_p = p;
         }
-        LocalRefit(hand, params, &samples, renderer, best_p, dofs, local, seed,
-                   true);
+        LocalRefit(hand, params, &samples, tracker->fitter(), renderer, best_p,
+                   dofs, local, seed, true);
         current = best_p;
       }
       if (progress) progress(++done, work);
@@ -572,7 +606,7 @@ CalibrationResult CalibrateShape(Tracker* tracker,
     shape.upper = params.Upper();
     shape.evaluate = [&](const std::vector<const Eigen::VectorXd*>& x,
                          std::vector<double>* f) {
-      ShapeEnergies(hand, params, samples, renderer, x, f);
+      ShapeEnergies(hand, params, samples, tracker->fitter(), renderer, x, f);
     };
     const Eigen::VectorXd start = current;
     shape.initialize = [&](std::vector<Particle>* particles, Rng& rng) {

@@ -83,7 +83,9 @@ struct CalibrationOptions {
   // +-0.3 and +-0.6 steps about the best, every pose refitted each time.
   double scale_step = 0.05;
   // The first pass runs once per starting size (global scale); the one
-  // whose fits explain the most (mean confidence) is kept.
+  // whose fits explain the most of the observed hand's pixels is kept (the
+  // tracker's confidence counts the rendered hand's pixels too, which
+  // favours the larger sizes).
   std::vector<double> start_scales = {1.0, 0.8, 1.15};
   // The wrist joint's scale: the hand (palm and digits) against the
   // forearm, whose size the global scale sets.

@@ -174,6 +174,7 @@ int ModelFitter::MeshLevel(const RenderView& view, double z,
 }
 
 void ModelFitter::UseMeshLevel(int level) const {
+  level = std::clamp(level, 0, levels_.NumLevels() - 1);
   if (level == renderer_level_) return;
   renderer_->SetMesh(levels_.meshes[level]);
   renderer_level_ = level;
@@ -571,13 +572,16 @@ FitSummary ModelFitter::Fit(const FitInputs& inputs, uint64_t seed) const {
     previous = *inputs.previous;
     ApplyShape(&previous);
   }
-  const int level = MeshLevel(inputs.view, inputs.roi_centre.z());
+  const int level = inputs.mesh_level >= 0
+                        ? std::min(inputs.mesh_level, levels_.NumLevels() - 1)
+                        : MeshLevel(inputs.view, inputs.roi_centre.z());
   // At least the last generation renders the fine level.
   const int coarse_generations = std::min(
       int(std::lround(options_.lod_coarse_share * options_.pso.generations)),
       options_.pso.generations - 1);
+  // A pinned level is rendered throughout.
   const int coarse_level =
-      coarse_generations > 0
+      coarse_generations > 0 && inputs.mesh_level < 0
           ? std::max(level, MeshLevel(inputs.view, inputs.roi_centre.z(),
                                       options_.lod_coarse_max_error_pixels))
           : level;

@@ -193,6 +193,12 @@ struct FitInputs {
   const Eigen::VectorXd* previous = nullptr;
   // Reinitializer distribution for this RoI, if any.
   const PoseDistribution* distribution = nullptr;
+  // The level of detail to render (ModelFitter::MeshLevel; clamped to the
+  // levels there are); negative: chosen by the hand's size in the tile.
+  // A pinned level is rendered in every generation (no coarse ones).
+  // Calibration pins it, so that candidate shapes of different sizes are
+  // scored on the same mesh.
+  int mesh_level = -1;
 };
 
 struct FitSummary {
@@ -283,6 +289,10 @@ class ModelFitter {
                 double max_error_pixels = -1.0) const;
   const HandMesh& LevelMesh(int level) const { return levels_.meshes[level]; }
   int NumMeshLevels() const { return levels_.NumLevels(); }
+  // Sets the renderer's mesh to `level`'s (clamped to the levels there
+  // are) unless it has it already; for callers that render with the
+  // fitter's renderer themselves. Fit and set_shape set their own.
+  void UseMeshLevel(int level) const;
 
  private:
   // The skinning matrices of poses, for the renderer (in batch_, valid
@@ -318,9 +328,6 @@ class ModelFitter {
   void Rerandomize(const std::vector<int>& worst, double reinit_share,
                    const Draw& draw, std::vector<Particle>* particles,
                    Rng& rng) const;
-
-  // Sets the renderer's mesh to `level`'s unless it has it already.
-  void UseMeshLevel(int level) const;
 
   HandModel model_;
   std::shared_ptr<const ReinitModel> reinit_;

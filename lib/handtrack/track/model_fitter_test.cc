@@ -677,7 +677,7 @@ TEST(ModelFitterLevelOfDetail, CoarserAsTilePixelsGrowAndOffWhenAsked) {
   const double z = s.inputs.roi_centre.z();
   ModelFitter fitter(s.model, nullptr, s.renderer.get(), FitterOptions());
   const int n = fitter.NumMeshLevels();
-  ASSERT_EQ(n, 4);
+  ASSERT_EQ(n, kDefaultLodLevels);
   for (int l = 1; l < n; ++l) {
     EXPECT_LT(fitter.LevelMesh(l).NumTriangles(),
               fitter.LevelMesh(l - 1).NumTriangles());
@@ -745,6 +745,18 @@ TEST(ModelFitterLevelOfDetail, FitRendersTheChosenLevelAndScoresLikeTheFull) {
     EXPECT_NEAR(r.energy,
                 fitter.Energies({&r.pose}, s.inputs.view, s.inputs.observed)[0],
                 1e-3);
+  }
+  // A pinned level (calibration's) renders in every generation, with no
+  // coarse ones and no re-scoring; past the coarsest, the coarsest.
+  for (const int pinned : {0, 1, 99}) {
+    FitInputs in = s.inputs;
+    in.previous = &s.truth;
+    in.mesh_level = pinned;
+    const FitSummary r = fitter.Fit(in, 1);
+    const int want = std::min(pinned, fitter.NumMeshLevels() - 1);
+    EXPECT_EQ(r.mesh_triangles, fitter.LevelMesh(want).NumTriangles());
+    EXPECT_EQ(r.coarse_mesh_triangles, r.mesh_triangles);
+    EXPECT_EQ(r.evaluations, 10 * 4);
   }
   FitterOptions quick;
   quick.pso.particles = 10;
