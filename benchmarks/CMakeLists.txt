@@ -1,5 +1,6 @@
 add_executable(render_benchmark render_benchmark.cc)
-target_link_libraries(render_benchmark PRIVATE handtrack_render handtrack_io benchmark::benchmark)
+target_link_libraries(render_benchmark PRIVATE handtrack_render handtrack_io handtrack_track
+  benchmark::benchmark)
 target_compile_options(render_benchmark PRIVATE ${HANDTRACK_WARNINGS})
 set_target_properties(render_benchmark PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 if(HANDTRACK_WITH_EGL)

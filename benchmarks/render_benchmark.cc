@@ -17,6 +17,7 @@
 #include "handtrack/render/cpu/cpu_renderer.h"
 #ifdef HANDTRACK_WITH_EGL
 #include "handtrack/render/gl/gl_renderer.h"
+#include "handtrack/track/roi.h"
 #endif
 #include "handtrack/util/parallel.h"
 #include "handtrack/util/random.h"
@@ -78,10 +79,12 @@ Scene MakeScene(int tile_size) {
   return scene;
 }
 
-// With `level_of_detail`, the mesh the model fitter renders for this tile
-// (FitterOptions' defaults: kDefaultLodLevels levels kDefaultLodLevelRatio
-// apart, at most kDefaultLodMaxErrorPixels of surface error), else the full
-// mesh.
+// With `level_of_detail`, the mesh the model fitter renders for the
+// tracker's tiles (FitterOptions' defaults: kDefaultLodLevels levels
+// kDefaultLodLevelRatio apart, at most kDefaultLodMaxErrorPixels of surface
+// error at the tile pixels of the RoI's default box, RoiOptions'
+// box_half_size), else the full mesh. The scene's own box is smaller (20
+// cm against 24), so its tiles cover more pixels than the tracker's.
 void RunBenchmark(benchmark::State& state, DepthRenderer& renderer,
                   bool energies, bool level_of_detail = false) {
   const Scene scene = MakeScene(static_cast<int>(state.range(0)));
@@ -89,9 +92,10 @@ void RunBenchmark(benchmark::State& state, DepthRenderer& renderer,
   if (level_of_detail) {
     MeshLevels levels =
         BuildMeshLevels(mesh, kDefaultLodLevels, kDefaultLodLevelRatio);
-    // Metres per tile pixel at the RoI's depth (0.6 m).
+    // Metres per tile pixel of the tracker's RoI box: its metric side over
+    // the tile's pixels (at any depth).
     const double pixel =
-        scene.view.box.Width() / scene.view.width * 0.6 / scene.view.camera.fx;
+        2.0 * RoiOptions().box_half_size / double(scene.view.width);
     mesh = levels.meshes[ChooseMeshLevel(levels, pixel, 1.0,
                                          kDefaultLodMaxErrorPixels)];
   }

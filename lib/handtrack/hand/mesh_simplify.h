@@ -41,12 +41,12 @@ MeshLevels BuildMeshLevels(const HandMesh& mesh, int levels,
 // The tracker's default surface error of a level of detail, in tile pixels
 // (FitterOptions::lod_max_error_pixels; chosen on validation data, see
 // docs/performance.md), its default number of levels and the default ratio
-// of triangles between neighbouring levels (2: 2000, 1000, 500, 250
-// triangles for the shipped hand; sqrt(2) with 7 levels adds 1414, 706 and
-// 352, see docs/fitter.md).
+// of triangles between neighbouring levels (sqrt(2): 2000, 1414, 1000, 706,
+// 500, 353, 250 triangles for the shipped hand, the same coarsest level as
+// 4 levels halving; see docs/fitter.md).
 inline constexpr double kDefaultLodMaxErrorPixels = 0.35;
-inline constexpr int kDefaultLodLevels = 4;
-inline constexpr double kDefaultLodLevelRatio = 2.0;
+inline constexpr int kDefaultLodLevels = 7;
+inline constexpr double kDefaultLodLevelRatio = 1.4142135623730951;
 
 // The coarsest level whose error, at the hand's `scale`, is at most
 // max_error_pixels pixels of `pixel_size` metres (0 when none is, or for
