@@ -42,7 +42,7 @@ MeshLevels BuildMeshLevels(const HandMesh& mesh, int levels,
 // (FitterOptions::lod_max_error_pixels; chosen on validation data, see
 // docs/performance.md), its default number of levels and the default ratio
 // of triangles between neighbouring levels (sqrt(2): 2000, 1414, 1000, 706,
-// 500, 353, 250 triangles for the shipped hand, the same coarsest level as
+// 500, 352, 250 triangles for the shipped hand, the same coarsest level as
 // 4 levels halving; see docs/fitter.md).
 inline constexpr double kDefaultLodMaxErrorPixels = 0.35;
 inline constexpr int kDefaultLodLevels = 7;
