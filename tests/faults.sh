@@ -288,7 +288,10 @@ EOF
       --quiet --output-dir r
     start_kill 2 p.jsonl p.config.json ov -- "$BIN/handtrack-track" \
       --input "$RI/frames.h5" --quiet --backend cpu -o p.jsonl --overlay ov
-    start_kill 1 m.h5 -- "$BIN/handtrack-train" --stage layer2 --bins 0-127 \
+    # The training takes about 0.8 s here: a kill at 1 s landed after its
+    # rename now and then (status 137 with m.h5 complete), so it comes at
+    # 0.4 s, well inside the run.
+    start_kill 0.4 m.h5 -- "$BIN/handtrack-train" --stage layer2 --bins 0-127 \
       --width 16 --depth 8 -d "$RI/train.h5" --quiet -o m.h5
     rm -f m.h5
     run_ok "$BIN/handtrack-train" --stage layer1 --ferns 2 --bits 4 \

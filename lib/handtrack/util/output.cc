@@ -486,27 +486,40 @@ void OutputFile::Abort() {
   impl_->done = true;
 }
 
-void OutputFile::Commit() {
+void OutputFile::Prepare() {
   HT_CHECK(!impl_->done, "output ", impl_->target.string(),
            " committed or aborted twice");
+  std::error_code ec;
+  if (!fs::is_regular_file(impl_->tmp, ec)) {
+    HT_THROW("cannot write ", impl_->target.string(),
+             ": the writer produced no file");
+  }
+  if (!impl_->nested) SyncPath(impl_->tmp, false);
+  // The target may have become a directory since the check.
+  CheckOutputFile(impl_->target);
+}
+
+void OutputFile::Publish() {
+  std::error_code ec;
+  fs::rename(impl_->tmp, impl_->target, ec);
+  if (ec) {
+    HT_THROW("cannot write ", impl_->target.string(), ": rename failed (",
+             ec.message(), ")");
+  }
+  Unregister(impl_->slot);
+  impl_->slot = -1;
+  impl_->done = true;
+}
+
+void OutputFile::Finish() {
+  if (!impl_->nested) SyncPath(Parent(impl_->target), true);
+}
+
+void OutputFile::Commit() {
   try {
-    std::error_code ec;
-    if (!fs::is_regular_file(impl_->tmp, ec)) {
-      HT_THROW("cannot write ", impl_->target.string(),
-               ": the writer produced no file");
-    }
-    if (!impl_->nested) SyncPath(impl_->tmp, false);
-    // The target may have become a directory since the check.
-    CheckOutputFile(impl_->target);
-    fs::rename(impl_->tmp, impl_->target, ec);
-    if (ec) {
-      HT_THROW("cannot write ", impl_->target.string(), ": rename failed (",
-               ec.message(), ")");
-    }
-    Unregister(impl_->slot);
-    impl_->slot = -1;
-    impl_->done = true;
-    if (!impl_->nested) SyncPath(Parent(impl_->target), true);
+    Prepare();
+    Publish();
+    Finish();
   } catch (...) {
     Abort();
     throw;
@@ -517,6 +530,7 @@ void OutputFile::Commit() {
 
 struct OutputDirectory::Impl {
   fs::path target, tmp;
+  fs::path old;  // the folder Publish replaced, until Finish removes it
   bool overwrite = false;
   int slot = -1;
   bool done = false;
@@ -561,37 +575,51 @@ void OutputDirectory::Abort() {
   impl_->done = true;
 }
 
-void OutputDirectory::Commit() {
+void OutputDirectory::Prepare() {
   HT_CHECK(!impl_->done, "output ", impl_->target.string(),
            " committed or aborted twice");
-  try {
-    WriteManifest(impl_->tmp);
-    SyncTree(impl_->tmp);
-    // Check again: the folder may have appeared or changed meanwhile.
-    CheckOutputDirectory(impl_->target, impl_->overwrite);
-    std::error_code ec;
-    fs::path old;
-    if (fs::exists(impl_->target, ec)) {
-      old =
-          Parent(impl_->target) / StrCat(".", impl_->target.filename().string(),
+  WriteManifest(impl_->tmp);
+  SyncTree(impl_->tmp);
+  // Check again: the folder may have appeared or changed meanwhile.
+  CheckOutputDirectory(impl_->target, impl_->overwrite);
+}
+
+void OutputDirectory::Publish() {
+  std::error_code ec;
+  fs::path old;
+  if (fs::exists(impl_->target, ec)) {
+    old = Parent(impl_->target) / StrCat(".", impl_->target.filename().string(),
                                          ".old", getpid(), "@", Host(), "_0");
-      fs::rename(impl_->target, old, ec);
-      if (ec) {
-        HT_THROW("cannot replace ", impl_->target.string(), ": ", ec.message());
-      }
-    }
-    fs::rename(impl_->tmp, impl_->target, ec);
+    fs::rename(impl_->target, old, ec);
     if (ec) {
-      std::error_code back;
-      if (!old.empty()) fs::rename(old, impl_->target, back);
-      HT_THROW("cannot write ", impl_->target.string(), ": rename failed (",
-               ec.message(), ")");
+      HT_THROW("cannot replace ", impl_->target.string(), ": ", ec.message());
     }
-    Unregister(impl_->slot);
-    impl_->slot = -1;
-    impl_->done = true;
-    if (!old.empty()) fs::remove_all(old, ec);
-    SyncPath(Parent(impl_->target), true);
+  }
+  fs::rename(impl_->tmp, impl_->target, ec);
+  if (ec) {
+    std::error_code back;
+    if (!old.empty()) fs::rename(old, impl_->target, back);
+    HT_THROW("cannot write ", impl_->target.string(), ": rename failed (",
+             ec.message(), ")");
+  }
+  Unregister(impl_->slot);
+  impl_->slot = -1;
+  impl_->done = true;
+  impl_->old = std::move(old);
+}
+
+void OutputDirectory::Finish() {
+  std::error_code ec;
+  if (!impl_->old.empty()) fs::remove_all(impl_->old, ec);
+  impl_->old.clear();
+  SyncPath(Parent(impl_->target), true);
+}
+
+void OutputDirectory::Commit() {
+  try {
+    Prepare();
+    Publish();
+    Finish();
   } catch (...) {
     Abort();
     throw;
@@ -666,17 +694,26 @@ OutputDirectory& OutputSet::AddDirectory(const fs::path& target,
 }
 
 void OutputSet::CommitAll() {
-  // Sync everything first, so that a failure renames nothing.
-  for (const auto& f : files_) {
-    std::error_code ec;
-    if (!fs::is_regular_file(f->temporary(), ec)) {
-      HT_THROW("cannot write ", f->target().string(),
-               ": the writer produced no file");
+  // Sync and check everything first, so that a failure renames nothing
+  // (the outputs' destructors remove the temporaries); then every rename,
+  // back to back; then the folders' syncs.
+  for (const auto& f : files_) f->Prepare();
+  for (const auto& d : dirs_) d->Prepare();
+  try {
+    for (const auto& d : dirs_) d->Publish();
+    for (const auto& f : files_) f->Publish();
+  } catch (...) {
+    // The folders replaced so far go, as a lone Commit's would.
+    for (const auto& d : dirs_) {
+      try {
+        d->Finish();
+      } catch (...) {
+      }
     }
-    SyncPath(f->temporary(), false);
+    throw;
   }
-  for (const auto& d : dirs_) d->Commit();
-  for (const auto& f : files_) f->Commit();
+  for (const auto& d : dirs_) d->Finish();
+  for (const auto& f : files_) f->Finish();
 }
 
 }  // namespace handtrack

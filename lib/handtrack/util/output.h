@@ -60,6 +60,14 @@ class OutputFile {
   void Abort();
 
  private:
+  friend class OutputSet;
+  // Commit's steps: the checks and syncs (may throw), the rename, and the
+  // folder's sync. OutputSet runs every output's Prepare before any
+  // Publish, so that the renames follow one another with no sync between.
+  void Prepare();
+  void Publish();
+  void Finish();
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
@@ -80,13 +88,22 @@ class OutputDirectory {
   void Abort();
 
  private:
+  friend class OutputSet;
+  // As OutputFile's: manifest, syncs and checks; the swap into place; the
+  // removal of the folder it replaced and the parent's sync.
+  void Prepare();
+  void Publish();
+  void Finish();
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 
 // Several outputs of one run that appear together: each file is written to
 // its temporary, and CommitAll() renames them all only after every one has
-// been written and synced.
+// been written and synced. The renames then run back to back, so a kill -9
+// can leave some of the outputs without the others only in the few
+// microseconds between them (rename(2) cannot move several names at once).
 class OutputSet {
  public:
   // Adds a file output; the returned reference stays valid.

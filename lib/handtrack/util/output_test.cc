@@ -147,6 +147,30 @@ TEST_F(OutputTest, OutputSetRenamesAllOrNothing) {
     EXPECT_THROW(set.CommitAll(), Error);
   }
   EXPECT_TRUE(Entries(dir_).empty());
+  // A folder whose target became a file meanwhile: neither it nor the
+  // written file appears; then both together.
+  {
+    OutputSet set;
+    OutputDirectory& d = set.AddDirectory(dir_ / "ov", false);
+    WriteWholeFile(d.temporary() / "x.txt", "x");
+    WriteWholeFile(set.AddFile(dir_ / "a.txt").temporary(), "a");
+    WriteWholeFile(dir_ / "ov", "in the way");
+    EXPECT_THROW(set.CommitAll(), Error);
+  }
+  EXPECT_EQ(Entries(dir_), std::vector<std::string>{"ov"});
+  EXPECT_EQ(ReadTextFile(dir_ / "ov"), "in the way");
+  fs::remove(dir_ / "ov");
+  {
+    OutputSet set;
+    OutputDirectory& d = set.AddDirectory(dir_ / "ov", false);
+    WriteWholeFile(d.temporary() / "x.txt", "x");
+    WriteWholeFile(set.AddFile(dir_ / "a.txt").temporary(), "a");
+    set.CommitAll();
+  }
+  EXPECT_EQ(Entries(dir_), (std::vector<std::string>{"a.txt", "ov"}));
+  EXPECT_EQ(ReadTextFile(dir_ / "ov" / "x.txt"), "x");
+  fs::remove_all(dir_ / "ov");
+  fs::remove(dir_ / "a.txt");
   OutputSet set;
   EXPECT_THROW(
       {
