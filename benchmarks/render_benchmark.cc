@@ -17,8 +17,8 @@
 #include "handtrack/render/cpu/cpu_renderer.h"
 #ifdef HANDTRACK_WITH_EGL
 #include "handtrack/render/gl/gl_renderer.h"
-#include "handtrack/track/roi.h"
 #endif
+#include "handtrack/track/roi.h"
 #include "handtrack/util/parallel.h"
 #include "handtrack/util/random.h"
 

@@ -364,8 +364,9 @@ CalibrationResult CalibrateShape(Tracker* tracker,
 
   // 1. The first pass, once per starting size: the pass whose fits explain
   // most of the observed hand (ObservedConfidence summed, 0 for frames
-  // without a fit) gives the frames and the starting size. A hand far from the given one is
-  // tracked too wrongly at that size for the later refits to recover.
+  // without a fit) gives the frames and the starting size. A hand far from
+  // the given one is tracked too wrongly at that size for the later refits
+  // to recover.
   std::vector<Sample> tracked;
   double start_scale = 1.0, best_confidence = -1;
   const long work = count * long(o.start_scales.size()) + 2 +
