@@ -137,7 +137,13 @@ reinit_test(train_bad_bins fail "--bins must be A-B with 0 <= A <= B < 128" ${TR
   --stage layer2 --bins 100-200 --data ${RI}/train.h5 --output ${WORK}/train_bad_bins/l2.h5)
 reinit_test(train_bad_stage fail "--stage must be segmenter, layer1, layer2 or bundle" ${TRAIN}
   --stage layer3 --data ${RI}/train.h5 --output ${WORK}/train_bad_stage/m.h5)
-reinit_test(train_bad_model fail "layer-1 model must be ferns, forest or jungle" ${TRAIN}
+set(CNN ${WORK}/train_cnn)
+reinit_test(train_cnn ok "^cnn replaced$" sh -c
+  "${TRAIN} --stage layer1 --model cnn --cnn-channels 4,8 --cnn-hidden 16 --epochs 2 --data ${RI}/train.h5 --quiet --output ${CNN}/cnn.h5 && \
+   ${RBENCH} reinit --model ${CNN}/cnn.h5 --data ${RI}/val.h5 && \
+   ${TRAIN} --stage bundle --replace --output ${CNN}/m.h5 ${RI}/l1.h5 ${CNN}/cnn.h5 2>&1 | grep 'the parts lack the segmenter' && \
+   test ! -e ${CNN}/m.h5 && echo cnn replaced")
+reinit_test(train_bad_model fail "layer-1 model must be ferns, forest, jungle or cnn" ${TRAIN}
   --stage layer1 --model svm --data ${RI}/train.h5 --output ${WORK}/train_bad_model/m.h5)
 reinit_test(train_no_frames fail "train.h5: has no full frames" ${TRAIN}
   --stage segmenter --data ${RI}/train.h5 --output ${WORK}/train_no_frames/s.h5)

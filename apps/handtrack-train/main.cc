@@ -96,7 +96,7 @@ void AddFlags(cxxopts::Options& cli, const Layer1Options& l1) {
       ("d,data", "Training set (.h5; segmenter: made with --full-frames)",
        cxxopts::value<std::string>())
       ("o,output", "Output model file (.h5)", cxxopts::value<std::string>())
-      ("model", "Layer 1: ferns, forest or jungle",
+      ("model", "Layer 1: ferns, forest, jungle or cnn",
        cxxopts::value<std::string>()->default_value("ferns"))
       ("ferns", "Ferns: number of ferns",
        cxxopts::value<int>()->default_value(std::to_string(l1.ferns.num_ferns)))
@@ -107,10 +107,28 @@ void AddFlags(cxxopts::Options& cli, const Layer1Options& l1) {
        cxxopts::value<int>()->default_value(std::to_string(l1.ferns.patch_radius)))
       ("max-threshold", "Ferns: test thresholds within +-this many metres",
        cxxopts::value<double>()->default_value(std::to_string(l1.ferns.max_threshold)))
-      ("epochs", "Ferns: SGD epochs",
-       cxxopts::value<int>()->default_value(std::to_string(l1.ferns.epochs)))
+      ("epochs", "Ferns / cnn: training epochs (ferns " +
+       std::to_string(l1.ferns.epochs) + ", cnn " +
+       std::to_string(l1.cnn.epochs) + ")", cxxopts::value<int>())
       ("fern-training", "Ferns: discriminative or naive_bayes",
        cxxopts::value<std::string>()->default_value(l1.ferns.training))
+      ("cnn-channels", "Cnn: channels of the convolution blocks, "
+       "comma-separated (each block halves the RoI)",
+       cxxopts::value<std::string>()->default_value(l1.cnn.channels))
+      ("cnn-hidden", "Cnn: width of the fully connected layer",
+       cxxopts::value<int>()->default_value(std::to_string(l1.cnn.hidden)))
+      ("batch", "Cnn: images per training step",
+       cxxopts::value<int>()->default_value(std::to_string(l1.cnn.batch)))
+      ("learning-rate", "Cnn: Adam's peak learning rate (cosine decay)",
+       cxxopts::value<double>()->default_value(std::to_string(l1.cnn.learning_rate)))
+      ("weight-decay", "Cnn: decoupled weight decay",
+       cxxopts::value<double>()->default_value(std::to_string(l1.cnn.weight_decay)))
+      ("validation-share", "Cnn: share of the training RoIs (the last ones) "
+       "held back to pick the best epoch (0 = keep the last)",
+       cxxopts::value<double>()->default_value(std::to_string(l1.cnn.validation_share)))
+      ("depth-range", "Cnn: metres about the RoI's median depth mapped to "
+       "the input's -1..1",
+       cxxopts::value<double>()->default_value(std::to_string(l1.cnn.depth_range)))
       ("trees", "Forest: trees (layer 1: default 1, segmenter: 3)",
        cxxopts::value<int>())
       ("dags", "Jungle: DAGs (layer 1: 3, layer 2: 1)", cxxopts::value<int>())
@@ -143,6 +161,8 @@ void AddFlags(cxxopts::Options& cli, const Layer1Options& l1) {
       ("threads", "Worker threads (0 = all cores)",
        cxxopts::value<int>()->default_value("0"))
       ("quiet", "No progress output")
+      ("replace", "Bundle: later parts' stages replace earlier parts' (e.g. "
+       "a new layer 1 into a complete model) instead of being an error")
       ("parts", "Bundle: the part files to join", cxxopts::value<std::vector<std::string>>());
   // clang-format on
   cli.parse_positional({"parts"});
@@ -191,7 +211,8 @@ void Bundle(const cxxopts::ParseResult& args, const fs::path& output) {
     parts.push_back(ReinitModel::Load(p));
     names.push_back(p);
   }
-  const ReinitModel model = ReinitModel::Merge(parts, names);
+  const ReinitModel model =
+      ReinitModel::Merge(parts, names, args.count("replace") > 0);
   if (!model.Complete()) HT_THROW("bundle: the parts lack ", model.Missing());
   model.Save(output);
   std::cout << output.string() << ": bundled " << parts.size()
@@ -253,7 +274,16 @@ void Layer1Stage(const cxxopts::ParseResult& args, const ReinitData& data,
   l1.kind = ParseLayer1Kind(args["model"].as<std::string>());
   l1.ferns.num_ferns = args["ferns"].as<int>();
   l1.ferns.bits = args["bits"].as<int>();
-  l1.ferns.epochs = args["epochs"].as<int>();
+  Given(args, "epochs", &l1.ferns.epochs);
+  Given(args, "epochs", &l1.cnn.epochs);
+  l1.cnn.channels = args["cnn-channels"].as<std::string>();
+  l1.cnn.hidden = args["cnn-hidden"].as<int>();
+  l1.cnn.batch = args["batch"].as<int>();
+  l1.cnn.learning_rate = args["learning-rate"].as<double>();
+  l1.cnn.weight_decay = args["weight-decay"].as<double>();
+  l1.cnn.validation_share = args["validation-share"].as<double>();
+  l1.cnn.depth_range = args["depth-range"].as<double>();
+  l1.cnn.seed = s->seed;
   l1.ferns.patch_radius = args["patch"].as<int>();
   l1.ferns.max_threshold = args["max-threshold"].as<double>();
   l1.ferns.training = args["fern-training"].as<std::string>();

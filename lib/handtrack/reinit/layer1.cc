@@ -20,7 +20,9 @@ Layer1Kind ParseLayer1Kind(const std::string& name) {
   if (name == "ferns") return Layer1Kind::kFerns;
   if (name == "forest") return Layer1Kind::kForest;
   if (name == "jungle") return Layer1Kind::kJungle;
-  HT_THROW("layer-1 model must be ferns, forest or jungle, got '", name, "'");
+  if (name == "cnn") return Layer1Kind::kConvNet;
+  HT_THROW("layer-1 model must be ferns, forest, jungle or cnn, got '", name,
+           "'");
 }
 
 std::string Layer1KindName(Layer1Kind kind) {
@@ -31,6 +33,8 @@ std::string Layer1KindName(Layer1Kind kind) {
       return "forest";
     case Layer1Kind::kJungle:
       return "jungle";
+    case Layer1Kind::kConvNet:
+      return "cnn";
   }
   HT_THROW("invalid layer-1 kind ", int(kind));
 }
@@ -48,13 +52,18 @@ std::vector<double> Layer1Classifier::Predict(const DepthImage& roi,
     for (int b = 0; b < num_bins_; ++b) p[b] = f[b];
     return p;
   }
+  if (const auto* net = std::get_if<ConvNet>(&model_)) {
+    const std::vector<float> f = net->Probabilities(roi, z_bg);
+    for (int b = 0; b < num_bins_; ++b) p[b] = f[b];
+    return p;
+  }
   const std::vector<DepthImage> one = {roi};
   PixelData data(&one, {focal}, z_bg);
   for (const auto& px :
        SampleForegroundPixels(roi, 0, pixels_.test_pixels, z_bg, rng)) {
     data.Add(px);
   }
-  std::visit(Overloaded{[](const FernEnsemble&) {},
+  std::visit(Overloaded{[](const FernEnsemble&) {}, [](const ConvNet&) {},
                         [&](const auto& per_pixel) {
                           for (long i = 0; i < data.size(); ++i) {
                             AccumulateLeaves(per_pixel, data, i, &p);
@@ -77,7 +86,8 @@ size_t Layer1Classifier::MemoryBytes() const {
             }
             return bytes;
           },
-          [&](const PixelClassJungle& j) { return JungleBytes(j, num_bins_); }},
+          [&](const PixelClassJungle& j) { return JungleBytes(j, num_bins_); },
+          [](const ConvNet& net) { return net.MemoryBytes(); }},
       model_);
 }
 
@@ -91,13 +101,15 @@ int Layer1Classifier::Depth() const {
                    }
                    return d;
                  },
-                 [](const PixelClassJungle& j) { return MaxDagDepth(j); }},
+                 [](const PixelClassJungle& j) { return MaxDagDepth(j); },
+                 [](const ConvNet& net) { return net.NumLayers(); }},
       model_);
 }
 
 int Layer1Classifier::Count() const {
   return std::visit(
       Overloaded{[](const FernEnsemble& f) { return f.options().num_ferns; },
+                 [](const ConvNet& net) { return int(net.NumParameters()); },
                  [](const auto& m) { return int(m.size()); }},
       model_);
 }
@@ -108,9 +120,9 @@ int Layer1Classifier::Width() const {
 }
 
 void Layer1Classifier::Compact() {
-  std::visit(
-      Overloaded{[](FernEnsemble&) {}, [](auto& m) { handtrack::Compact(&m); }},
-      model_);
+  std::visit(Overloaded{[](FernEnsemble&) {}, [](ConvNet&) {},
+                        [](auto& m) { handtrack::Compact(&m); }},
+             model_);
 }
 
 }  // namespace handtrack

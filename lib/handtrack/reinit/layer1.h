@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "handtrack/image/image.h"
+#include "handtrack/learn/convnet.h"
 #include "handtrack/learn/ferns.h"
 #include "handtrack/reinit/predictors.h"
 
@@ -13,22 +14,25 @@ namespace handtrack {
 class Rng;
 
 // Layer 1 of the reinitializer: a distribution over the global rotation
-// bins from the whole RoI. Three learners (the paper's Table 2): a
+// bins from the whole RoI. Three learners of the paper's Table 2 (a
 // discriminative ferns ensemble on the whole RoI, or a per-pixel forest or
-// jungle averaged over random foreground pixels. Trained by TrainLayer1
-// (handtrack/train/train_layer1.h).
-enum class Layer1Kind { kFerns, kForest, kJungle };
-// "ferns", "forest" or "jungle"; throws naming the accepted names.
+// jungle averaged over random foreground pixels) and one beyond it, a small
+// convolutional network on the whole RoI (learn/convnet.h). Trained by
+// TrainLayer1 (handtrack/train/train_layer1.h).
+enum class Layer1Kind { kFerns, kForest, kJungle, kConvNet };
+// "ferns", "forest", "jungle" or "cnn"; throws naming the accepted names.
 Layer1Kind ParseLayer1Kind(const std::string& name);
 std::string Layer1KindName(Layer1Kind kind);
 
 class Layer1Classifier {
  public:
   // One alternative per Layer1Kind, in its order.
-  using Model = std::variant<FernEnsemble, PixelClassForest, PixelClassJungle>;
+  using Model =
+      std::variant<FernEnsemble, PixelClassForest, PixelClassJungle, ConvNet>;
 
   Layer1Classifier() = default;
-  // `pixels` is how the per-pixel learners sample pixels (ignored by ferns).
+  // `pixels` is how the per-pixel learners sample pixels (ignored by the
+  // holistic ferns and network).
   Layer1Classifier(Model model, int num_bins, const PixelSampling& pixels);
 
   // Distribution over the bins (sums to 1). Per-pixel models average the
@@ -41,8 +45,9 @@ class Layer1Classifier {
   const Model& model() const { return model_; }
   int num_bins() const { return num_bins_; }
   size_t MemoryBytes() const;
-  // Depth of the deepest tree / DAG (ferns: bits), count of trees / DAGs /
-  // ferns and the widest DAG level (jungles; else 0), for reports.
+  // Depth of the deepest tree / DAG (ferns: bits; network: layers), count
+  // of trees / DAGs / ferns (network: parameters) and the widest DAG level
+  // (jungles; else 0), for reports.
   int Depth() const;
   int Count() const;
   int Width() const;

@@ -145,6 +145,14 @@ Layer1Classifier ReadLayer1(const H5::Group& g, int num_bins, int roi_size) {
     }
     return Layer1Classifier(std::move(jungle), classes, pixels);
   }
+  if (name == "cnn") {
+    if (!g.nameExists("cnn")) HT_THROW("missing group 'layer1/cnn'");
+    ConvNet net = ConvNet::LoadFrom(g.openGroup("cnn"));
+    if (net.num_classes() != num_bins || net.roi_size() != roi_size) {
+      HT_THROW("layer-1 network does not match the bins or the RoI size");
+    }
+    return Layer1Classifier(std::move(net), classes, pixels);
+  }
   HT_THROW("unknown layer-1 model '", name, "'");
 }
 
@@ -199,6 +207,9 @@ void ReinitModel::Save(const fs::path& path) const {
       } else if (const auto* forest = std::get_if<PixelClassForest>(&model)) {
         H5::Group m = g.createGroup("forest");
         h5::WriteForestTables(m, ForestToTables(*forest, true));
+      } else if (const auto* net = std::get_if<ConvNet>(&model)) {
+        H5::Group m = g.createGroup("cnn");
+        net->SaveTo(m);
       } else {
         WriteJungle(g, "jungle", std::get<PixelClassJungle>(model));
       }
@@ -337,7 +348,8 @@ ReinitModel ReinitModel::Load(const fs::path& path) {
 }
 
 ReinitModel ReinitModel::Merge(const std::vector<ReinitModel>& parts,
-                               const std::vector<std::string>& names) {
+                               const std::vector<std::string>& names,
+                               bool replace) {
   HT_CHECK(!parts.empty() && parts.size() == names.size(),
            "merge: need named parts");
   ReinitModel out = parts[0];
@@ -379,7 +391,15 @@ ReinitModel ReinitModel::Merge(const std::vector<ReinitModel>& parts,
                RotationFrameName(out.rotation_frame), " frame");
     }
     // Stage configurations: each stage's entry must agree where two parts
-    // both have it (the slices of layer 2 share theirs).
+    // both have it (the slices of layer 2 share theirs), unless the stage is
+    // being replaced.
+    const bool has_layer2 =
+        std::count(p.layer2_done.begin(), p.layer2_done.end(), true) > 0;
+    auto replaces = [&](const std::string& key) {
+      return replace &&
+             ((key == "segmenter" && p.segmenter) ||
+              (key == "layer1" && p.layer1) || (key == "layer2" && has_layer2));
+    };
     const json c = ParseConfig(p.config_json_);
     for (auto it = c.begin(); it != c.end(); ++it) {
       if (it.key() == "timings" || it.key() == "peak_memory") {
@@ -389,25 +409,28 @@ ReinitModel ReinitModel::Merge(const std::vector<ReinitModel>& parts,
         }
         continue;
       }
-      if (config.contains(it.key()) && config[it.key()] != it.value()) {
+      if (config.contains(it.key()) && config[it.key()] != it.value() &&
+          !replaces(it.key())) {
         HT_THROW(name, ": its '", it.key(),
                  "' configuration differs from an earlier part's");
       }
       config[it.key()] = it.value();
     }
     if (p.segmenter) {
-      if (out.segmenter) HT_THROW(name, ": a second segmenter");
+      if (out.segmenter && !replace) HT_THROW(name, ": a second segmenter");
       out.segmenter = p.segmenter;
       out.segmenter_options = p.segmenter_options;
     }
     if (p.layer1) {
-      if (out.layer1) HT_THROW(name, ": a second layer 1");
+      if (out.layer1 && !replace) HT_THROW(name, ": a second layer 1");
       out.layer1 = p.layer1;
     }
     bool has_bins = false;
     for (int b = 0; b < out.bins_.size(); ++b) {
       if (!p.layer2_done[b]) continue;
-      if (out.layer2_done[b]) HT_THROW(name, ": bin ", b, " is in two parts");
+      if (out.layer2_done[b] && !replace) {
+        HT_THROW(name, ": bin ", b, " is in two parts");
+      }
       out.layer2_done[b] = true;
       out.layer2[b] = p.layer2[b];
       has_bins = true;
@@ -417,9 +440,17 @@ ReinitModel ReinitModel::Merge(const std::vector<ReinitModel>& parts,
       out.sampling = p.sampling;
     }
   }
+  // The same set whether or not its config records "shard": [0, 1] (the
+  // whole set; files written before shards were recorded lack the field).
+  auto training_set = [&](const char* stage) {
+    json t = config[stage].value("training_set", json());
+    if (t.is_object() && t.value("shard", json()) == json::array({0, 1})) {
+      t.erase("shard");
+    }
+    return t;
+  };
   if (config.contains("layer1") && config.contains("layer2") &&
-      config["layer1"].value("training_set", json()) !=
-          config["layer2"].value("training_set", json())) {
+      training_set("layer1") != training_set("layer2")) {
     HT_THROW("layer 1 and layer 2 were trained on different training sets");
   }
   out.config_json_ = config.dump();

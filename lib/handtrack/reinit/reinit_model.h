@@ -87,9 +87,13 @@ class ReinitModel {
   // or parts inconsistent with each other.
   static ReinitModel Load(const std::filesystem::path& path);
   // Joins parts made from the same training set: the first part that has a
-  // piece provides it; bins covered twice are an error.
+  // piece provides it; bins covered twice are an error. With `replace`, a
+  // later part's segmenter, layer 1 or layer-2 bins replace an earlier
+  // part's instead (with that stage's configuration), so that one stage of
+  // a complete model can be swapped; everything else is checked as without.
   static ReinitModel Merge(const std::vector<ReinitModel>& parts,
-                           const std::vector<std::string>& names);
+                           const std::vector<std::string>& names,
+                           bool replace = false);
 
  private:
   BinEstimate EstimateBin(int bin, const DepthImage& roi,

@@ -1,5 +1,6 @@
 #include "handtrack/reinit/reinit_model.h"
 
+#include <H5Cpp.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -114,6 +115,11 @@ Layer1Options SmallLayer1(const std::string& model) {
   o.jungle.max_depth = 14;
   o.pixels.train_pixels = 24;
   o.pixels.test_pixels = 64;
+  o.cnn.channels = "8,16,16";
+  o.cnn.hidden = 64;
+  o.cnn.epochs = 8;
+  o.cnn.batch = 16;
+  o.cnn.learning_rate = 3e-3;
   return o;
 }
 
@@ -159,7 +165,62 @@ TEST_P(Layer1Models, BeatsTheMajorityBinOnHeldOutRoIs) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Reinit, Layer1Models,
-                         ::testing::Values("ferns", "forest", "jungle"));
+                         ::testing::Values("ferns", "forest", "jungle", "cnn"));
+
+TEST(Reinitializer, ConvNetLayer1SavesLoadsAndChecksItsVersion) {
+  const SmallSet& d = Data();
+  Layer1Options o = SmallLayer1("cnn");
+  o.cnn.epochs = 1;
+  ReinitModel m = EmptyModel();
+  m.layer1 = TrainLayer1(d.train, 128, o);
+  const auto dir = MakeTempDirectory("reinit_cnn");
+  m.Save(dir / "m.h5");
+  const ReinitModel loaded = ReinitModel::Load(dir / "m.h5");
+  ASSERT_TRUE(loaded.layer1.has_value());
+  EXPECT_EQ(loaded.layer1->kind(), Layer1Kind::kConvNet);
+  for (long i = 0; i < 20; ++i) {
+    Rng r1(1), r2(1);
+    EXPECT_EQ(m.layer1->Predict(d.test.rois[i], 100.0f, 10.0f, r1),
+              loaded.layer1->Predict(d.test.rois[i], 100.0f, 10.0f, r2));
+  }
+  // Swapped into a model with layer 2: an error, unless replacing.
+  EXPECT_THROW(ReinitModel::Merge({Model(), m}, {"full", "cnn"}), Error);
+  const ReinitModel swapped =
+      ReinitModel::Merge({Model(), m}, {"full", "cnn"}, true);
+  EXPECT_EQ(swapped.layer1->kind(), Layer1Kind::kConvNet);
+  EXPECT_EQ(swapped.layer2_done, Model().layer2_done);
+  // Layer 1 and layer 2 must come from one training set; a recorded
+  // "shard": [0, 1] (the whole set) is the same set as none.
+  ReinitModel full = Model(), l1 = m;
+  full.set_config_json(
+      R"({"layer2": {"training_set": {"file": "t.h5", "seed": 1}}})");
+  l1.set_config_json(
+      R"({"layer1": {"training_set": {"file": "t.h5", "seed": 1, "shard": [0, 1]}}})");
+  EXPECT_EQ(ReinitModel::Merge({full, l1}, {"full", "l1"}, true).layer1->kind(),
+            Layer1Kind::kConvNet);
+  l1.set_config_json(
+      R"({"layer1": {"training_set": {"file": "t.h5", "seed": 2}}})");
+  EXPECT_THROW(ReinitModel::Merge({full, l1}, {"full", "l1"}, true), Error);
+  // A network of a newer format version is refused, naming file and version.
+  {
+    H5::H5File f((dir / "m.h5").string(), H5F_ACC_RDWR);
+    const int newer = 2;
+    f.openGroup("/layer1/cnn")
+        .openAttribute("version")
+        .write(H5::PredType::NATIVE_INT, &newer);
+  }
+  try {
+    ReinitModel::Load(dir / "m.h5");
+    ADD_FAILURE() << "a version-2 network loaded";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find((dir / "m.h5").string()), std::string::npos) << msg;
+    EXPECT_NE(msg.find("unsupported handtrack.convnet version 2"),
+              std::string::npos)
+        << msg;
+  }
+  std::filesystem::remove_all(dir);
+}
 
 TEST(Layer2, RefinesRotationLocatesTheWristAndClassifiesProtoPoses) {
   const SmallSet& d = Data();

@@ -25,6 +25,7 @@ Layer1Options::Layer1Options() {
 std::string Layer1Options::Validate() const {
   if (num_threads < 0) return "num_threads must be >= 0";
   if (kind == Layer1Kind::kFerns) return ferns.Validate();
+  if (kind == Layer1Kind::kConvNet) return cnn.Validate();
   const std::string p = pixels.Validate();
   if (!p.empty()) return p;
   return kind == Layer1Kind::kForest ? forest.Validate() : jungle.Validate();
@@ -49,6 +50,12 @@ Layer1Classifier::Model TrainModel(const ReinitData& data, int num_bins,
         FernEnsemble::Train(data.rois, data.bins, num_bins, data.z_bg, fo);
     if (progress) progress(1, 1);
     return ferns;
+  }
+  if (options.kind == Layer1Kind::kConvNet) {
+    ConvNetOptions co = options.cnn;
+    co.num_threads = options.num_threads;
+    return ConvNet::Train(data.rois, data.bins, num_bins, data.z_bg, co,
+                          progress);
   }
   PixelData samples(&data.rois, data.Focals(), data.z_bg);
   std::vector<int> labels;

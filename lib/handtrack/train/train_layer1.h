@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <string>
 
+#include "handtrack/learn/convnet.h"
 #include "handtrack/learn/ferns.h"
 #include "handtrack/learn/forest.h"
 #include "handtrack/learn/jungle.h"
@@ -19,6 +20,7 @@ struct Layer1Options {
   FernOptions ferns;     // kind kFerns
   ForestOptions forest;  // kind kForest
   JungleOptions jungle;  // kind kJungle
+  ConvNetOptions cnn;    // kind kConvNet
   PixelSampling pixels;  // per-pixel kinds
   uint64_t seed = 1;     // pixel sampling
   int num_threads = 0;   // 0 = all cores
@@ -34,6 +36,7 @@ struct Layer1Options {
     v("ferns", self.ferns);
     v("forest", self.forest);
     v("jungle", self.jungle);
+    v("cnn", self.cnn);
     v("pixels", self.pixels);
     v("seed", self.seed);
     v("num_threads", self.num_threads);
