@@ -3,7 +3,7 @@
 # project's own tools (docs/reinitializer.md): a 100k training set, a 10k
 # held-out set and 5k full frames for the segmenter, then every stage, the
 # bundle and the evaluation table (written beside the model as
-# default_bench.csv). About 45 minutes on 2 cores.
+# default_bench.csv). About 60 minutes on 2 cores.
 #
 # The training set and the segmenter's frames are shape-varied: half of the
 # samples are rendered with the default hand (adult_medium), half with one of
@@ -40,9 +40,8 @@ generated=$(date +%s)
 
 "$bin/handtrack-train" --stage segmenter --data "$work/frames5k_shapes128.h5" \
   --trees 3 --depth 18 --pixels 200 --output "$work/segmenter.h5"
-"$bin/handtrack-train" --stage layer1 --model forest --trees 1 --depth 20 \
-  --min-split 40 --pixels 20 --test-pixels 256 --data "$work/train100k_shapes128.h5" \
-  --output "$work/layer1.h5"
+"$bin/handtrack-train" --stage layer1 --model cnn --epochs 10 \
+  --data "$work/train100k_shapes128.h5" --output "$work/layer1.h5"
 "$bin/handtrack-train" --stage layer2 --data "$work/train100k_shapes128.h5" \
   --output "$work/layer2.h5"
 "$bin/handtrack-train" --stage bundle --output "$model" \

@@ -39,4 +39,18 @@ inline GeneratorOptions SmallTestOptions(bool frontal) {
   return o;
 }
 
+// Samples [begin, end) of near-frontal 32 x 32 RoIs, labelled by proto-pose
+// (the holistic classifiers' tests).
+inline void MakeProtoPoseRois(long begin, long end,
+                              std::vector<DepthImage>* rois,
+                              std::vector<int>* labels) {
+  GenerateSamples(TestGeneratorInputs(), SmallTestOptions(true), begin, end,
+                  [&](long, const std::vector<TrainingSample>& samples) {
+                    for (const auto& t : samples) {
+                      rois->push_back(t.roi_depth);
+                      labels->push_back(t.proto_pose);
+                    }
+                  });
+}
+
 }  // namespace handtrack

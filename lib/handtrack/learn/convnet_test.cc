@@ -18,20 +18,6 @@ namespace {
 
 constexpr float kBg = 10.0f;
 
-// Near-frontal RoIs labelled by proto-pose (as the ferns' tests).
-void MakeRois(long begin, long end, std::vector<DepthImage>* rois,
-              std::vector<int>* labels) {
-  const GeneratorInputs in = TestGeneratorInputs();
-  const GeneratorOptions o = SmallTestOptions(true);
-  GenerateSamples(in, o, begin, end,
-                  [&](long, const std::vector<TrainingSample>& samples) {
-                    for (const auto& t : samples) {
-                      rois->push_back(t.roi_depth);
-                      labels->push_back(t.proto_pose);
-                    }
-                  });
-}
-
 TEST(ConvNet, GemmMatchesTheTextbookProduct) {
   Rng rng(3);
   for (const auto& [m, n, k] :
@@ -101,8 +87,8 @@ TEST(ConvNet, GradientMatchesFiniteDifferences) {
 TEST(ConvNet, ClassifiesProtoPosesFarAboveChanceOnHeldOutRois) {
   std::vector<DepthImage> train, test;
   std::vector<int> train_labels, test_labels;
-  MakeRois(0, 600, &train, &train_labels);
-  MakeRois(5000, 5150, &test, &test_labels);
+  MakeProtoPoseRois(0, 600, &train, &train_labels);
+  MakeProtoPoseRois(5000, 5150, &test, &test_labels);
   std::vector<int> counts(6, 0);
   for (int l : test_labels) counts[l]++;
   const double chance =
@@ -136,7 +122,7 @@ TEST(ConvNet, ClassifiesProtoPosesFarAboveChanceOnHeldOutRois) {
 TEST(ConvNet, DeterministicAcrossThreadsAndRejectsBadInput) {
   std::vector<DepthImage> rois;
   std::vector<int> labels;
-  MakeRois(0, 60, &rois, &labels);
+  MakeProtoPoseRois(0, 60, &rois, &labels);
   ConvNetOptions o;
   o.channels = "4,8";
   o.hidden = 16;

@@ -16,20 +16,6 @@ namespace {
 
 constexpr float kBg = 10.0f;
 
-// Near-frontal RoIs labelled by proto-pose.
-void MakeRois(long begin, long end, std::vector<DepthImage>* rois,
-              std::vector<int>* labels) {
-  const GeneratorInputs in = TestGeneratorInputs();
-  const GeneratorOptions o = SmallTestOptions(true);
-  GenerateSamples(in, o, begin, end,
-                  [&](long, const std::vector<TrainingSample>& samples) {
-                    for (const auto& t : samples) {
-                      rois->push_back(t.roi_depth);
-                      labels->push_back(t.proto_pose);
-                    }
-                  });
-}
-
 double Accuracy(const FernEnsemble& f, const std::vector<DepthImage>& rois,
                 const std::vector<int>& labels) {
   long correct = 0;
@@ -42,8 +28,8 @@ double Accuracy(const FernEnsemble& f, const std::vector<DepthImage>& rois,
 TEST(Ferns, ClassifyProtoPosesFarAboveChanceOnHeldOutRois) {
   std::vector<DepthImage> train, test;
   std::vector<int> train_labels, test_labels;
-  MakeRois(0, 600, &train, &train_labels);
-  MakeRois(5000, 5150, &test, &test_labels);
+  MakeProtoPoseRois(0, 600, &train, &train_labels);
+  MakeProtoPoseRois(5000, 5150, &test, &test_labels);
   std::vector<int> counts(6, 0);
   for (int l : test_labels) counts[l]++;
   const double chance =
@@ -75,7 +61,7 @@ TEST(Ferns, ClassifyProtoPosesFarAboveChanceOnHeldOutRois) {
 TEST(Ferns, DeterministicAndRejectsBadInput) {
   std::vector<DepthImage> rois;
   std::vector<int> labels;
-  MakeRois(0, 60, &rois, &labels);
+  MakeProtoPoseRois(0, 60, &rois, &labels);
   FernOptions options;
   options.roi_size = 32;
   options.num_ferns = 5;

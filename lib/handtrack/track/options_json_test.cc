@@ -58,10 +58,14 @@ TEST(OptionsJson, LearnerOptionsRoundTrip) {
   l1.jungle.max_width = 77;
   l1.ferns.training = "naive_bayes";
   l1.pixels.feature_radius = 0.2f;
+  l1.cnn.channels = "8,16";
+  l1.cnn.learning_rate = 3e-4;
   const Layer1Options l1_back = RoundTrip(l1);
   EXPECT_EQ(l1_back.kind, Layer1Kind::kJungle);
   EXPECT_EQ(l1_back.jungle.max_width, 77);
   EXPECT_EQ(l1_back.ferns.training, "naive_bayes");
+  EXPECT_EQ(l1_back.cnn.channels, "8,16");
+  EXPECT_EQ(l1_back.cnn.learning_rate, 3e-4);
   EXPECT_EQ(ToJson(l1_back), ToJson(l1));
   EXPECT_EQ(ToJson(l1)["kind"], "jungle");
 
@@ -80,8 +84,8 @@ TEST(OptionsJson, ABadLayer1KindIsNamed) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()),
-              "cfg.json: kind: layer-1 model must be ferns, forest or "
-              "jungle, got 'svm'");
+              "cfg.json: kind: layer-1 model must be ferns, forest, jungle "
+              "or cnn, got 'svm'");
   }
 }
 
