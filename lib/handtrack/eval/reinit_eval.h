@@ -33,7 +33,7 @@ struct ReinitEvalOptions {
 
 // The paper's Table 2 and its layer-2 experiments for one model.
 struct ReinitEvalResult {
-  std::string model;  // layer-1 kind: ferns, forest or jungle
+  std::string model;  // layer-1 kind: ferns, forest, jungle or cnn
   int count = 0, depth = 0, width = 0;
   double memory_mb = 0;
   double top1 = 0, top5 = 0;                // shares of frames, layer-1 bin
