@@ -70,11 +70,15 @@ ReinitModel EmptyModel(const TrainingSetInfo& info, const fs::path& data,
                      info.background_depth, "");
 }
 
-json TrainingSetJson(const TrainingSetInfo& info, const fs::path& path) {
+// The training set's generator configuration, its file name and size, and
+// how many of its samples were used (--count: the first `used`).
+json TrainingSetJson(const TrainingSetInfo& info, const fs::path& path,
+                     long used) {
   json j = json::parse(info.config_json, nullptr, false);
   if (j.is_discarded()) j = json::object();
   j["file"] = path.filename().string();
   j["count"] = info.count;
+  j["used"] = used;
   return j;
 }
 
@@ -129,6 +133,10 @@ void AddFlags(cxxopts::Options& cli, const Layer1Options& l1) {
       ("depth-range", "Cnn: metres about the RoI's median depth mapped to "
        "the input's -1..1",
        cxxopts::value<double>()->default_value(std::to_string(l1.cnn.depth_range)))
+      ("random-turns", "Cnn: each epoch turns every training image by a "
+       "random multiple of 180 (2) or 90 (4) degrees about its viewing ray, "
+       "without stored copies (1 = off)",
+       cxxopts::value<int>()->default_value(std::to_string(l1.cnn.random_turns)))
       ("trees", "Forest: trees (layer 1: default 1, segmenter: 3)",
        cxxopts::value<int>())
       ("dags", "Jungle: DAGs (layer 1: 3, layer 2: 1)", cxxopts::value<int>())
@@ -265,7 +273,7 @@ void SegmenterStage(const cxxopts::ParseResult& args, Stage* s) {
                      seg, s->Progress("segmenter"));
   s->model.segmenter_options = seg;
   s->config["segmenter"] = {
-      {"training_set", TrainingSetJson(s->info, s->data_path)},
+      {"training_set", TrainingSetJson(s->info, s->data_path, s->count)},
       {"options", ToJson(seg)}};
 }
 
@@ -283,6 +291,7 @@ void Layer1Stage(const cxxopts::ParseResult& args, const ReinitData& data,
   l1.cnn.weight_decay = args["weight-decay"].as<double>();
   l1.cnn.validation_share = args["validation-share"].as<double>();
   l1.cnn.depth_range = args["depth-range"].as<double>();
+  l1.cnn.random_turns = args["random-turns"].as<int>();
   l1.cnn.seed = s->seed;
   l1.ferns.patch_radius = args["patch"].as<int>();
   l1.ferns.max_threshold = args["max-threshold"].as<double>();
@@ -301,7 +310,7 @@ void Layer1Stage(const cxxopts::ParseResult& args, const ReinitData& data,
       TrainLayer1(data, s->model.bins().size(), l1, s->Progress("layer 1"));
   s->model.layer1->Compact();
   s->config["layer1"] = {
-      {"training_set", TrainingSetJson(s->info, s->data_path)},
+      {"training_set", TrainingSetJson(s->info, s->data_path, s->count)},
       {"options", ToJson(l1)},
       {"rotation_frame", RotationFrameName(data.frame)},
       {"turns", args["turns"].as<int>()}};
@@ -322,7 +331,7 @@ std::string Layer2Stage(const cxxopts::ParseResult& args,
                          : std::pair<int, int>{0, num_bins - 1};
   TrainLayer2(data, first, last, l2, &s->model, s->Progress("layer 2 bins"));
   s->config["layer2"] = {
-      {"training_set", TrainingSetJson(s->info, s->data_path)},
+      {"training_set", TrainingSetJson(s->info, s->data_path, s->count)},
       {"options", ToJson(l2)},
       {"rotation_frame", RotationFrameName(data.frame)},
       {"turns", args["turns"].as<int>()}};
@@ -374,6 +383,9 @@ void Train(int argc, char** argv) {
     ReinitData data = ReinitData::Read(s.data_path, frame, 0, s.count,
                                        s.Progress("read RoIs"));
     data.AddTurnedCopies(args["turns"].as<int>(), s.model.bins());
+    if (stage == "layer1" && args["random-turns"].as<int>() > 1) {
+      data.FillQuarterTurnBins(s.model.bins());
+    }
     if (stage == "layer1") {
       Layer1Stage(args, data, l1, &s);
     } else {

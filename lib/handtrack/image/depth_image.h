@@ -48,6 +48,31 @@ Image<T> CropNearest(const Image<T>& image, const Box2d& box, int out_width,
   return out;
 }
 
+// A square image turned by `quarters` quarter turns (any integer; the
+// turn's sense is that of AddTurnedCopies, train/reinit_data.h): pixel
+// (x, y) of the result shows the source at (y, s - 1 - x) per quarter.
+// Pixels map exactly, so nothing is resampled.
+template <typename T>
+Image<T> TurnQuarters(const Image<T>& src, int quarters) {
+  const int s = src.width();
+  HT_CHECK(src.height() == s, "quarter turns need a square image, got ", s,
+           " x ", src.height());
+  const int q = ((quarters % 4) + 4) % 4;
+  Image<T> out(s, s);
+  for (int y = 0; y < s; ++y) {
+    for (int x = 0; x < s; ++x) {
+      int u = x, v = y;
+      for (int k = 0; k < q; ++k) {
+        const int nu = v, nv = s - 1 - u;
+        u = nu;
+        v = nv;
+      }
+      out(x, y) = src(u, v);
+    }
+  }
+  return out;
+}
+
 // Camera-frame points of all pixels with depth < z_bg (3 x N).
 Eigen::Matrix3Xd BackProjectValid(const DepthImage& depth,
                                   const CameraIntrinsics& camera, float z_bg);

@@ -10,6 +10,25 @@
 namespace handtrack {
 namespace {
 
+TEST(TurnQuarters, TurnsExactlyAndFourTurnsAreNone) {
+  // 3 x 3 with pixel (x, y) = 10 y + x.
+  DepthImage d(3, 3);
+  for (int y = 0; y < 3; ++y) {
+    for (int x = 0; x < 3; ++x) d(x, y) = float(10 * y + x);
+  }
+  // One quarter: pixel (x, y) shows the source at (y, 2 - x).
+  const DepthImage q = TurnQuarters(d, 1);
+  for (int y = 0; y < 3; ++y) {
+    for (int x = 0; x < 3; ++x) EXPECT_EQ(q(x, y), d(y, 2 - x)) << x << y;
+  }
+  EXPECT_EQ(q(0, 0), 20.0f);  // the bottom-left corner comes to the top left
+  EXPECT_EQ(TurnQuarters(q, 3), d);
+  EXPECT_EQ(TurnQuarters(d, 4), d);
+  EXPECT_EQ(TurnQuarters(d, -1), TurnQuarters(d, 3));
+  EXPECT_EQ(TurnQuarters(TurnQuarters(d, 1), 1), TurnQuarters(d, 2));
+  EXPECT_THROW(TurnQuarters(DepthImage(3, 2), 1), Error);
+}
+
 TEST(SanitizeDepth, ReplacesInvalidValues) {
   DepthImage d(4, 1);
   d(0, 0) = 0.5f;

@@ -64,6 +64,9 @@ std::string ConvNetOptions::Validate() const {
   if (!(validation_share >= 0.0 && validation_share < 0.5)) {
     return "validation_share must be in [0, 0.5)";
   }
+  if (random_turns != 1 && random_turns != 2 && random_turns != 4) {
+    return "random_turns must be 1, 2 or 4";
+  }
   if (num_threads < 0) return "num_threads must be >= 0";
   return "";
 }

@@ -39,6 +39,10 @@ struct ConvNetOptions {
   // Share of the training RoIs held back (the last ones) to pick the epoch
   // with the lowest validation loss; 0 = keep the last epoch.
   double validation_share = 0.02;
+  // Augmentation: 1 = off; 2 or 4 = each epoch turns every training image
+  // by a random multiple of 180 or 90 degrees, drawn anew (no copies are
+  // stored; the labels of the turned images are given to Train).
+  int random_turns = 1;
   uint64_t seed = 1;    // initialization and the order of the images
   int num_threads = 0;  // 0 = all cores; the result does not depend on it
 
@@ -57,6 +61,7 @@ struct ConvNetOptions {
     v("learning_rate", self.learning_rate);
     v("weight_decay", self.weight_decay);
     v("validation_share", self.validation_share);
+    v("random_turns", self.random_turns);
     v("seed", self.seed);
     v("num_threads", self.num_threads);
   }
@@ -82,12 +87,16 @@ class ConvNet {
 
   // Trains on RoIs with labels in [0, num_classes). Deterministic for
   // options.seed whatever the thread count. `epochs` (optional) receives
-  // one entry per epoch; `log` gets one line per epoch.
-  static ConvNet Train(const std::vector<DepthImage>& rois,
-                       const std::vector<int>& labels, int num_classes,
-                       float z_bg, const ConvNetOptions& options,
-                       const ProgressFn& progress = nullptr,
-                       std::vector<ConvNetEpoch>* epochs = nullptr);
+  // one entry per epoch; `log` gets one line per epoch. With
+  // options.random_turns > 1, `quarter_labels` must hold four label lists:
+  // [q][i] is the label of RoI i turned by q quarter turns (TurnQuarters,
+  // image/depth_image.h); the validation RoIs are never turned.
+  static ConvNet Train(
+      const std::vector<DepthImage>& rois, const std::vector<int>& labels,
+      int num_classes, float z_bg, const ConvNetOptions& options,
+      const ProgressFn& progress = nullptr,
+      std::vector<ConvNetEpoch>* epochs = nullptr,
+      const std::vector<std::vector<int>>* quarter_labels = nullptr);
 
   // The network's input for one RoI (S x S values, row-major).
   std::vector<float> Input(const DepthImage& roi, float z_bg) const;

@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "handtrack/dataset/test_data.h"
+#include "handtrack/image/depth_image.h"
 #include "handtrack/learn/ferns.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
@@ -175,6 +176,67 @@ TEST(ConvNet, DeterministicAcrossThreadsAndRejectsBadInput) {
   o.channels = "4";
   labels[0] = 9;
   EXPECT_THROW(ConvNet::Train(rois, labels, 6, kBg, o), Error);
+}
+
+// Random turns: the turned image goes with its turned label. Every
+// training image is unturned with label 0, and the labels given for quarter
+// turn q are q, so the network can only learn the turn from the turned
+// copies it makes; held-out RoIs turned by q must come out as q.
+TEST(ConvNet, RandomTurnsPairEachTurnedImageWithItsLabel) {
+  std::vector<DepthImage> train, test;
+  std::vector<int> unused;
+  MakeProtoPoseRois(0, 300, &train, &unused);
+  MakeProtoPoseRois(5000, 5060, &test, &unused);
+  const std::vector<int> labels(train.size(), 0);
+  std::vector<std::vector<int>> quarters;
+  for (int q = 0; q < 4; ++q) quarters.emplace_back(train.size(), q);
+  ConvNetOptions o;
+  o.channels = "8,16,16";
+  o.hidden = 32;
+  o.epochs = 6;
+  o.batch = 16;
+  o.learning_rate = 3e-3;
+  o.random_turns = 4;
+  o.validation_share = 0.0;
+  const ConvNet net =
+      ConvNet::Train(train, labels, 4, kBg, o, nullptr, nullptr, &quarters);
+  long correct = 0;
+  for (const DepthImage& roi : test) {
+    for (int q = 0; q < 4; ++q) {
+      const std::vector<float> p = net.Probabilities(TurnQuarters(roi, q), kBg);
+      correct += std::max_element(p.begin(), p.end()) - p.begin() == q;
+    }
+  }
+  const double accuracy = double(correct) / double(4 * test.size());
+  std::printf("quarter turn recognised: %.3f (chance 0.25)\n", accuracy);
+  EXPECT_GT(accuracy, 0.6);
+
+  // 1 and 2 threads agree; the turns change the result; bad input throws.
+  o.epochs = 1;
+  o.channels = "4,8";
+  o.hidden = 16;
+  o.num_threads = 1;
+  const ConvNet a =
+      ConvNet::Train(train, labels, 4, kBg, o, nullptr, nullptr, &quarters);
+  o.num_threads = 2;
+  EXPECT_EQ(
+      ConvNet::Train(train, labels, 4, kBg, o, nullptr, nullptr, &quarters)
+          .params(),
+      a.params());
+  o.random_turns = 1;
+  EXPECT_NE(ConvNet::Train(train, labels, 4, kBg, o).params(), a.params());
+  o.random_turns = 4;
+  EXPECT_THROW(ConvNet::Train(train, labels, 4, kBg, o), Error);
+  quarters[3][0] = 7;
+  EXPECT_THROW(
+      ConvNet::Train(train, labels, 4, kBg, o, nullptr, nullptr, &quarters),
+      Error);
+  quarters[3].pop_back();
+  EXPECT_THROW(
+      ConvNet::Train(train, labels, 4, kBg, o, nullptr, nullptr, &quarters),
+      Error);
+  o.random_turns = 3;
+  EXPECT_NE(o.Validate(), "");
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "handtrack/image/depth_image.h"
 #include "handtrack/learn/convnet.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/parallel.h"
@@ -196,7 +197,8 @@ ConvNet ConvNet::Train(const std::vector<DepthImage>& rois,
                        const std::vector<int>& labels, int num_classes,
                        float z_bg, const ConvNetOptions& options,
                        const ProgressFn& progress,
-                       std::vector<ConvNetEpoch>* epochs) {
+                       std::vector<ConvNetEpoch>* epochs,
+                       const std::vector<std::vector<int>>* quarter_labels) {
   const auto start = std::chrono::steady_clock::now();
   const std::string problem = options.Validate();
   HT_CHECK(problem.empty(), "convnet options: ", problem);
@@ -206,6 +208,20 @@ ConvNet ConvNet::Train(const std::vector<DepthImage>& rois,
   for (int label : labels) {
     HT_CHECK(label >= 0 && label < num_classes, "convnet training: label ",
              label, " outside [0, ", num_classes, ")");
+  }
+  const int turns = options.random_turns;
+  if (turns > 1) {
+    HT_CHECK(quarter_labels != nullptr && quarter_labels->size() == 4,
+             "convnet training with random turns needs the labels of the "
+             "four quarter turns");
+    for (const std::vector<int>& q : *quarter_labels) {
+      HT_CHECK(q.size() == labels.size(), "convnet training: ", q.size(),
+               " turned labels for ", labels.size(), " RoIs");
+      for (int label : q) {
+        HT_CHECK(label >= 0 && label < num_classes, "convnet training: label ",
+                 label, " outside [0, ", num_classes, ")");
+      }
+    }
   }
   const int s = rois[0].width();
   for (const DepthImage& roi : rois) {
@@ -232,13 +248,19 @@ ConvNet ConvNet::Train(const std::vector<DepthImage>& rois,
   std::vector<std::vector<float>> grads(max_chunks, std::vector<float>(np));
   std::vector<ChunkResult> results(max_chunks);
   std::vector<long> order(train);
+  std::vector<int> quarters(train, 0);  // this epoch's turn of each image
   const double beta1 = 0.9, beta2 = 0.999, eps = 1e-8;
   long step = 0;
 
-  auto load = [&](const long* index, int count, std::vector<float>* in) {
+  // Loads images index[0 .. count) into *in, turned by quarter[i] quarter
+  // turns when `quarter` is given.
+  auto load = [&](const long* index, const int* quarter, int count,
+                  std::vector<float>* in) {
     in->resize(size_t(count * input_size));
     for (int i = 0; i < count; ++i) {
-      const std::vector<float> x = net.Input(rois[index[i]], z_bg);
+      const int q = quarter ? quarter[i] : 0;
+      const std::vector<float> x = net.Input(
+          q == 0 ? rois[index[i]] : TurnQuarters(rois[index[i]], q), z_bg);
       std::copy(x.begin(), x.end(), in->begin() + i * input_size);
     }
   };
@@ -251,7 +273,7 @@ ConvNet ConvNet::Train(const std::vector<DepthImage>& rois,
       const int count = int(std::min<long>(kChunk, total - first));
       std::vector<long> index(count);
       std::iota(index.begin(), index.end(), first);
-      load(index.data(), count, &inputs[t]);
+      load(index.data(), nullptr, count, &inputs[t]);
       convnet_internal::Forward(net, inputs[t].data(), count, &workspaces[t]);
       Loss(workspaces[t], labels.data() + first, count, num_classes, 1.0f,
            &r[c], nullptr);
@@ -272,6 +294,14 @@ ConvNet ConvNet::Train(const std::vector<DepthImage>& rois,
     for (long i = train - 1; i > 0; --i) {
       std::swap(order[i], order[long(shuffle.Uniform() * double(i + 1))]);
     }
+    if (turns > 1) {
+      // A multiple of 4 / turns quarters for each position of the order.
+      Rng turn(options.seed, 9500 + uint64_t(epoch));
+      for (long i = 0; i < train; ++i) {
+        quarters[i] =
+            std::min(turns - 1, int(turn.Uniform() * turns)) * (4 / turns);
+      }
+    }
     double epoch_loss = 0.0;
     long epoch_correct = 0;
     for (long b = 0; b < steps_per_epoch; ++b, ++step) {
@@ -282,11 +312,14 @@ ConvNet ConvNet::Train(const std::vector<DepthImage>& rois,
       ParallelFor(0, chunks, options.num_threads, [&](long c, int t) {
         const int begin = int(c) * kChunk;
         const int n = std::min(kChunk, count - begin);
+        const long at = first + begin;
         std::vector<int> chunk_labels(n);
         for (int i = 0; i < n; ++i) {
-          chunk_labels[i] = labels[order[first + begin + i]];
+          const int q = quarters[at + i];
+          chunk_labels[i] = q == 0 ? labels[order[at + i]]
+                                   : (*quarter_labels)[q][order[at + i]];
         }
-        load(&order[first + begin], n, &inputs[t]);
+        load(&order[at], turns > 1 ? &quarters[at] : nullptr, n, &inputs[t]);
         Workspace& ws = workspaces[t];
         convnet_internal::Forward(net, inputs[t].data(), n, &ws);
         results[c] = ChunkResult();

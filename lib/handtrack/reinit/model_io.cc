@@ -440,18 +440,24 @@ ReinitModel ReinitModel::Merge(const std::vector<ReinitModel>& parts,
       out.sampling = p.sampling;
     }
   }
-  // The same set whether or not its config records "shard": [0, 1] (the
+  // Layer 1 and layer 2 must see one generator stream: the same generator
+  // configuration and seed. Sample i depends only on (seed, i), so such sets
+  // differ only in how many samples they hold (the smaller is the larger's
+  // first part) and the file name; neither counts, nor "shard": [0, 1] (the
   // whole set; files written before shards were recorded lack the field).
-  auto training_set = [&](const char* stage) {
+  // A real shard, a different seed or any other setting is another set.
+  auto stream = [&](const char* stage) {
     json t = config[stage].value("training_set", json());
-    if (t.is_object() && t.value("shard", json()) == json::array({0, 1})) {
-      t.erase("shard");
-    }
+    if (!t.is_object()) return t;
+    if (t.value("shard", json()) == json::array({0, 1})) t.erase("shard");
+    for (const char* key : {"file", "count", "used"}) t.erase(key);
     return t;
   };
   if (config.contains("layer1") && config.contains("layer2") &&
-      training_set("layer1") != training_set("layer2")) {
-    HT_THROW("layer 1 and layer 2 were trained on different training sets");
+      stream("layer1") != stream("layer2")) {
+    HT_THROW(
+        "layer 1 and layer 2 were trained on different training sets (not "
+        "one generator configuration and seed)");
   }
   out.config_json_ = config.dump();
   return out;

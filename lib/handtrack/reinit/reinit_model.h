@@ -86,7 +86,10 @@ class ReinitModel {
   // Throws naming the file on a wrong format or version, damaged content
   // or parts inconsistent with each other.
   static ReinitModel Load(const std::filesystem::path& path);
-  // Joins parts made from the same training set: the first part that has a
+  // Joins parts made from one generator stream (the same training set, or
+  // sets of one generator configuration and seed that differ only in their
+  // sample count, e.g. layer 1 on 500k samples and layer 2 on the first
+  // 100k of them): the first part that has a
   // piece provides it; bins covered twice are an error. With `replace`, a
   // later part's segmenter, layer 1 or layer-2 bins replace an earlier
   // part's instead (with that stage's configuration), so that one stage of

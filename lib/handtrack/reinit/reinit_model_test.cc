@@ -16,6 +16,7 @@
 #include "handtrack/hand/hand_shape.h"
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/hand/pose_layout.h"
+#include "handtrack/image/depth_image.h"
 #include "handtrack/io/data_path.h"
 #include "handtrack/learn/forest_io.h"
 #include "handtrack/render/depth_renderer.h"
@@ -200,6 +201,21 @@ TEST(Reinitializer, ConvNetLayer1SavesLoadsAndChecksItsVersion) {
             Layer1Kind::kConvNet);
   l1.set_config_json(
       R"({"layer1": {"training_set": {"file": "t.h5", "seed": 2}}})");
+  EXPECT_THROW(ReinitModel::Merge({full, l1}, {"full", "l1"}, true), Error);
+  // One generator stream in two sizes (layer 1 on more samples of the same
+  // configuration and seed) is one set; another setting or a real shard is
+  // not.
+  full.set_config_json(
+      R"({"layer2": {"training_set": {"file": "t.h5", "seed": 1, "near_depth": 0.25, "count": 100}}})");
+  l1.set_config_json(
+      R"({"layer1": {"training_set": {"file": "big.h5", "seed": 1, "near_depth": 0.25, "count": 500, "used": 300}}})");
+  EXPECT_EQ(ReinitModel::Merge({full, l1}, {"full", "l1"}, true).layer1->kind(),
+            Layer1Kind::kConvNet);
+  l1.set_config_json(
+      R"({"layer1": {"training_set": {"file": "t.h5", "seed": 1, "near_depth": 1.0, "count": 100}}})");
+  EXPECT_THROW(ReinitModel::Merge({full, l1}, {"full", "l1"}, true), Error);
+  l1.set_config_json(
+      R"({"layer1": {"training_set": {"file": "t.h5", "seed": 1, "near_depth": 0.25, "count": 100, "shard": [1, 2]}}})");
   EXPECT_THROW(ReinitModel::Merge({full, l1}, {"full", "l1"}, true), Error);
   // A network of a newer format version is refused, naming file and version.
   {
@@ -561,8 +577,16 @@ TEST(TurnedCopies, MatchARenderOfTheTurnedHand) {
   data.bins.push_back(RotationBins::Default().Nearest(data.rotations[0]));
   data.wrists.push_back(PoseLayout::Translation(theta));
   data.proto_poses.push_back(0);
+  ReinitData one = data;
+  one.FillQuarterTurnBins(RotationBins::Default());
   data.AddTurnedCopies(4, RotationBins::Default());
   ASSERT_EQ(data.size(), 4);
+  // The turned bins without copies are the copies' bins.
+  ASSERT_EQ(one.quarter_bins.size(), 4u);
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_EQ(one.quarter_bins[k], std::vector<int>{data.bins[k]});
+    EXPECT_EQ(TurnQuarters(one.rois[0], k), data.rois[k]);
+  }
   const DepthImage& copy = data.rois[1];  // the quarter turn
   long both = 0, either = 0, close = 0;
   for (int y = 0; y < s; ++y) {

@@ -5,6 +5,7 @@
 
 #include "handtrack/dataset/training_set.h"
 #include "handtrack/hand/pose_layout.h"
+#include "handtrack/image/depth_image.h"
 #include "handtrack/util/error.h"
 
 namespace handtrack {
@@ -62,6 +63,29 @@ ReinitData ReinitData::Read(const std::filesystem::path& path,
   return data;
 }
 
+namespace {
+
+// A turn of the image by `quarter` quarter turns is this turn of the hand
+// about the RoI's viewing ray (the view frame's z).
+Eigen::Quaterniond QuarterTurn(int quarter) {
+  return Eigen::Quaterniond(
+      Eigen::AngleAxisd(quarter * M_PI / 2, Eigen::Vector3d::UnitZ()));
+}
+
+}  // namespace
+
+void ReinitData::FillQuarterTurnBins(const RotationBins& bin_set) {
+  HT_CHECK(frame == RotationFrame::kView,
+           "turned RoIs need rotations in the view frame");
+  quarter_bins.assign(4, bins);
+  for (int q = 1; q < 4; ++q) {
+    const Eigen::Quaterniond turn = QuarterTurn(q);
+    for (long i = 0; i < size(); ++i) {
+      quarter_bins[q][i] = bin_set.Nearest((turn * rotations[i]).normalized());
+    }
+  }
+}
+
 void ReinitData::AddTurnedCopies(int copies, const RotationBins& bin_set) {
   HT_CHECK(copies == 1 || copies == 2 || copies == 4,
            "turned copies must be 1, 2 or 4, got ", copies);
@@ -70,27 +94,9 @@ void ReinitData::AddTurnedCopies(int copies, const RotationBins& bin_set) {
   const long n = size();
   for (int k = 1; k < copies; ++k) {
     const int quarter = k * 4 / copies;  // quarter turns
-    const double angle = quarter * M_PI / 2;
-    const Eigen::Quaterniond turn(
-        Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()));
+    const Eigen::Quaterniond turn = QuarterTurn(quarter);
     for (long i = 0; i < n; ++i) {
-      const DepthImage& src = rois[i];
-      const int s = src.width();
-      DepthImage out(s, s);
-      for (int y = 0; y < s; ++y) {
-        for (int x = 0; x < s; ++x) {
-          // Pixel (x, y) of the turned image shows the source at the
-          // inverse turn about the centre: (x, y) -> (y, s - 1 - x) per
-          // quarter.
-          int u = x, v = y;
-          for (int q = 0; q < quarter; ++q) {
-            const int nu = v, nv = s - 1 - u;
-            u = nu;
-            v = nv;
-          }
-          out(x, y) = src(u, v);
-        }
-      }
+      DepthImage out = TurnQuarters(rois[i], quarter);
       const Eigen::Quaterniond view = FrameRotation(frame, cameras[i]);
       rois.push_back(std::move(out));
       cameras.push_back(cameras[i]);

@@ -26,6 +26,10 @@ struct ReinitData {
   std::vector<Eigen::Quaterniond> camera_rotations;  // in the camera frame
   std::vector<Eigen::Vector3d> wrists;  // global translation, metres
   std::vector<int> proto_poses;
+  // Optional (FillQuarterTurnBins): quarter_bins[q][i] is the bin of RoI i
+  // turned by q quarter turns (q = 0 .. 3; q = 0 is `bins`), for training
+  // with random turns drawn anew each epoch (ConvNetOptions::random_turns).
+  std::vector<std::vector<int>> quarter_bins;
   float z_bg = 10.0f;
   RotationFrame frame = RotationFrame::kView;
 
@@ -44,6 +48,9 @@ struct ReinitData {
   // paper trains on its 100k renders as they are; this is an option
   // (docs/reinitializer.md).
   void AddTurnedCopies(int copies, const RotationBins& bins);
+  // Fills quarter_bins with the bins of the four quarter turns of every RoI
+  // (the turns of AddTurnedCopies; view frame only).
+  void FillQuarterTurnBins(const RotationBins& bins);
   // Reads samples [first, first + count) of a training set (count < 0: to the
   // end), with progress.
   static ReinitData Read(const std::filesystem::path& path, RotationFrame frame,

@@ -54,8 +54,12 @@ Layer1Classifier::Model TrainModel(const ReinitData& data, int num_bins,
   if (options.kind == Layer1Kind::kConvNet) {
     ConvNetOptions co = options.cnn;
     co.num_threads = options.num_threads;
+    HT_CHECK(co.random_turns == 1 || !data.quarter_bins.empty(),
+             "layer-1 training with random turns: the RoIs' turned bins "
+             "were not filled (ReinitData::FillQuarterTurnBins)");
     return ConvNet::Train(data.rois, data.bins, num_bins, data.z_bg, co,
-                          progress);
+                          progress, nullptr,
+                          co.random_turns > 1 ? &data.quarter_bins : nullptr);
   }
   PixelData samples(&data.rois, data.Focals(), data.z_bg);
   std::vector<int> labels;
