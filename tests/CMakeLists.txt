@@ -143,6 +143,15 @@ reinit_test(train_cnn ok "^cnn replaced$" sh -c
    ${RBENCH} reinit --model ${CNN}/cnn.h5 --data ${RI}/val.h5 && \
    ${TRAIN} --stage bundle --replace --output ${CNN}/m.h5 ${RI}/l1.h5 ${CNN}/cnn.h5 2>&1 | grep 'the parts lack the segmenter' && \
    test ! -e ${CNN}/m.h5 && echo cnn replaced")
+reinit_test(train_cnn_random_turns ok "trained in" ${TRAIN} --stage layer1 --model cnn
+  --cnn-channels 4,8 --cnn-hidden 16 --epochs 1 --random-turns 4 --data ${RI}/train.h5
+  --quiet --output ${WORK}/train_cnn_random_turns/cnn.h5)
+reinit_test(train_random_turns_not_cnn fail "--random-turns is for --stage layer1 --model cnn"
+  ${TRAIN} --stage layer1 --model forest --random-turns 4 --data ${RI}/train.h5
+  --output ${WORK}/train_random_turns_not_cnn/m.h5)
+reinit_test(train_random_turns_bad fail "--random-turns must be 1, 2 or 4, got 3" ${TRAIN}
+  --stage layer1 --model cnn --random-turns 3 --data ${RI}/train.h5
+  --output ${WORK}/train_random_turns_bad/m.h5)
 reinit_test(train_bad_model fail "layer-1 model must be ferns, forest, jungle or cnn" ${TRAIN}
   --stage layer1 --model svm --data ${RI}/train.h5 --output ${WORK}/train_bad_model/m.h5)
 reinit_test(train_no_frames fail "train.h5: has no full frames" ${TRAIN}

@@ -356,6 +356,15 @@ void Train(int argc, char** argv) {
              stage, "'");
   }
   if (!args.count("data")) HT_THROW("--data is required for --stage ", stage);
+  // Before reading the data: a misplaced option is not worth an hour.
+  const int random_turns = args["random-turns"].as<int>();
+  if (random_turns != 1 && random_turns != 2 && random_turns != 4) {
+    HT_THROW("--random-turns must be 1, 2 or 4, got ", random_turns);
+  }
+  if (random_turns != 1 &&
+      (stage != "layer1" || args["model"].as<std::string>() != "cnn")) {
+    HT_THROW("--random-turns is for --stage layer1 --model cnn");
+  }
   Stage s;
   s.data_path = args["data"].as<std::string>();
   RegisterInput(s.data_path);
@@ -383,7 +392,7 @@ void Train(int argc, char** argv) {
     ReinitData data = ReinitData::Read(s.data_path, frame, 0, s.count,
                                        s.Progress("read RoIs"));
     data.AddTurnedCopies(args["turns"].as<int>(), s.model.bins());
-    if (stage == "layer1" && args["random-turns"].as<int>() > 1) {
+    if (random_turns > 1) {
       data.FillQuarterTurnBins(s.model.bins());
     }
     if (stage == "layer1") {
