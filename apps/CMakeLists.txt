@@ -25,8 +25,11 @@ handtrack_add_app(NAME handtrack-bench
           handtrack-bench/segmenter.cc handtrack-bench/track.cc
           handtrack-bench/speed.cc handtrack-bench/synthetic.cc
           handtrack-bench/fingerpaint.cc handtrack-bench/foreign.cc
-          handtrack-bench/sequence_input.cc
-  LIBS handtrack_app_tracker handtrack_eval handtrack_dataset nlohmann_json::nlohmann_json)
+          handtrack-bench/sequence_input.cc handtrack-bench/dataset.cc
+  LIBS handtrack_app_tracker handtrack_eval handtrack_dataset
+       handtrack_public_datasets nlohmann_json::nlohmann_json)
+handtrack_add_app(NAME handtrack-convert SOURCES handtrack-convert/main.cc
+  LIBS handtrack_app_common handtrack_public_datasets)
 handtrack_add_app(NAME handtrack-calibrate SOURCES handtrack-calibrate/main.cc
   LIBS handtrack_app_tracker handtrack_track handtrack_io)
 # With OpenCV's videoio (when the OpenCV of cmake/Dependencies.cmake has it)
@@ -36,6 +39,7 @@ handtrack_add_app(NAME handtrack-track
           handtrack-track/overlay.cc handtrack-track/track_output.cc
           handtrack-track/video.cc
   LIBS handtrack_app_tracker handtrack_track handtrack_io
+       handtrack_public_datasets
        nlohmann_json::nlohmann_json hdf5::hdf5_cpp hdf5::hdf5
        $<$<TARGET_EXISTS:opencv_videoio>:opencv_videoio>)
 target_compile_definitions(handtrack-track PRIVATE

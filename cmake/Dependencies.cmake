@@ -15,6 +15,7 @@ find_package(yaml-cpp REQUIRED)                                  # yaml-cpp
 find_package(nlohmann_json 3 REQUIRED)                           # nlohmann_json::nlohmann_json
 find_package(meshoptimizer REQUIRED CONFIG)                    # meshoptimizer::meshoptimizer
 find_package(Threads REQUIRED)
+find_package(ZLIB REQUIRED)            # ZLIB::ZLIB (MAT-files, io/mat_file.h)
 
 # OpenVDB: Debian's FindOpenVDB.cmake insists on Boost.Iostreams, which only
 # its file I/O needs; we use the in-memory level-set tools, so link directly.

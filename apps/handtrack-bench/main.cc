@@ -29,6 +29,8 @@ constexpr Subcommand kSubcommands[] = {
      handtrack::bench::Speed},
     {"foreign", "track hands the tracker is not given (issue 15)",
      handtrack::bench::Foreign},
+    {"dataset", "score a sequence of a public dataset's layout (issue 19)",
+     handtrack::bench::Dataset},
 };
 
 // "reinit|segmenter|...".

@@ -13,6 +13,7 @@ void Synthetic(int argc, char** argv);    // synthetic.cc
 void Fingerpaint(int argc, char** argv);  // fingerpaint.cc
 void Speed(int argc, char** argv);        // speed.cc
 void Foreign(int argc, char** argv);      // foreign.cc
+void Dataset(int argc, char** argv);      // dataset.cc
 
 }  // namespace bench
 }  // namespace handtrack

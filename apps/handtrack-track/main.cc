@@ -52,6 +52,18 @@ void AddFlags(cxxopts::Options& cli) {
        "(docs/calibration.md)", cxxopts::value<std::string>()->default_value("off"))
       ("calibrate-frames", "Frames --calibrate online uses",
        cxxopts::value<long>()->default_value("90"))
+      ("dataset", "Read --input in a public dataset's layout: nyu, icvl, "
+       "msra, hands2017, fpha, or handtrack (a sequence folder); the camera "
+       "defaults to the dataset's (docs/datasets.md)",
+       cxxopts::value<std::string>())
+      ("gt", "The dataset's annotation file, when not in --input under its "
+       "usual name (ICVL: the label file that lists the frames)",
+       cxxopts::value<std::string>())
+      ("kinect", "NYU: which Kinect's frames (1-3)",
+       cxxopts::value<int>()->default_value("1"))
+      ("joints", "Write joints in a dataset's convention: a name in "
+       "configs/joints/ (nyu, icvl, msra, hands2017, fpha) or a joint map "
+       "YAML, e.g. one with fitted offsets", cxxopts::value<std::string>())
       ("quiet", "No progress output");
   // clang-format on
   AddTrackerFlags(cli);
@@ -77,6 +89,10 @@ TrackJob JobFromFlags(const cxxopts::ParseResult& args) {
   job.first = args["first"].as<long>();
   job.count = args["count"].as<long>();
   job.start_pose = text("start-pose");
+  job.dataset = text("dataset");
+  job.annotations = text("gt");
+  job.kinect = args["kinect"].as<int>();
+  job.joints = text("joints");
   if (args.count("overlay")) job.overlay = fs::path(text("overlay"));
   if (args.count("video")) job.video = fs::path(text("video"));
   job.video_fps = args["video-fps"].as<double>();
@@ -100,7 +116,8 @@ int main(int argc, char** argv) {
         "(millimetres, 0 = invalid) or EXR (metres) frames in file-name "
         "order, a sequence folder with depth/ (handtrack-make-benchmark), "
         "an HDF5 file with frame_depth (handtrack-generate --full-frames) or "
-        "one image. Writes one pose per frame as JSON lines or HDF5 "
+        "one image, or a public dataset's layout (--dataset). Writes one pose "
+        "per frame as JSON lines or HDF5 "
         "(docs/tracking.md).");
     AddFlags(cli);
     cxxopts::ParseResult args;

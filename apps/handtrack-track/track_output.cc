@@ -21,20 +21,20 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-bool HasPose(const TrackResult& r) {
+bool HasPose(const TrackResult& r, long joints) {
   return r.pose.size() == PoseLayout::Hand().Size() &&
-         r.joints.cols() == long(KeypointJoints().size());
+         r.joints.cols() == joints;
 }
 
 class JsonlWriter : public TrackWriter {
  public:
-  JsonlWriter(const fs::path& path, std::string target)
-      : target_(std::move(target)), out_(path) {
+  JsonlWriter(const fs::path& path, std::string target, long joints)
+      : target_(std::move(target)), joints_(joints), out_(path) {
     if (!out_) HT_THROW("cannot open ", target_, " for writing");
   }
   void Add(long frame, const std::string& id,
            const TrackResult& result) override {
-    out_ << TrackResultJson(frame, id, result).dump() << '\n';
+    out_ << TrackResultJson(frame, id, result, joints_).dump() << '\n';
     if (!out_) HT_THROW("cannot write ", target_);
   }
   void Close() override {
@@ -44,14 +44,19 @@ class JsonlWriter : public TrackWriter {
 
  private:
   std::string target_;
+  long joints_;
   std::ofstream out_;
 };
 
 // Keeps compact rows in memory; writes the file on Close().
 class Hdf5Writer : public TrackWriter {
  public:
-  Hdf5Writer(const fs::path& path, std::string target, std::string config)
-      : path_(path), target_(std::move(target)), config_(std::move(config)) {}
+  Hdf5Writer(const fs::path& path, std::string target, std::string config,
+             long joints)
+      : path_(path),
+        target_(std::move(target)),
+        config_(std::move(config)),
+        k_(joints) {}
 
   void Add(long frame, const std::string& id, const TrackResult& r) override {
     frames_.push_back(frame);
@@ -59,11 +64,10 @@ class Hdf5Writer : public TrackWriter {
     reasons_.push_back(r.reason);
     lost_.push_back(r.lost);
     hand_found_.push_back(r.hand_found);
-    const bool pose = HasPose(r);
+    const bool pose = HasPose(r, k_);
     const int p = PoseLayout::Hand().Size();
     for (int i = 0; i < p; ++i) poses_.push_back(pose ? r.pose[i] : kNaN);
-    const long k = long(KeypointJoints().size());
-    for (long j = 0; j < k; ++j) {
+    for (long j = 0; j < k_; ++j) {
       for (int c = 0; c < 3; ++c) {
         joints_.push_back(pose ? r.joints(c, j) : kNaN);
       }
@@ -84,7 +88,7 @@ class Hdf5Writer : public TrackWriter {
     h5::WriteMemoryFile(path_, target_, [&](H5::H5File& file) {
       const hsize_t n = frames_.size();
       const hsize_t p = hsize_t(PoseLayout::Hand().Size());
-      const hsize_t k = KeypointJoints().size();
+      const hsize_t k = hsize_t(k_);
       Write(file, "frame", H5::PredType::NATIVE_INT64, {n}, frames_.data());
       WriteStrings(file, "id", ids_);
       WriteStrings(file, "reason", reasons_);
@@ -147,19 +151,21 @@ class Hdf5Writer : public TrackWriter {
   std::vector<int64_t> frames_;
   std::vector<std::string> ids_, reasons_;
   std::vector<uint8_t> lost_, hand_found_;
+  long k_;  // joints per frame
   std::vector<double> poses_, joints_, energy_, confidence_, roi_, timings_;
 };
 
 }  // namespace
 
-json TrackResultJson(long frame, const std::string& id, const TrackResult& r) {
+json TrackResultJson(long frame, const std::string& id, const TrackResult& r,
+                     long joints) {
   json j;
   j["frame"] = frame;
   j["id"] = id;
   j["lost"] = r.lost;
   j["hand_found"] = r.hand_found;
   j["reason"] = r.reason;
-  if (HasPose(r)) {
+  if (HasPose(r, joints)) {
     j["pose"] =
         std::vector<double>(r.pose.data(), r.pose.data() + r.pose.size());
     json joints = json::array();
@@ -192,10 +198,13 @@ json TrackResultJson(long frame, const std::string& id, const TrackResult& r) {
 std::unique_ptr<TrackWriter> TrackWriter::Create(const std::string& format,
                                                  const fs::path& path,
                                                  const std::string& target,
-                                                 const std::string& config) {
-  if (format == "jsonl") return std::make_unique<JsonlWriter>(path, target);
+                                                 const std::string& config,
+                                                 long joints) {
+  if (format == "jsonl") {
+    return std::make_unique<JsonlWriter>(path, target, joints);
+  }
   if (format == "hdf5") {
-    return std::make_unique<Hdf5Writer>(path, target, config);
+    return std::make_unique<Hdf5Writer>(path, target, config, joints);
   }
   HT_THROW("--format must be jsonl or hdf5, got '", format, "'");
 }

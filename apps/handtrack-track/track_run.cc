@@ -10,6 +10,8 @@
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/io/config_io.h"
 #include "handtrack/io/data_path.h"
+#include "handtrack/io/datasets/joint_map.h"
+#include "handtrack/io/datasets/public_dataset.h"
 #include "handtrack/io/depth_io.h"
 #include "handtrack/io/frame_source.h"
 #include "handtrack/io/pose_io.h"
@@ -68,13 +70,31 @@ struct RunStats {
   }
 };
 
+// The frames: a frame source or a public dataset's layout.
+struct Frames {
+  std::optional<FrameSource> source;
+  std::optional<DatasetReader> dataset;
+  long size() const { return source ? source->size() : dataset->size(); }
+  DepthImage Read(long i) const {
+    return source ? source->Read(i) : dataset->Read(i);
+  }
+  std::string Name(long i) const {
+    return source ? source->Name(i) : dataset->Name(i);
+  }
+  std::string Kind() const {
+    return source ? FrameSourceKindName(source->kind())
+                  : DatasetLayoutName(dataset->layout());
+  }
+};
+
 // Everything a run reads, checked before anything is written.
 struct Inputs {
   fs::path model_path, hand_path;
   std::shared_ptr<const ReinitModel> model;
   HandModel hand;
-  std::optional<FrameSource> source;
+  Frames source;
   CameraIntrinsics camera;
+  std::optional<JointMap> joints;
   TrackerOptions options;
   long end = 0;
   std::optional<Eigen::VectorXd> start_pose;
@@ -97,17 +117,35 @@ Inputs ReadInputs(const TrackJob& job) {
   if (!problem.empty()) HT_THROW(problem);
   in.hand_path = ResolveHandMesh(job.hand);
   in.hand = LoadHandModel(in.hand_path);
-  in.source = FrameSource::Open(job.input, model.background_depth());
-  const FrameSource& source = *in.source;
-  if (!job.camera.empty()) {
-    in.camera = ResolveCamera(job.camera);
-    if (source.camera() && !SameCamera(in.camera, *source.camera())) {
-      HT_THROW("--camera ", Describe(in.camera), " differs from the camera ",
-               Describe(*source.camera()), " stored in ", job.input.string());
-    }
+  if (!job.joints.empty()) in.joints = ResolveJointMap(job.joints);
+  if (!job.dataset.empty()) {
+    const DatasetLayout layout = ParseDatasetLayout(job.dataset);
+    const std::string camera = !job.camera.empty() ? job.camera
+                               : !DatasetCameraName(layout).empty()
+                                   ? DatasetCameraName(layout)
+                                   : std::string("kinect_v2");
+    in.camera = ResolveCamera(camera);
+    DatasetReadOptions options;
+    options.annotations = job.annotations;
+    options.nyu_kinect = job.kinect;
+    options.z_bg = model.background_depth();
+    in.source.dataset =
+        DatasetReader::Open(layout, job.input, in.camera, options);
   } else {
-    in.camera = source.camera() ? *source.camera() : ResolveCamera("kinect_v2");
+    in.source.source = FrameSource::Open(job.input, model.background_depth());
+    const FrameSource& source = *in.source.source;
+    if (!job.camera.empty()) {
+      in.camera = ResolveCamera(job.camera);
+      if (source.camera() && !SameCamera(in.camera, *source.camera())) {
+        HT_THROW("--camera ", Describe(in.camera), " differs from the camera ",
+                 Describe(*source.camera()), " stored in ", job.input.string());
+      }
+    } else {
+      in.camera =
+          source.camera() ? *source.camera() : ResolveCamera("kinect_v2");
+    }
   }
+  const Frames& source = in.source;
   if (job.first >= source.size()) {
     HT_THROW("--first ", job.first,
              " is beyond the last frame: ", job.input.string(), " has ",
@@ -173,7 +211,9 @@ OptionsJson RunConfig(const TrackJob& job, const Inputs& in,
   return {{"tool", "handtrack-track"},
           {"handtrack_version", Version()},
           {"input", job.input.string()},
-          {"input_kind", FrameSourceKindName(in.source->kind())},
+          {"input_kind", in.source.Kind()},
+          {"annotations", job.annotations.string()},
+          {"joints", in.joints ? in.joints->dataset : std::string("handtrack")},
           {"first", job.first},
           {"count", in.end - job.first},
           {"model", in.model_path.string()},
@@ -249,6 +289,17 @@ std::string TrackJob::Validate() const {
   if (calibrate != "off" && calibrate != "online") {
     return "--calibrate must be off or online, got '" + calibrate + "'";
   }
+  if (!dataset.empty()) {
+    try {
+      ParseDatasetLayout(dataset);
+    } catch (const Error& e) {
+      return StrCat("--dataset: ", e.what());
+    }
+  }
+  if (dataset.empty() && !annotations.empty()) return "--gt needs --dataset";
+  if (kinect < 1 || kinect > 3) {
+    return StrCat("--kinect must be 1, 2 or 3, got ", kinect);
+  }
   if (calibrate_frames < 3) {
     return StrCat("--calibrate-frames must be >= 3, got ", calibrate_frames);
   }
@@ -263,6 +314,7 @@ void RunTrackJob(const TrackJob& job) {
   RegisterInput(ResolveModel(job.model));
   RegisterInput(ResolveHandMesh(job.hand));
   if (!job.start_pose.empty()) RegisterInput(job.start_pose);
+  if (!job.annotations.empty()) RegisterInput(job.annotations);
   Outputs outputs;
   PlanOutputs(job, &outputs);
   const Inputs in = ReadInputs(job);
@@ -273,7 +325,7 @@ void RunTrackJob(const TrackJob& job) {
     const ProgressFn progress =
         job.quiet ? ProgressFn() : MakeConsoleProgress("calibrate");
     calibration = CalibrateShape(
-        &tracker, [&](long i) { return in.source->Read(job.first + i); }, n,
+        &tracker, [&](long i) { return in.source.Read(job.first + i); }, n,
         CalibrationOptions(), progress);
     std::printf(
         "calibrated on %zu of the first %ld frames: size %.3f of adult_medium "
@@ -299,8 +351,9 @@ void RunTrackJob(const TrackJob& job) {
       job.quiet ? ProgressFn() : MakeConsoleProgress("track");
   RunStats stats;
   const auto start = std::chrono::steady_clock::now();
-  const auto writer = TrackWriter::Create(job.format, outputs.out->temporary(),
-                                          job.out.string(), config.dump());
+  const auto writer = TrackWriter::Create(
+      job.format, outputs.out->temporary(), job.out.string(), config.dump(),
+      in.joints ? long(in.joints->joints.size()) : 21L);
   std::unique_ptr<VideoSink> video;
   if (outputs.video) {
     video =
@@ -308,10 +361,16 @@ void RunTrackJob(const TrackJob& job) {
                                     in.camera.height, job.video_fps);
   }
   for (long i = job.first; i < in.end; ++i) {
-    const DepthImage frame = in.source->Read(i);
+    const DepthImage frame = in.source.Read(i);
     const TrackResult result = tracker.Track(frame);
     stats.Add(result);
-    writer->Add(i, in.source->Name(i), result);
+    if (in.joints && result.joints.cols() == 21) {
+      TrackResult mapped = result;
+      mapped.joints = in.joints->Apply(result.joints);
+      writer->Add(i, in.source.Name(i), mapped);
+    } else {
+      writer->Add(i, in.source.Name(i), result);
+    }
     if (outputs.overlay || video) {
       const RgbImage image = Overlay(frame, result, in, &tracker);
       if (outputs.overlay) {

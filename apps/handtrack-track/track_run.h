@@ -12,7 +12,14 @@ namespace handtrack {
 
 // One handtrack-track run: what to track, with what, and where to write.
 struct TrackJob {
-  std::filesystem::path input;   // frames (io/frame_source.h)
+  std::filesystem::path input;  // frames (io/frame_source.h)
+  // A public dataset's layout (io/datasets/public_dataset.h; "" = a frame
+  // source), its annotation file ("" = the layout's own) and NYU Kinect.
+  std::string dataset;
+  std::filesystem::path annotations;
+  int kinect = 1;
+  // Joints written in this convention (configs/joints/; "" = our 21).
+  std::string joints;
   std::filesystem::path out;     // .jsonl or .h5
   std::string format = "jsonl";  // jsonl | hdf5
   std::string model;             // reinitializer file ("": the shipped one)

@@ -159,16 +159,18 @@ DepthImage ReadDepthExr(const fs::path& path) {
   }
 }
 
+uint16_t DepthToMillimetres(float z, float z_bg) {
+  const bool valid = std::isfinite(z) && z > 0 && z < z_bg && z < 65.535f;
+  return valid ? static_cast<uint16_t>(std::lround(z * 1000.0f)) : 0;
+}
+
 void WriteDepthPng16(const fs::path& path, const DepthImage& depth,
                      float z_bg) {
   HT_CHECK(!depth.empty(), "cannot write empty depth image to ", path.string());
   cv::Mat mm(depth.height(), depth.width(), CV_16UC1);
   for (int y = 0; y < depth.height(); ++y) {
     for (int x = 0; x < depth.width(); ++x) {
-      const float z = depth(x, y);
-      const bool valid = std::isfinite(z) && z > 0 && z < z_bg && z < 65.535f;
-      mm.at<uint16_t>(y, x) =
-          valid ? static_cast<uint16_t>(std::lround(z * 1000.0f)) : 0;
+      mm.at<uint16_t>(y, x) = DepthToMillimetres(depth(x, y), z_bg);
     }
   }
   WritePng(path, mm);

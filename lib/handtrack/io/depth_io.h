@@ -33,6 +33,10 @@ void WriteDepthPng16(const std::filesystem::path& path, const DepthImage& depth,
                      float z_bg);
 DepthImage ReadDepthPng16(const std::filesystem::path& path, float z_bg);
 
+// Millimetres as WriteDepthPng16 stores a depth: 0 for invalid
+// (non-finite, <= 0, >= z_bg or beyond 65.535 m).
+uint16_t DepthToMillimetres(float z, float z_bg);
+
 // Reads a depth image by extension: .exr (metres) or .png (16-bit mm).
 DepthImage ReadDepthImage(const std::filesystem::path& path, float z_bg);
 

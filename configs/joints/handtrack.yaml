@@ -1,0 +1,31 @@
+format: handtrack.joint_map
+version: 1
+dataset: handtrack
+description: >-
+  Our own 21 keypoints (KeypointJoints()): the identity map.
+# Each joint of the dataset, in its order: the keypoint of ours it is at,
+# or a weighted mean of keypoints {keypoint: weight} (weights sum to 1).
+# Offsets (metres, hand frame) come from handtrack-bench dataset
+# --fit-offsets and are written into a copy of this file.
+joints:
+  - {name: wrist, from: wrist}
+  - {name: thumb_cmc, from: thumb_cmc}
+  - {name: thumb_mcp, from: thumb_mcp}
+  - {name: thumb_ip, from: thumb_ip}
+  - {name: thumb_tip, from: thumb_tip}
+  - {name: index_mcp, from: index_mcp}
+  - {name: index_pip, from: index_pip}
+  - {name: index_dip, from: index_dip}
+  - {name: index_tip, from: index_tip}
+  - {name: middle_mcp, from: middle_mcp}
+  - {name: middle_pip, from: middle_pip}
+  - {name: middle_dip, from: middle_dip}
+  - {name: middle_tip, from: middle_tip}
+  - {name: ring_mcp, from: ring_mcp}
+  - {name: ring_pip, from: ring_pip}
+  - {name: ring_dip, from: ring_dip}
+  - {name: ring_tip, from: ring_tip}
+  - {name: little_mcp, from: little_mcp}
+  - {name: little_pip, from: little_pip}
+  - {name: little_dip, from: little_dip}
+  - {name: little_tip, from: little_tip}
