@@ -13,8 +13,11 @@ frames under each threshold per generation (Fig. 9 d):
 synthetic_convergence.png. For a `handtrack-bench fingerpaint` folder: per
 sequence type, the share of frames whose average label accuracy exceeds
 each threshold, one curve per subject, as in the paper's Fig. 10:
-fingerpaint_<sequence>.png. Figures go into RESULTS_DIR unless --out is
-given.
+fingerpaint_<sequence>.png. For a `handtrack-bench dataset` folder: the
+share of frames whose largest joint error is below eps, one curve per
+variant (as given, fitted offsets): dataset_max_error.png, and each
+joint's mean error: dataset_per_joint.png. Figures go into RESULTS_DIR
+unless --out is given.
 """
 import csv
 import json
@@ -96,6 +99,39 @@ def plot_fingerpaint(results, out, plt):
     print("wrote " + ", ".join(written))
 
 
+def plot_dataset(results, summary, out, plt):
+    config = summary.get("config", {})
+    scored = config.get('scored_in', config.get('convention', ''))
+    name = f"{config.get('dataset', '')} ({scored} joints)"
+    rows = read_rows(os.path.join(results, "curves.csv"), "eps_mm",
+                     "dataset curves.csv")
+    variants = [v["variant"] for v in summary["variants"]]
+    eps = [float(r["eps_mm"]) for r in rows]
+    series = [(eps, [float(r["max_below_" + v]) for r in rows], v)
+              for v in variants]
+    written = [line_plot(plt, series, "ε (mm)", "proportion of frames",
+                         (0, 80), f"{name}: largest joint error < ε",
+                         os.path.join(out, "dataset_max_error.png"))]
+    joints = read_rows(os.path.join(results, "per_joint.csv"), "joint",
+                       "dataset per_joint.csv")
+    fig, ax = plt.subplots(figsize=(max(5, 0.25 * len(joints)), 4), dpi=120)
+    width = 0.8 / len(variants)
+    for k, v in enumerate(variants):
+        ax.bar([i + k * width for i in range(len(joints))],
+               [float(r["mean_mm_" + v]) for r in joints], width, label=v)
+    ax.set_xticks([i + 0.4 - width / 2 for i in range(len(joints))])
+    ax.set_xticklabels([r["joint"] for r in joints], rotation=90, fontsize=6)
+    ax.set_ylabel("mean error (mm)")
+    ax.set_title(f"{name}: per-joint error", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    path = os.path.join(out, "dataset_per_joint.png")
+    fig.savefig(path)
+    plt.close(fig)
+    written.append(path)
+    print("wrote " + ", ".join(written))
+
+
 def main(argv):
     args = [a for a in argv[1:]]
     out = None
@@ -113,9 +149,9 @@ def main(argv):
     except (OSError, ValueError) as e:
         fail(f"{summary_path}: {e}")
     kind = summary.get("benchmark")
-    if kind not in ("synthetic", "fingerpaint"):
-        fail(f"{summary_path}: not a handtrack-bench synthetic or fingerpaint "
-             "result")
+    if kind not in ("synthetic", "fingerpaint", "dataset"):
+        fail(f"{summary_path}: not a handtrack-bench synthetic, fingerpaint "
+             "or dataset result")
     out = out or results
     os.makedirs(out, exist_ok=True)
     import matplotlib
@@ -123,6 +159,9 @@ def main(argv):
     import matplotlib.pyplot as plt
     if kind == "fingerpaint":
         plot_fingerpaint(results, out, plt)
+        return
+    if kind == "dataset":
+        plot_dataset(results, summary, out, plt)
         return
 
     variants = [v["variant"] for v in summary["variants"]]

@@ -221,6 +221,49 @@ track_test(track_wrong_size_frame ok "track output ok: 5 frames" sh -c
 track_test(track_hdf5 ok "track output ok: 3 frames" sh -c
   "${TRACK} --input ${TI}/frames.h5 ${FAST} --format hdf5 --out ${WORK}/track_hdf5/p.h5 && \
    ${CHECK_TRACK} ${WORK}/track_hdf5/p.h5 3")
+# Public dataset layouts (docs/datasets.md): the fixture's sequence written
+# in each layout and tracked from it gives the poses tracked from ours.
+set(CONVERT $<TARGET_FILE:handtrack-convert>)
+set(DS ${WORK}/track_datasets)
+set(SAME_POSES "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/same_track_poses.py")
+set(CONV_TRACK "--quiet > /dev/null && ${TRACK} --camera kinect_v2 ${FAST}")
+track_test(track_dataset_layouts ok "same poses: 4 frames in 5 outputs" sh -c
+  "rm -rf ${DS} && ${TRACK} --input ${SEQ} ${FAST} --out ${DS}/ours.jsonl && \
+   ${CONVERT} --from handtrack --to nyu -i ${SEQ} -o ${DS}/nyu ${CONV_TRACK} --dataset nyu --input ${DS}/nyu --out ${DS}/nyu.jsonl && \
+   ${CONVERT} --from handtrack --to icvl -i ${SEQ} -o ${DS}/icvl ${CONV_TRACK} --dataset icvl --input ${DS}/icvl --out ${DS}/icvl.jsonl && \
+   ${CONVERT} --from handtrack --to msra -i ${SEQ} -o ${DS}/msra ${CONV_TRACK} --dataset msra --input ${DS}/msra --out ${DS}/msra.jsonl && \
+   ${CONVERT} --from handtrack --to hands2017 -i ${SEQ} -o ${DS}/h17 ${CONV_TRACK} --dataset hands2017 --input ${DS}/h17 --out ${DS}/h17.jsonl && \
+   ${CONVERT} --from handtrack --to fpha -i ${SEQ} -o ${DS}/fpha ${CONV_TRACK} --dataset fpha --input ${DS}/fpha --out ${DS}/fpha.jsonl && \
+   ${SAME_POSES} ${DS}/ours.jsonl ${DS}/nyu.jsonl ${DS}/icvl.jsonl ${DS}/msra.jsonl ${DS}/h17.jsonl ${DS}/fpha.jsonl")
+set(DJ ${WORK}/track_dataset_joints)
+track_test(track_dataset_joints ok "track output ok: 4 frames" sh -c
+  "${TRACK} --input ${SEQ} ${FAST} --joints icvl --out ${DJ}/p.jsonl && \
+   ${CHECK_TRACK} ${DJ}/p.jsonl 4 --joints 16")
+set(DB ${WORK}/bench_dataset)
+track_test(bench_dataset ok "fitted_offsets +icvl, 2 frames" sh -c
+  "rm -rf ${DB} && ${CONVERT} --from handtrack --to icvl -i ${SEQ} -o ${DB}/icvl --quiet > /dev/null && \
+   ${RBENCH} dataset --dataset icvl -i ${DB}/icvl --camera kinect_v2 --fit-offsets 2 ${FAST} -o ${DB}/r && \
+   test -s ${DB}/r/curves.csv && test -s ${DB}/r/per_joint.csv && test -s ${DB}/r/joint_map_fitted.yaml && \
+   grep -q palm ${DB}/r/per_joint.csv && \
+   /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/plot_bench.py ${DB}/r && \
+   test -s ${DB}/r/dataset_max_error.png && test -s ${DB}/r/dataset_per_joint.png")
+track_test(bench_dataset_ours_in_nyu ok "as_given +nyu, 4 frames" ${RBENCH} dataset --dataset handtrack
+  -i ${SEQ} --joints nyu ${FAST_TRACK} -o ${WORK}/bench_dataset_ours_in_nyu/r)
+cli_test(convert_help ok "--from" ${CONVERT} --help)
+cli_test(convert_unknown_layout fail "unknown dataset layout 'bighand' \\(known: handtrack, nyu" ${CONVERT}
+  --from handtrack --to bighand -i ${WORK} -o ${WORK}/convert_unknown_layout/out)
+set(CI ${WORK}/convert_icvl_input)
+track_test(convert_icvl_to_msra fail "cannot convert joints of the icvl convention into msra" sh -c
+  "rm -rf ${CI} && ${CONVERT} --from handtrack --to icvl -i ${SEQ} -o ${CI} --quiet > /dev/null && \
+   ${CONVERT} --from icvl --to msra -i ${CI} --camera kinect_v2 -o ${WORK}/convert_icvl_to_msra/msra")
+track_test(track_dataset_empty fail "no frames in the msra layout" ${TRACK} --dataset msra
+  --input ${SEQ} ${FAST_TRACK} --out ${WORK}/track_dataset_empty/p.jsonl)
+track_test(track_dataset_unknown fail "--dataset: unknown dataset layout 'nyu2'" ${TRACK} --dataset nyu2
+  --input ${SEQ} ${FAST_TRACK} --out ${WORK}/track_dataset_unknown/p.jsonl)
+set(NA ${WORK}/no_annotations_input)
+track_test(bench_dataset_no_annotations fail "has no annotations to score against" sh -c
+  "mkdir -p ${NA}/images && cp ${SEQ}/depth/000000.png ${NA}/images/image_D00000001.png && \
+   ${RBENCH} dataset --dataset hands2017 -i ${NA} --camera kinect_v2 ${FAST} -o ${WORK}/bench_dataset_no_annotations/r")
 cli_test(track_bad_roi_size fail "--roi-size 128 does not match" ${TRACK}
   --input ${SEQ} --roi-size 128 --out ${WORK}/track_bad_roi_size/p.jsonl)
 cli_test(track_bad_format fail "--format must be jsonl, hdf5 or auto" ${TRACK}

@@ -7,8 +7,10 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "common/app_main.h"
 #include "common/tracker_flags.h"
@@ -67,7 +69,8 @@ struct DatasetScore {
 
 DatasetScore Score(const std::string& variant, const JointMap& map,
                    bool offsets, const std::vector<Eigen::Matrix3Xd>& estimates,
-                   const DatasetReader& reader, long begin, long end) {
+                   const std::function<Eigen::Matrix3Xd(long)>& truth,
+                   long begin, long end) {
   DatasetScore s;
   s.variant = variant;
   const long n = long(map.joints.size());
@@ -80,8 +83,8 @@ DatasetScore Score(const std::string& variant, const JointMap& map,
       s.errors.emplace_back();
       continue;
     }
-    s.errors.push_back(JointErrors(map.Apply(estimates[size_t(f)], offsets),
-                                   reader.Joints(f)));
+    s.errors.push_back(
+        JointErrors(map.Apply(estimates[size_t(f)], offsets), truth(f)));
     sum += s.errors.back();
     total += s.errors.back().mean();
   }
@@ -168,9 +171,15 @@ void Dataset(int argc, char** argv) {
                                      : DatasetLayoutName(layout);
   const JointMap map = ResolveJointMap(
       args.count("joints") ? args["joints"].as<std::string>() : convention);
+  // Our 21 keypoints may be scored in another convention: their truth goes
+  // through that convention's shipped map, as handtrack-convert writes it.
+  std::optional<JointConversion> truth_map;
   if (map.dataset != convention) {
-    HT_THROW("--joints maps to ", map.dataset, "'s joints but ", input.string(),
-             " holds ", convention, "'s");
+    if (convention != "handtrack") {
+      HT_THROW("--joints maps to ", map.dataset, "'s joints but ",
+               input.string(), " holds ", convention, "'s");
+    }
+    truth_map.emplace(convention, map.dataset);
   }
   long count = reader.size();
   if (args.count("count")) {
@@ -184,7 +193,10 @@ void Dataset(int argc, char** argv) {
   const TrackerOptions options = TrackerOptionsFromFlags(args);
   const HandModel hand = LoadHandModel(hand_path);
   const std::vector<std::string>& names =
-      DatasetJointNames(ParseDatasetLayout(convention));
+      DatasetJointNames(ParseDatasetLayout(map.dataset));
+  auto truth = [&](long f) {
+    return truth_map ? (*truth_map)(reader.Joints(f)) : reader.Joints(f);
+  };
 
   double seconds = 0;
   folder.Write([&] {
@@ -220,7 +232,7 @@ void Dataset(int argc, char** argv) {
     JointMap fitted = map;
     if (fit > 0) {
       std::vector<Eigen::Matrix3Xd> truths;
-      for (long f = 0; f < fit; ++f) truths.push_back(reader.Joints(f));
+      for (long f = 0; f < fit; ++f) truths.push_back(truth(f));
       const std::vector<Eigen::Matrix3Xd> train(estimates.begin(),
                                                 estimates.begin() + fit);
       const long used = FitJointOffsets(train, truths, &fitted);
@@ -229,10 +241,10 @@ void Dataset(int argc, char** argv) {
       SaveJointMap(fitted, folder.work() / "joint_map_fitted.yaml");
     }
     scores.push_back(
-        Score("as_given", map, true, estimates, reader, fit, count));
+        Score("as_given", map, true, estimates, truth, fit, count));
     if (fit > 0) {
       scores.push_back(
-          Score("fitted_offsets", fitted, true, estimates, reader, fit, count));
+          Score("fitted_offsets", fitted, true, estimates, truth, fit, count));
     }
     // Per frame, joint and threshold, one column per variant.
     std::string frames_csv = "frame,id,estimate", joints_csv = "joint",
@@ -275,7 +287,7 @@ void Dataset(int argc, char** argv) {
           "%-15s %s, %ld frames (%ld without a hand): mean joint error %.2f "
           "mm; frames with max error < 20 / 30 / 40 / 80 mm: %.1f / %.1f / "
           "%.1f / %.1f%%\n",
-          s.variant.c_str(), convention.c_str(), s.frames, s.without, s.mean_mm,
+          s.variant.c_str(), map.dataset.c_str(), s.frames, s.without, s.mean_mm,
           100 * s.curves.worst_case[20], 100 * s.curves.worst_case[30],
           100 * s.curves.worst_case[40], 100 * s.curves.worst_case[80]);
     }

@@ -1,11 +1,17 @@
 """Reads handtrack-track output (JSON lines, or HDF5 with h5py) and checks its
 documented schema (docs/tracking.md).
-Usage: check_track_output.py FILE FRAMES [LOST_INDEX REASON_PART]
+Usage: check_track_output.py FILE FRAMES [LOST_INDEX REASON_PART] [--joints N]
 With LOST_INDEX, that record must be lost, without a pose, and its reason
-must contain REASON_PART."""
+must contain REASON_PART. --joints: the joints per frame (default 21; a
+dataset convention's count with handtrack-track --joints)."""
 import json
 import sys
 
+joint_count = 21
+if "--joints" in sys.argv:
+    k = sys.argv.index("--joints")
+    joint_count = int(sys.argv[k + 1])
+    del sys.argv[k:k + 2]
 path, frames = sys.argv[1], int(sys.argv[2])
 lost_index = int(sys.argv[3]) if len(sys.argv) > 3 else None
 reason_part = sys.argv[4] if len(sys.argv) > 4 else ""
@@ -20,7 +26,7 @@ if path.endswith(".jsonl"):
         assert list(r.keys()) == keys, list(r.keys())
         assert set(r["timings_ms"]) == {"roi", "reinit", "fit", "refine", "total"}
         if r["pose"] is not None:
-            assert len(r["pose"]) == 74 and len(r["joints"]) == 21
+            assert len(r["pose"]) == 74 and len(r["joints"]) == joint_count
             assert all(len(j) == 3 for j in r["joints"])
             assert 0.0 <= r["confidence"] <= 1.0
         if not r["lost"]:
@@ -46,7 +52,7 @@ else:
         "lost": ((frames,), np.uint8),
         "hand_found": ((frames,), np.uint8),
         "pose": ((frames, 74), np.float64),
-        "joints": ((frames, 21, 3), np.float64),
+        "joints": ((frames, joint_count, 3), np.float64),
         "energy": ((frames,), np.float64),
         "confidence": ((frames,), np.float64),
         "roi": ((frames, 4), np.float64),

@@ -5,7 +5,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "handtrack/dataset/json_util.h"
+#include "handtrack/io/json_util.h"
 #include "handtrack/geometry/rotation.h"
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/io/depth_io.h"

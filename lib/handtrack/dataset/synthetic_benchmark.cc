@@ -5,7 +5,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
-#include "handtrack/dataset/json_util.h"
+#include "handtrack/io/json_util.h"
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/io/depth_io.h"
 #include "handtrack/util/error.h"

@@ -228,7 +228,7 @@ JointConversion::JointConversion(const std::string& from,
   if (std::count(to_ours_.begin(), to_ours_.end(), -1) > 0) {
     HT_THROW("cannot convert joints of the ", from, " convention into ", to,
              "'s: ", from,
-             "'s joints are not our keypoints in another order (convert to "
+             "'s joints do not hold all of our 21 keypoints (convert to "
              "handtrack to keep them as they are)");
   }
 }

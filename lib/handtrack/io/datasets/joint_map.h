@@ -57,10 +57,10 @@ long FitJointOffsets(const std::vector<Eigen::Matrix3Xd>& estimates,
 
 // Converts joints from one dataset convention to another (names as
 // DatasetLayoutNames(), with the shipped maps): equal joint lists are
-// copied; ours go through the target's map; a convention whose map is a
-// permutation of our 21 keypoints (MSRA, HANDS2017, FPHA) is first turned
-// back into ours. The constructor throws when neither holds (e.g. NYU or
-// ICVL into another dataset's joints).
+// copied; ours go through the target's map; a convention whose map holds
+// each of our 21 keypoints as one of its joints (MSRA, HANDS2017, FPHA and
+// NYU) is first turned back into ours. The constructor throws when neither
+// holds (ICVL into another dataset's joints).
 class JointConversion {
  public:
   JointConversion(const std::string& from, const std::string& to);

@@ -10,10 +10,10 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
-#include "handtrack/dataset/json_util.h"
 #include "handtrack/hand/skeleton.h"
 #include "handtrack/io/config_io.h"
 #include "handtrack/io/depth_io.h"
+#include "handtrack/io/json_util.h"
 #include "handtrack/io/mat_file.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
@@ -783,8 +783,8 @@ void DatasetWriter::Add(const DepthImage& depth,
       std::string bytes(reinterpret_cast<const char*>(h), sizeof h);
       for (int y = top; y < bottom; ++y) {
         for (int x = left; x < right; ++x) {
-          const float z = depth(x, y);
-          const float v = DepthToMillimetres(z, w.z_bg) ? z * 1000.0f : 0.0f;
+          // Whole millimetres, as the sensor gave them.
+          const float v = float(DepthToMillimetres(depth(x, y), w.z_bg));
           bytes.append(reinterpret_cast<const char*>(&v), 4);
         }
       }

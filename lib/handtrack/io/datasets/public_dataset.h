@@ -106,7 +106,7 @@ class DatasetReader {
 
 // Writes frames and joints into `dir` (typically an OutputDirectory's
 // temporary) in a layout; Close() writes the annotations. Every write is
-// checked. Depth is quantized as the layout stores it (mm; MSRA: float mm).
+// checked. Depth is stored in whole millimetres (MSRA: as floats).
 class DatasetWriter {
  public:
   // `convention` (ours only): the joint convention the joints follow.

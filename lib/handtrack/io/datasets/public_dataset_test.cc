@@ -43,11 +43,11 @@ Rendered Render(const std::string& camera_name) {
   return r;
 }
 
-// The depth a layout stores for `z`: millimetres (integer but for MSRA).
-float Quantized(DatasetLayout layout, float z, float z_bg) {
+// The depth every layout stores for `z`: whole millimetres (MSRA: as
+// floats).
+float Quantized(float z, float z_bg) {
   const uint16_t mm = DepthToMillimetres(z, z_bg);
-  if (mm == 0) return z_bg;
-  return layout == DatasetLayout::kMsra ? (z * 1000.0f) * 0.001f : mm * 0.001f;
+  return mm == 0 ? z_bg : mm * 0.001f;
 }
 
 class PublicDatasetTest : public ::testing::TestWithParam<std::string> {
@@ -95,7 +95,7 @@ TEST_P(PublicDatasetTest, RoundTripKeepsDepthAndJoints) {
     ASSERT_EQ(depth.height(), source.height());
     for (int y = 0; y < depth.height(); ++y) {
       for (int x = 0; x < depth.width(); ++x) {
-        const float want = Quantized(layout(), source(x, y), kZBg);
+        const float want = Quantized(source(x, y), kZBg);
         ASSERT_FLOAT_EQ(depth(x, y), want)
             << GetParam() << " frame " << f << " pixel " << x << "," << y;
         hand_pixels += want < kZBg;

@@ -1,7 +1,8 @@
 #pragma once
 
-// JSON pieces shared by the benchmark builders' manifests and ground-truth
-// files (internal to the dataset module).
+// JSON pieces of the benchmark builders' manifests and ground-truth files,
+// shared by the dataset module and the public-dataset readers
+// (io/datasets).
 
 #include <Eigen/Core>
 #include <filesystem>
