@@ -483,7 +483,7 @@ foreach(case bad_proto_pose_layer2 bad_rotation_bin_bench
     input_is_output read_only_targets render_bad_sheet_columns
     track_out_is_directory kill_track_train_render
     kill_leaves_nothing_for_good kill_generate_resumes render_memory_bounded
-    huge_counts_refused messages)
+    huge_counts_refused messages convert_faults)
   add_test(NAME fault/${case} COMMAND ${FAULTS} ${case})
   set_tests_properties(fault/${case} PROPERTIES TIMEOUT 300
     FIXTURES_REQUIRED reinit

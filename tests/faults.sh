@@ -151,6 +151,23 @@ EOF
     [ -f "$first" ] || fail "the damaged segment was removed" ;;
 
   # 3. No data loss.
+  convert_faults)
+    # A full disk, the input as output, a folder it did not write.
+    "$BIN/handtrack-make-benchmark" fingerpaint --frames 2 \
+      --subjects adult_medium --quiet -o fp > /dev/null || fail "fixture"
+    seq=fp/adult_medium/combined
+    run_fail "File too large|cannot write" disk_full 20 \
+      "$BIN/handtrack-convert" --from handtrack --to msra -i "$seq" -o msra --quiet
+    absent msra; no_temporaries
+    before="$(checksum "$seq/ground_truth.jsonl")"
+    run_fail "is an input of this run|exists" "$BIN/handtrack-convert" \
+      --from handtrack --to handtrack -i "$seq" -o "$seq" --overwrite --quiet
+    [ "$(checksum "$seq/ground_truth.jsonl")" = "$before" ] || fail "input changed"
+    mkdir mine && echo precious > mine/notes.txt
+    run_fail "mine" "$BIN/handtrack-convert" --from handtrack --to icvl \
+      -i "$seq" -o mine --overwrite --quiet
+    [ "$(cat mine/notes.txt)" = precious ] || fail "mine/notes.txt changed"
+    no_temporaries ;;
   make_benchmark_existing_dir)
     mkdir bench && echo precious > bench/notes.txt
     run_fail "bench exists.*--overwrite" "$BIN/handtrack-make-benchmark" \

@@ -126,6 +126,9 @@ void Dataset(int argc, char** argv) {
       ("fit-offsets", "Fit per-joint offsets on the first N frames and score "
        "the rest with and without them (0 = no fit)",
        cxxopts::value<long>()->default_value("0"))
+      ("fit-max-error", "Frames whose mean joint error before offsets is above "
+       "this (mm) are tracking failures and left out of the fit",
+       cxxopts::value<double>()->default_value("20"))
       ("hand", "Hand mesh", cxxopts::value<std::string>()->default_value("adult_medium"))
       ("count", "Evaluate only the first N frames", cxxopts::value<long>())
       ("resume", "Rerun into an interrupted run's <out>.partial (same settings)");
@@ -145,6 +148,10 @@ void Dataset(int argc, char** argv) {
   }
   const long fit = args["fit-offsets"].as<long>();
   if (fit < 0) HT_THROW("--fit-offsets must be >= 0, got ", fit);
+  const double fit_max_mm = args["fit-max-error"].as<double>();
+  if (!(fit_max_mm > 0)) {
+    HT_THROW("--fit-max-error must be positive, got ", fit_max_mm);
+  }
   const ResultsFolder folder(args["out"].as<std::string>(),
                              args.count("resume") > 0);
   const fs::path model_path = args.count("model")
@@ -229,15 +236,22 @@ void Dataset(int argc, char** argv) {
       if (progress) progress(f + 1, count);
     }
     std::vector<DatasetScore> scores;
+    long fit_used = 0;
     JointMap fitted = map;
     if (fit > 0) {
       std::vector<Eigen::Matrix3Xd> truths;
       for (long f = 0; f < fit; ++f) truths.push_back(truth(f));
       const std::vector<Eigen::Matrix3Xd> train(estimates.begin(),
                                                 estimates.begin() + fit);
-      const long used = FitJointOffsets(train, truths, &fitted);
-      if (used == 0)
-        HT_THROW("--fit-offsets: no hand found in the first ", fit, " frames");
+      const long used =
+          FitJointOffsets(train, truths, &fitted, fit_max_mm * 1e-3);
+      fit_used = used;
+      if (used == 0) {
+        HT_THROW("--fit-offsets: none of the first ", fit,
+                 " frames has a hand within --fit-max-error ", fit_max_mm,
+                 " mm");
+      }
+      std::printf("offsets fitted on %ld of the first %ld frames\n", used, fit);
       SaveJointMap(fitted, folder.work() / "joint_map_fitted.yaml");
     }
     scores.push_back(
@@ -283,13 +297,17 @@ void Dataset(int argc, char** argv) {
     json results = json::array();
     for (const DatasetScore& s : scores) {
       results.push_back(s.Json(names));
+      if (s.variant == "fitted_offsets") {
+        results.back()["offsets_fitted_on_frames"] = fit_used;
+      }
       std::printf(
           "%-15s %s, %ld frames (%ld without a hand): mean joint error %.2f "
           "mm; frames with max error < 20 / 30 / 40 / 80 mm: %.1f / %.1f / "
           "%.1f / %.1f%%\n",
-          s.variant.c_str(), map.dataset.c_str(), s.frames, s.without, s.mean_mm,
-          100 * s.curves.worst_case[20], 100 * s.curves.worst_case[30],
-          100 * s.curves.worst_case[40], 100 * s.curves.worst_case[80]);
+          s.variant.c_str(), map.dataset.c_str(), s.frames, s.without,
+          s.mean_mm, 100 * s.curves.worst_case[20],
+          100 * s.curves.worst_case[30], 100 * s.curves.worst_case[40],
+          100 * s.curves.worst_case[80]);
     }
     seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start)

@@ -181,8 +181,8 @@ void SaveJointMap(const JointMap& map, const fs::path& path) {
 }
 
 long FitJointOffsets(const std::vector<Eigen::Matrix3Xd>& estimates,
-                     const std::vector<Eigen::Matrix3Xd>& truths,
-                     JointMap* map) {
+                     const std::vector<Eigen::Matrix3Xd>& truths, JointMap* map,
+                     double max_mean_error) {
   HT_CHECK(estimates.size() == truths.size(),
            "FitJointOffsets: ", estimates.size(), " estimates but ",
            truths.size(), " truths");
@@ -193,8 +193,9 @@ long FitJointOffsets(const std::vector<Eigen::Matrix3Xd>& estimates,
     if (estimates[f].cols() == 0) continue;
     HT_CHECK(truths[f].cols() == n, "FitJointOffsets: frame ", f, " has ",
              truths[f].cols(), " true joints, the map ", n);
-    const Eigen::Matrix3d frame = HandFrame(estimates[f]);
-    sum += frame.transpose() * (truths[f] - map->Apply(estimates[f], false));
+    const Eigen::Matrix3Xd d = truths[f] - map->Apply(estimates[f], false);
+    if (!(d.colwise().norm().mean() <= max_mean_error)) continue;
+    sum += HandFrame(estimates[f]).transpose() * d;
     ++used;
   }
   if (used == 0) return 0;

@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -49,11 +50,14 @@ void SaveJointMap(const JointMap& map, const std::filesystem::path& path);
 // HandFrame(estimate)^T (truth - Apply(estimate, false)): the fixed
 // displacement between where our keypoints put a dataset joint and where
 // the dataset annotates it. `estimates` holds 21 keypoints per frame,
-// `truths` the dataset's joints; frames with an empty estimate are skipped.
+// `truths` the dataset's joints; frames with an empty estimate, and frames
+// whose mean joint error before offsets exceeds `max_mean_error` (metres:
+// tracking failures, not the conventions' difference), are skipped.
 // Returns the number of frames used (offsets unchanged when none).
-long FitJointOffsets(const std::vector<Eigen::Matrix3Xd>& estimates,
-                     const std::vector<Eigen::Matrix3Xd>& truths,
-                     JointMap* map);
+long FitJointOffsets(
+    const std::vector<Eigen::Matrix3Xd>& estimates,
+    const std::vector<Eigen::Matrix3Xd>& truths, JointMap* map,
+    double max_mean_error = std::numeric_limits<double>::infinity());
 
 // Converts joints from one dataset convention to another (names as
 // DatasetLayoutNames(), with the shipped maps): equal joint lists are

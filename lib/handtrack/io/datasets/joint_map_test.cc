@@ -92,7 +92,13 @@ TEST_F(JointMapTest, FittedOffsetsRecoverAFixedDisplacement) {
   }
   estimates.push_back(Eigen::Matrix3Xd());  // a frame without estimate
   truths.push_back(truths.back());
-  EXPECT_EQ(FitJointOffsets(estimates, truths, &map), 5);
+  // A tracking failure: 10 cm off, left out by the error bound.
+  estimates.push_back(Keypoints().colwise() + Eigen::Vector3d(0.1, 0, 0));
+  truths.push_back(map.Apply(Keypoints()));
+  JointMap unbounded = map;
+  EXPECT_EQ(FitJointOffsets(estimates, truths, &unbounded), 6);
+  EXPECT_FALSE(unbounded.joints[0].offset.isApprox(shift, 1e-3));
+  EXPECT_EQ(FitJointOffsets(estimates, truths, &map, 0.02), 5);
   ASSERT_TRUE(map.has_offsets);
   for (const JointMapEntry& e : map.joints) {
     EXPECT_TRUE(e.offset.isApprox(shift, 1e-9)) << e.name;
