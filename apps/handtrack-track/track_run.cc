@@ -120,11 +120,7 @@ Inputs ReadInputs(const TrackJob& job) {
   if (!job.joints.empty()) in.joints = ResolveJointMap(job.joints);
   if (!job.dataset.empty()) {
     const DatasetLayout layout = ParseDatasetLayout(job.dataset);
-    const std::string camera = !job.camera.empty() ? job.camera
-                               : !DatasetCameraName(layout).empty()
-                                   ? DatasetCameraName(layout)
-                                   : std::string("kinect_v2");
-    in.camera = ResolveCamera(camera);
+    in.camera = DatasetInputCamera(layout, job.input, job.camera);
     DatasetReadOptions options;
     options.annotations = job.annotations;
     options.nyu_kinect = job.kinect;
