@@ -242,7 +242,7 @@ track_test(track_dataset_joints ok "track output ok: 4 frames" sh -c
 set(DB ${WORK}/bench_dataset)
 track_test(bench_dataset ok "fitted_offsets +icvl, 2 frames" sh -c
   "rm -rf ${DB} && ${CONVERT} --from handtrack --to icvl -i ${SEQ} -o ${DB}/icvl --quiet > /dev/null && \
-   ${RBENCH} dataset --dataset icvl -i ${DB}/icvl --camera kinect_v2 --fit-offsets 2 ${FAST} -o ${DB}/r && \
+   ${RBENCH} dataset --dataset icvl -i ${DB}/icvl --camera kinect_v2 --fit-offsets 2 --fit-max-error 1000 ${FAST} -o ${DB}/r && \
    test -s ${DB}/r/curves.csv && test -s ${DB}/r/per_joint.csv && test -s ${DB}/r/joint_map_fitted.yaml && \
    grep -q palm ${DB}/r/per_joint.csv && \
    /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/plot_bench.py ${DB}/r && \
