@@ -225,7 +225,7 @@ track_test(track_hdf5 ok "track output ok: 3 frames" sh -c
 # in each layout and tracked from it gives the poses tracked from ours.
 set(CONVERT $<TARGET_FILE:handtrack-convert>)
 set(DS ${WORK}/track_datasets)
-set(SAME_POSES "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/same_track_poses.py")
+set(SAME_FRAMES "/usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/same_poses.py --ignore id")
 set(CONV_TRACK "--quiet > /dev/null && ${TRACK} --camera kinect_v2 ${FAST}")
 track_test(track_dataset_layouts ok "same poses: 4 frames in 5 outputs" sh -c
   "rm -rf ${DS} && ${TRACK} --input ${SEQ} ${FAST} --out ${DS}/ours.jsonl && \
@@ -234,7 +234,7 @@ track_test(track_dataset_layouts ok "same poses: 4 frames in 5 outputs" sh -c
    ${CONVERT} --from handtrack --to msra -i ${SEQ} -o ${DS}/msra ${CONV_TRACK} --dataset msra --input ${DS}/msra --out ${DS}/msra.jsonl && \
    ${CONVERT} --from handtrack --to hands2017 -i ${SEQ} -o ${DS}/h17 ${CONV_TRACK} --dataset hands2017 --input ${DS}/h17 --out ${DS}/h17.jsonl && \
    ${CONVERT} --from handtrack --to fpha -i ${SEQ} -o ${DS}/fpha ${CONV_TRACK} --dataset fpha --input ${DS}/fpha --out ${DS}/fpha.jsonl && \
-   ${SAME_POSES} ${DS}/ours.jsonl ${DS}/nyu.jsonl ${DS}/icvl.jsonl ${DS}/msra.jsonl ${DS}/h17.jsonl ${DS}/fpha.jsonl")
+   ${SAME_FRAMES} ${DS}/ours.jsonl ${DS}/nyu.jsonl ${DS}/icvl.jsonl ${DS}/msra.jsonl ${DS}/h17.jsonl ${DS}/fpha.jsonl")
 set(DJ ${WORK}/track_dataset_joints)
 track_test(track_dataset_joints ok "track output ok: 4 frames" sh -c
   "${TRACK} --input ${SEQ} ${FAST} --joints icvl --out ${DJ}/p.jsonl && \
