@@ -383,7 +383,7 @@ void OpenNyu(DatasetReader::Impl* r) {
   r->files = ListFiles(r->input, "depth_" + std::to_string(k) + "_", ".png");
   r->annotations = AnnotationPath(*r, false);
   if (r->annotations.empty()) return;
-  const auto vars = ReadMatFile(r->annotations);
+  const auto vars = ReadMatFile(r->annotations, {"joint_xyz"});
   auto it = vars.find("joint_xyz");
   if (it == vars.end()) {
     HT_THROW(r->annotations.string(), ": has no variable joint_xyz");
