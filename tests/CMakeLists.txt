@@ -247,8 +247,12 @@ track_test(bench_dataset ok "fitted_offsets +icvl, 2 frames" sh -c
    grep -q palm ${DB}/r/per_joint.csv && \
    /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/plot_bench.py ${DB}/r && \
    test -s ${DB}/r/dataset_max_error.png && test -s ${DB}/r/dataset_per_joint.png")
-track_test(bench_dataset_ours_in_nyu ok "as_given +nyu, 4 frames" ${RBENCH} dataset --dataset handtrack
-  -i ${SEQ} --joints nyu ${FAST_TRACK} -o ${WORK}/bench_dataset_ours_in_nyu/r)
+set(DN ${WORK}/bench_dataset_ours_in_nyu)
+track_test(bench_dataset_ours_in_nyu ok "^15 ${DN}/r/per_joint.csv" sh -c
+  "${RBENCH} dataset --dataset handtrack -i ${SEQ} --joints nyu --eval-joints nyu14 ${FAST} -o ${DN}/r && \
+   grep -q 'scored_in.: .nyu' ${DN}/r/config.json && wc -l ${DN}/r/per_joint.csv")
+track_test(track_kinect_without_nyu fail "--kinect needs --dataset nyu" ${TRACK} --dataset icvl
+  --kinect 2 --input ${SEQ} ${FAST_TRACK} --out ${WORK}/track_kinect_without_nyu/p.jsonl)
 cli_test(convert_help ok "--from" ${CONVERT} --help)
 cli_test(convert_unknown_layout fail "unknown dataset layout 'bighand' \\(known: handtrack, nyu" ${CONVERT}
   --from handtrack --to bighand -i ${WORK} -o ${WORK}/convert_unknown_layout/out)

@@ -4,6 +4,7 @@
 // share of frames whose largest joint error is below eps (0-80 mm), with
 // and without per-joint offsets fitted on the first frames
 // (docs/datasets.md).
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -11,6 +12,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <sstream>
 
 #include "common/app_main.h"
 #include "common/tracker_flags.h"
@@ -39,6 +41,11 @@ using nlohmann::json;
 namespace {
 
 constexpr double kMaxEps = 0.08;  // metres: the curves' range
+// The 14 of NYU's 36 joints that the literature reports (Tompson et al.'s
+// evaluation as DeepPrior and later papers use it).
+constexpr char kNyu14[] =
+    "F1_KNU3_A,F1_KNU2_B,F2_KNU3_A,F2_KNU2_B,F3_KNU3_A,F3_KNU2_B,F4_KNU3_A,"
+    "F4_KNU2_B,TH_KNU3_A,TH_KNU3_B,TH_KNU2_B,PALM_1,PALM_2,PALM_3";
 
 // The metrics of one joint map over frames [begin, end).
 struct DatasetScore {
@@ -68,12 +75,13 @@ struct DatasetScore {
 };
 
 DatasetScore Score(const std::string& variant, const JointMap& map,
-                   bool offsets, const std::vector<Eigen::Matrix3Xd>& estimates,
+                   const std::vector<int>& eval, bool offsets,
+                   const std::vector<Eigen::Matrix3Xd>& estimates,
                    const std::function<Eigen::Matrix3Xd(long)>& truth,
                    long begin, long end) {
   DatasetScore s;
   s.variant = variant;
-  const long n = long(map.joints.size());
+  const long n = long(eval.size());
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(n);
   double total = 0;
   for (long f = begin; f < end; ++f) {
@@ -83,8 +91,10 @@ DatasetScore Score(const std::string& variant, const JointMap& map,
       s.errors.emplace_back();
       continue;
     }
+    const Eigen::Matrix3Xd mapped = map.Apply(estimates[size_t(f)], offsets);
+    const Eigen::Matrix3Xd true_joints = truth(f);
     s.errors.push_back(
-        JointErrors(map.Apply(estimates[size_t(f)], offsets), truth(f)));
+        JointErrors(mapped(Eigen::all, eval), true_joints(Eigen::all, eval)));
     sum += s.errors.back();
     total += s.errors.back().mean();
   }
@@ -129,6 +139,9 @@ void Dataset(int argc, char** argv) {
       ("fit-max-error", "Frames whose mean joint error before offsets is above "
        "this (mm) are tracking failures and left out of the fit",
        cxxopts::value<double>()->default_value("20"))
+      ("eval-joints", "Score only these joints of the convention, "
+       "comma-separated, or nyu14 (the 14 NYU joints papers report)",
+       cxxopts::value<std::string>())
       ("hand", "Hand mesh", cxxopts::value<std::string>()->default_value("adult_medium"))
       ("count", "Evaluate only the first N frames", cxxopts::value<long>())
       ("resume", "Rerun into an interrupted run's <out>.partial (same settings)");
@@ -181,7 +194,8 @@ void Dataset(int argc, char** argv) {
   // Our 21 keypoints may be scored in another convention: their truth goes
   // through that convention's shipped map, as handtrack-convert writes it.
   std::optional<JointConversion> truth_map;
-  if (map.dataset != convention) {
+  if (DatasetJointNames(ParseDatasetLayout(map.dataset)) !=
+      DatasetJointNames(ParseDatasetLayout(convention))) {
     if (convention != "handtrack") {
       HT_THROW("--joints maps to ", map.dataset, "'s joints but ",
                input.string(), " holds ", convention, "'s");
@@ -199,8 +213,28 @@ void Dataset(int argc, char** argv) {
   }
   const TrackerOptions options = TrackerOptionsFromFlags(args);
   const HandModel hand = LoadHandModel(hand_path);
-  const std::vector<std::string>& names =
+  const std::vector<std::string>& all_names =
       DatasetJointNames(ParseDatasetLayout(map.dataset));
+  // The joints scored: all, or --eval-joints (the papers' subsets).
+  std::vector<int> eval;
+  std::vector<std::string> names;
+  if (args.count("eval-joints")) {
+    std::string list = args["eval-joints"].as<std::string>();
+    if (list == "nyu14") list = kNyu14;
+    std::stringstream in(list);
+    for (std::string name; std::getline(in, name, ',');) {
+      const auto it = std::find(all_names.begin(), all_names.end(), name);
+      if (it == all_names.end()) {
+        HT_THROW("--eval-joints: '", name, "' is not a joint of ", map.dataset);
+      }
+      eval.push_back(int(it - all_names.begin()));
+      names.push_back(name);
+    }
+    if (eval.empty()) HT_THROW("--eval-joints names no joint");
+  } else {
+    names = all_names;
+    for (size_t j = 0; j < names.size(); ++j) eval.push_back(int(j));
+  }
   auto truth = [&](long f) {
     return truth_map ? (*truth_map)(reader.Joints(f)) : reader.Joints(f);
   };
@@ -215,9 +249,12 @@ void Dataset(int argc, char** argv) {
         {"camera", camera.name},
         {"kinect", kinect},
         {"convention", convention},
+        {"scored_in", map.dataset},
         {"joints",
          args.count("joints") ? args["joints"].as<std::string>() : convention},
+        {"eval_joints", names},
         {"fit_offsets", fit},
+        {"fit_max_error_mm", fit_max_mm},
         {"model", model_path.string()},
         {"hand", hand_path.string()},
         {"frames", count},
@@ -228,7 +265,6 @@ void Dataset(int argc, char** argv) {
     const auto start = std::chrono::steady_clock::now();
     Tracker tracker(model, hand, camera, options);
     std::vector<Eigen::Matrix3Xd> estimates(static_cast<size_t>(count));
-    std::string per_frame = "frame,id,hand_found,lost";
     for (long f = 0; f < count; ++f) {
       const TrackResult r = tracker.Track(reader.Read(f));
       if (r.hand_found && r.joints.cols() == 21)
@@ -255,10 +291,10 @@ void Dataset(int argc, char** argv) {
       SaveJointMap(fitted, folder.work() / "joint_map_fitted.yaml");
     }
     scores.push_back(
-        Score("as_given", map, true, estimates, truth, fit, count));
+        Score("as_given", map, eval, true, estimates, truth, fit, count));
     if (fit > 0) {
-      scores.push_back(
-          Score("fitted_offsets", fitted, true, estimates, truth, fit, count));
+      scores.push_back(Score("fitted_offsets", fitted, eval, true, estimates,
+                             truth, fit, count));
     }
     // Per frame, joint and threshold, one column per variant.
     std::string frames_csv = "frame,id,estimate", joints_csv = "joint",

@@ -2,10 +2,12 @@
 // (ours, NYU, ICVL, MSRA15, HANDS2017, FPHA), depth and joints, so that our
 // sets can be handed to other trackers and theirs read by ours
 // (docs/datasets.md).
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
 #include "common/app_main.h"
+#include "handtrack/io/config_io.h"
 #include "handtrack/io/datasets/joint_map.h"
 #include "handtrack/io/datasets/public_dataset.h"
 #include "handtrack/util/error.h"
@@ -47,6 +49,10 @@ void Convert(const cxxopts::ParseResult& args) {
       to == DatasetLayout::kHandtrack ? convention : DatasetLayoutName(to);
   std::optional<JointConversion> joints;
   if (reader.has_joints()) joints.emplace(convention, target);
+  if (!joints && (to == DatasetLayout::kIcvl || to == DatasetLayout::kMsra)) {
+    HT_THROW(input.string(), ": has no joints, and the ", DatasetLayoutName(to),
+             " layout needs them with every frame");
+  }
   const long count = args.count("count")
                          ? std::min(reader.size(), args["count"].as<long>())
                          : reader.size();
@@ -69,13 +75,22 @@ void Convert(const cxxopts::ParseResult& args) {
               DatasetLayoutName(to).c_str(), output.c_str(),
               reader.has_joints() ? ("in the " + target + " convention").c_str()
                                   : "none");
+  // Ours records the camera (manifest.json); the others imply theirs.
   const std::string own = DatasetCameraName(to);
-  if (!own.empty() && own != camera.name) {
-    std::printf(
-        "note: the frames are %dx%d from camera %s, not the %s layout's own "
-        "%s; read them back with --camera %s\n",
-        camera.width, camera.height, camera.name.c_str(),
-        DatasetLayoutName(to).c_str(), own.c_str(), camera.name.c_str());
+  if (!own.empty()) {
+    const CameraIntrinsics c = ResolveCamera(own);
+    const bool same = c.width == camera.width && c.height == camera.height &&
+                      std::abs(c.fx - camera.fx) < 1e-6 &&
+                      std::abs(c.fy - camera.fy) < 1e-6 &&
+                      std::abs(c.cx - camera.cx) < 1e-6 &&
+                      std::abs(c.cy - camera.cy) < 1e-6;
+    if (!same) {
+      std::printf(
+          "note: the frames are %dx%d from camera %s, not the %s layout's "
+          "own %s; read them back with --camera %s\n",
+          camera.width, camera.height, camera.name.c_str(),
+          DatasetLayoutName(to).c_str(), own.c_str(), camera.name.c_str());
+    }
   }
 }
 

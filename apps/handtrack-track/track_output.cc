@@ -168,11 +168,11 @@ json TrackResultJson(long frame, const std::string& id, const TrackResult& r,
   if (HasPose(r, joints)) {
     j["pose"] =
         std::vector<double>(r.pose.data(), r.pose.data() + r.pose.size());
-    json joints = json::array();
+    json points = json::array();
     for (long k = 0; k < r.joints.cols(); ++k) {
-      joints.push_back({r.joints(0, k), r.joints(1, k), r.joints(2, k)});
+      points.push_back({r.joints(0, k), r.joints(1, k), r.joints(2, k)});
     }
-    j["joints"] = joints;
+    j["joints"] = points;
     j["energy"] = r.energy;
     j["confidence"] = r.confidence;
   } else {

@@ -208,8 +208,12 @@ OptionsJson RunConfig(const TrackJob& job, const Inputs& in,
           {"handtrack_version", Version()},
           {"input", job.input.string()},
           {"input_kind", in.source.Kind()},
-          {"annotations", job.annotations.string()},
+          {"annotations", in.source.dataset
+                              ? in.source.dataset->annotations().string()
+                              : std::string()},
+          {"kinect", job.kinect},
           {"joints", in.joints ? in.joints->dataset : std::string("handtrack")},
+          {"joint_map", job.joints},
           {"first", job.first},
           {"count", in.end - job.first},
           {"model", in.model_path.string()},
@@ -293,6 +297,7 @@ std::string TrackJob::Validate() const {
     }
   }
   if (dataset.empty() && !annotations.empty()) return "--gt needs --dataset";
+  if (dataset != "nyu" && kinect != 1) return "--kinect needs --dataset nyu";
   if (kinect < 1 || kinect > 3) {
     return StrCat("--kinect must be 1, 2 or 3, got ", kinect);
   }

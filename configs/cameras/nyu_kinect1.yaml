@@ -2,7 +2,9 @@ format: handtrack.camera
 version: 1
 name: nyu_kinect1
 description: >-
-  NYU Hand Pose Dataset (Tompson et al. 2014), Kinect v1 (PrimeSense) depth at 640 x 480. Intrinsics are the ones the dataset's own uvd/xyz conversion uses (docs/datasets.md).
+  NYU Hand Pose Dataset (Tompson et al. 2014), Kinect v1 (PrimeSense) depth at 640 x 480.
+  Intrinsics as the published loaders (e.g. DeepPrior) convert its uvd and xyz
+  with (docs/datasets.md).
 width: 640       # pixels
 height: 480      # pixels
 fx: 588.03

@@ -3,10 +3,14 @@ version: 1
 dataset: nyu
 description: >-
   NYU's 36 points (F1 little .. F4 index, TH thumb; per digit KNU3_A at the
-  tip, KNU3_B at the DIP, KNU2_B at the PIP, KNU1_A at the MCP, the A/B points
-  between them halfway; PALM_1..6 on the palm, PALM_6 at the wrist). The
-  dataset does not document where its points sit: this is our reading, to be
-  corrected by offsets fitted on its training frames (docs/datasets.md).
+  tip, KNU3_B at the DIP, KNU2_B at the PIP, KNU1_A at the MCP, KNU2_A
+  halfway from the DIP to the PIP, KNU1_B a quarter of the way from the MCP
+  to the wrist). PALM_1 and PALM_2 are the two sides of the wrist and PALM_3
+  the palm's centre, as the published 14-joint evaluations read them;
+  PALM_4..6 are not used by those evaluations and are placed on the palm.
+  The dataset does not document where its points sit: this is our reading,
+  to be corrected by offsets fitted on its training frames
+  (docs/datasets.md).
 # Each joint of the dataset, in its order: the keypoint of ours it is at,
 # or a weighted mean of keypoints {keypoint: weight} (weights sum to 1).
 # Offsets (metres, hand frame) come from handtrack-bench dataset
@@ -42,9 +46,9 @@ joints:
   - {name: TH_KNU2_B, from: thumb_mcp}
   - {name: TH_KNU1_A, from: thumb_cmc}
   - {name: TH_KNU1_B, from: {thumb_cmc: 0.75, wrist: 0.25}}
-  - {name: PALM_1, from: {wrist: 0.5, little_mcp: 0.5}}
-  - {name: PALM_2, from: {wrist: 0.5, index_mcp: 0.5}}
+  - {name: PALM_1, from: {wrist: 1, little_mcp: 0.45, index_mcp: -0.45}}
+  - {name: PALM_2, from: {wrist: 1, index_mcp: 0.45, little_mcp: -0.45}}
   - {name: PALM_3, from: {wrist: 0.5, middle_mcp: 0.5}}
-  - {name: PALM_4, from: {wrist: 0.75, little_mcp: 0.25}}
-  - {name: PALM_5, from: {wrist: 0.75, index_mcp: 0.25}}
-  - {name: PALM_6, from: wrist}
+  - {name: PALM_4, from: {wrist: 0.5, little_mcp: 0.5}}
+  - {name: PALM_5, from: {wrist: 0.5, index_mcp: 0.5}}
+  - {name: PALM_6, from: {wrist: 0.75, middle_mcp: 0.25}}

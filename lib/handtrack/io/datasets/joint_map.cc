@@ -90,6 +90,10 @@ JointMap LoadJointMap(const fs::path& path) {
     entry.name = e.Get<std::string>("name");
     const YAML::Node from = e.Raw("from");
     auto add = [&](const std::string& name, double w) {
+      if (!std::isfinite(w)) {
+        HT_THROW(path.string(), ": ", e.Field("from"), ": weight of '", name,
+                 "' is not a finite number");
+      }
       const int k = KeypointIndex(name);
       if (k < 0) {
         HT_THROW(path.string(), ": ", e.Field("from"), ": '", name,
@@ -103,21 +107,23 @@ JointMap LoadJointMap(const fs::path& path) {
       sum = 1;
     } else if (from && from.IsMap()) {
       for (const auto& kv : from) {
+        std::string name;
         double w = 0;
         try {
+          name = kv.first.as<std::string>();
           w = kv.second.as<double>();
         } catch (const YAML::Exception&) {
-          HT_THROW(path.string(), ": ", e.Field("from"), ": weight of '",
-                   kv.first.as<std::string>(), "' is not a number");
+          HT_THROW(path.string(), ": ", e.Field("from"),
+                   " must map keypoint names to numbers");
         }
-        add(kv.first.as<std::string>(), w);
+        add(name, w);
         sum += w;
       }
     } else {
       HT_THROW(path.string(), ": ", e.Field("from"),
                " must be a keypoint name or {keypoint: weight, ...}");
     }
-    if (std::abs(sum - 1.0) > 1e-6) {
+    if (!(std::abs(sum - 1.0) <= 1e-6)) {
       HT_THROW(path.string(), ": ", e.Field("from"), ": weights sum to ", sum,
                ", not 1");
     }

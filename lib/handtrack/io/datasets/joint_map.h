@@ -34,7 +34,10 @@ struct JointMap {
 
 // The hand frame of 21 keypoints, as a rotation whose columns are its axes:
 // y from the wrist to the middle MCP, x along the little-to-index MCP
-// direction made orthogonal to y, z = x cross y.
+// direction made orthogonal to y, z = x cross y. A rotation only: offsets
+// are added to the mapped point. x points toward the thumb for a right
+// hand and away from it for a left one, so offsets fitted on one side's
+// hands do not carry over to the other's.
 Eigen::Matrix3d HandFrame(const Eigen::Matrix3Xd& keypoints);
 
 // Reads a joint map; throws naming the file and field on unknown keypoints,
@@ -62,9 +65,9 @@ long FitJointOffsets(
 // Converts joints from one dataset convention to another (names as
 // DatasetLayoutNames(), with the shipped maps): equal joint lists are
 // copied; ours go through the target's map; a convention whose map holds
-// each of our 21 keypoints as one of its joints (MSRA, HANDS2017, FPHA and
-// NYU) is first turned back into ours. The constructor throws when neither
-// holds (ICVL into another dataset's joints).
+// each of our 21 keypoints as one of its joints (MSRA, HANDS2017, FPHA) is
+// first turned back into ours. The constructor throws when neither holds
+// (ICVL's or NYU's joints into another dataset's).
 class JointConversion {
  public:
   JointConversion(const std::string& from, const std::string& to);

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
 #include <sstream>
 
 #include "handtrack/hand/skeleton.h"
@@ -17,6 +18,7 @@
 #include "handtrack/io/mat_file.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
+#include "handtrack/util/version.h"
 
 namespace handtrack {
 namespace fs = std::filesystem;
@@ -254,22 +256,33 @@ std::string DatasetCameraName(DatasetLayout layout) {
 
 CameraIntrinsics DatasetInputCamera(DatasetLayout layout, const fs::path& input,
                                     const std::string& flag) {
-  if (!flag.empty()) return ResolveCamera(flag);
   if (layout != DatasetLayout::kHandtrack) {
-    return ResolveCamera(DatasetCameraName(layout));
+    return ResolveCamera(flag.empty() ? DatasetCameraName(layout) : flag);
   }
   for (const fs::path& m :
        {input / "manifest.json", input / ".." / ".." / "manifest.json"}) {
     std::error_code ec;
     if (!fs::is_regular_file(m, ec)) continue;
+    std::optional<CameraIntrinsics> stored;
     try {
       const nlohmann::json j = nlohmann::json::parse(ReadTextFile(m));
-      if (j.contains("camera")) return CameraFromJson(j.at("camera"), m);
+      if (j.contains("camera")) stored = CameraFromJson(j.at("camera"), m);
     } catch (const nlohmann::json::exception& e) {
       HT_THROW(m.string(), ": ", e.what());
     }
+    if (!stored) continue;
+    if (flag.empty()) return *stored;
+    const CameraIntrinsics given = ResolveCamera(flag);
+    auto near = [](double a, double b) { return std::abs(a - b) < 1e-6; };
+    if (given.width != stored->width || given.height != stored->height ||
+        !near(given.fx, stored->fx) || !near(given.fy, stored->fy) ||
+        !near(given.cx, stored->cx) || !near(given.cy, stored->cy)) {
+      HT_THROW("--camera ", given.name, " differs from the camera ",
+               stored->name, " of ", m.string());
+    }
+    return given;
   }
-  return ResolveCamera("kinect_v2");
+  return ResolveCamera(flag.empty() ? "kinect_v2" : flag);
 }
 
 const std::vector<std::string>& DatasetJointNames(DatasetLayout layout) {
@@ -298,6 +311,7 @@ struct DatasetReader::Impl {
   CameraIntrinsics camera;
   DatasetReadOptions options;
   std::vector<fs::path> files;
+  std::vector<std::string> names;        // ICVL: the label paths, no extension
   std::vector<Eigen::Matrix3Xd> joints;  // empty: none
   std::string convention = "handtrack";
 };
@@ -436,6 +450,7 @@ void OpenIcvl(DatasetReader::Impl* r) {
     const std::vector<double> v =
         ParseNumbers(lines[k], 1, 16 * 3, r->annotations, long(k) + 1, &words);
     r->files.push_back(base / words[0]);
+    r->names.push_back(fs::path(words[0]).replace_extension().generic_string());
     Eigen::Matrix3Xd p(3, 16);
     for (int j = 0; j < 16; ++j) {
       p.col(j) = c.BackProject(v[3 * j], v[3 * j + 1], v[3 * j + 2] * 0.001);
@@ -455,9 +470,9 @@ void OpenMsra(DatasetReader::Impl* r) {
   if (k == lines.size()) HT_THROW(r->annotations.string(), ": empty");
   const std::vector<double> n =
       ParseNumbers(lines[k], 0, 1, r->annotations, long(k) + 1);
-  if (n[0] < 0 || n[0] != std::floor(n[0])) {
+  if (n[0] < 0 || n[0] != std::floor(n[0]) || n[0] > double(lines.size())) {
     HT_THROW(r->annotations.string(), ":", k + 1,
-             ": the first line must be the frame count");
+             ": the first line must be the frame count (got ", lines[k], ")");
   }
   const long count = long(n[0]);
   for (++k; k < lines.size(); ++k) {
@@ -563,7 +578,12 @@ const fs::path& DatasetReader::FramePath(long i) const {
 }
 
 std::string DatasetReader::Name(long i) const {
-  return FramePath(i).stem().string();
+  const fs::path& file = FramePath(i);
+  if (impl_->layout != DatasetLayout::kIcvl) return file.stem().string();
+  // ICVL's label paths span sequence folders: the id keeps them.
+  std::string id = impl_->names[size_t(i)];
+  std::replace(id.begin(), id.end(), '/', '_');
+  return id;
 }
 
 DepthImage DatasetReader::Read(long i) const {
@@ -573,15 +593,25 @@ DepthImage DatasetReader::Read(long i) const {
   DepthImage depth;
   if (impl_->layout == DatasetLayout::kMsra) {
     CheckFileExists(file, "frame");
-    const std::string bytes = ReadTextFile(file);
-    if (bytes.size() < 24) {
-      HT_THROW(file.string(), ": truncated header (", bytes.size(),
+    std::error_code ec;
+    const uintmax_t file_size = fs::file_size(file, ec);
+    if (ec) HT_THROW("cannot read ", file.string(), ": ", ec.message());
+    if (file_size < 24) {
+      HT_THROW(file.string(), ": truncated header (", file_size,
                " bytes, expected 24: width height left top right bottom)");
     }
     uint32_t h[6];
-    std::memcpy(h, bytes.data(), sizeof h);
-    CheckFrameSize(file, int(std::min<uint32_t>(h[0], 1u << 30)),
-                   int(std::min<uint32_t>(h[1], 1u << 30)), camera);
+    {
+      std::ifstream in(file, std::ios::binary);
+      if (!in.read(reinterpret_cast<char*>(h), sizeof h)) {
+        HT_THROW("cannot read ", file.string());
+      }
+    }
+    if (h[0] != uint32_t(camera.width) || h[1] != uint32_t(camera.height)) {
+      HT_THROW(file.string(), ": frame is ", h[0], "x", h[1], " but camera ",
+               camera.name, " is ", camera.width, "x", camera.height,
+               " (pass the dataset's camera with --camera)");
+    }
     const uint32_t left = h[2], top = h[3], right = h[4], bottom = h[5];
     if (left > right || top > bottom || right > h[0] || bottom > h[1]) {
       HT_THROW(file.string(), ": bounding box [", left, ", ", right, ") x [",
@@ -589,10 +619,16 @@ DepthImage DatasetReader::Read(long i) const {
                " image");
     }
     const size_t w = right - left, n = w * (bottom - top);
-    if (bytes.size() != 24 + 4 * n) {
-      HT_THROW(file.string(), ": ", bytes.size() - 24,
+    if (file_size != 24 + 4 * n) {
+      HT_THROW(file.string(), ": ", file_size - 24,
                " bytes of depth where the ", w, "x", bottom - top,
-               " box needs ", 4 * n, " (truncated file?)");
+               " box needs ", 4 * n,
+               file_size < 24 + 4 * n ? " (truncated file?)"
+                                      : " (not an MSRA depth frame?)");
+    }
+    const std::string bytes = ReadTextFile(file);
+    if (bytes.size() != file_size) {
+      HT_THROW(file.string(), ": changed while being read");
     }
     depth = DepthImage(camera.width, camera.height, z_bg);
     for (size_t k = 0; k < n; ++k) {
@@ -695,7 +731,10 @@ void DatasetWriter::Add(const DepthImage& depth,
                         const Eigen::Matrix3Xd& joints) {
   Impl& w = *impl_;
   HT_CHECK(!w.closed, "DatasetWriter: Add after Close");
-  CheckFrameSize(w.dir, depth.width(), depth.height(), w.camera);
+  HT_CHECK(depth.width() == w.camera.width && depth.height() == w.camera.height,
+           w.dir.string(), ": frame ", w.frames, " is ", depth.width(), "x",
+           depth.height(), " but the writer's camera ", w.camera.name, " is ",
+           w.camera.width, "x", w.camera.height);
   const bool has = joints.cols() > 0;
   if (w.frames == 0) w.with_joints = has;
   HT_CHECK(has == w.with_joints, w.dir.string(), ": frame ", w.frames,
@@ -812,6 +851,17 @@ void DatasetWriter::Close() {
   Impl& w = *impl_;
   HT_CHECK(!w.closed, "DatasetWriter: Close twice");
   w.closed = true;
+  if (w.layout == DatasetLayout::kHandtrack) {
+    // The camera, for DatasetInputCamera (and people).
+    const nlohmann::ordered_json manifest = {
+        {"format", "handtrack.sequence"},
+        {"version", 1},
+        {"frames", w.frames},
+        {"camera", CameraJson(w.camera)},
+        {"joints", w.with_joints ? w.convention : std::string()},
+        {"handtrack_version", Version()}};
+    WriteWholeFile(w.dir / "manifest.json", manifest.dump(2) + "\n");
+  }
   if (!w.with_joints) return;
   const fs::path file = w.dir / DefaultAnnotationName(w.layout);
   if (w.layout == DatasetLayout::kMsra) {

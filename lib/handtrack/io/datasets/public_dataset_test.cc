@@ -2,13 +2,16 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <fstream>
+#include <limits>
 
 #include "handtrack/dataset/fingerpaint_benchmark.h"
 #include "handtrack/dataset/test_data.h"
 #include "handtrack/hand/kinematics.h"
 #include "handtrack/io/datasets/joint_map.h"
 #include "handtrack/io/depth_io.h"
+#include "handtrack/io/mat_file.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
 
@@ -272,5 +275,126 @@ TEST_F(PublicDatasetErrorTest, NanDepthIsInvalidInMsra) {
   EXPECT_EQ(depth(int(h[2]), int(h[3])), 10.0f);
 }
 
+// Files written by hand in each layout (not by DatasetWriter), read with
+// the conventions the datasets document: the reader's signs, orders and
+// byte layouts, checked against values worked out here.
+class PublicDatasetGoldenTest : public PublicDatasetErrorTest {
+ protected:
+  // 21 joints as text: joint 0 is `first`, the others 0 0 0.
+  static std::string Joints21(const std::string& first) {
+    std::string t = first;
+    for (int j = 1; j < 21; ++j) t += " 0 0 0";
+    return t;
+  }
+};
+
+TEST_F(PublicDatasetGoldenTest, Msra) {
+  fs::create_directories(dir_);
+  // 320 x 240, box [10, 12) x [20, 21): two pixels, 500 mm and invalid.
+  const uint32_t h[6] = {320, 240, 10, 20, 12, 21};
+  const float body[2] = {500.0f, 0.0f};
+  std::string bytes(reinterpret_cast<const char*>(h), sizeof h);
+  bytes.append(reinterpret_cast<const char*>(body), sizeof body);
+  Rewrite(dir_ / "000000_depth.bin", bytes);
+  Rewrite(dir_ / "joint.txt", "1\n" + Joints21("10 20 -500") + "\n");
+  camera_ = ResolveCamera("msra");
+  const DatasetReader r =
+      DatasetReader::Open(DatasetLayout::kMsra, dir_, ResolveCamera("msra"));
+  const DepthImage d = r.Read(0);
+  EXPECT_FLOAT_EQ(d(10, 20), 0.5f);
+  EXPECT_EQ(d(11, 20), 10.0f);
+  EXPECT_EQ(d(0, 0), 10.0f);
+  // y up and z negative in the file: ours is (x, -y, -z).
+  EXPECT_TRUE(r.Joints(0).col(0).isApprox(Eigen::Vector3d(0.01, -0.02, 0.5)));
+  // A body longer than its box, and more .bin files than joint lines.
+  Rewrite(dir_ / "000000_depth.bin", bytes + std::string(4, '\0'));
+  std::string msg = OpenError(DatasetLayout::kMsra);
+  EXPECT_NE(msg.find("not an MSRA depth frame"), std::string::npos) << msg;
+  Rewrite(dir_ / "000000_depth.bin", bytes);
+  Rewrite(dir_ / "000001_depth.bin", bytes);
+  msg = OpenError(DatasetLayout::kMsra);
+  EXPECT_NE(msg.find("1 annotated frames but 2 frames"), std::string::npos)
+      << msg;
+  // A frame count no file could hold.
+  Rewrite(dir_ / "joint.txt", "1e300\n" + Joints21("10 20 -500") + "\n");
+  msg = OpenError(DatasetLayout::kMsra);
+  EXPECT_NE(msg.find("must be the frame count"), std::string::npos) << msg;
+}
+
+TEST_F(PublicDatasetGoldenTest, IcvlBackProjectsPixelsAndDepth) {
+  const CameraIntrinsics c = ResolveCamera("icvl");
+  fs::create_directories(dir_ / "Depth/seq_a");
+  WriteDepthPng16(dir_ / "Depth/seq_a/image_0000.png",
+                  DepthImage(320, 240, 0.5f), 10.0f);
+  // Joint 0 at the principal point's column, 24.142 px below it, 500 mm:
+  // x = 0, y = 24.142 * 0.5 / 241.42 = 0.05 m.
+  std::string line = "seq_a/image_0000.png 160 144.142 500";
+  for (int j = 1; j < 16; ++j) line += " 160 120 400";
+  Rewrite(dir_ / "labels.txt", line + "\n");
+  const DatasetReader r = DatasetReader::Open(DatasetLayout::kIcvl, dir_, c);
+  EXPECT_EQ(r.Name(0), "seq_a_image_0000");
+  EXPECT_TRUE(r.Joints(0).col(0).isApprox(Eigen::Vector3d(0, 0.05, 0.5)));
+  EXPECT_TRUE(r.Joints(0).col(1).isApprox(Eigen::Vector3d(0, 0, 0.4)));
+  EXPECT_FLOAT_EQ(r.Read(0)(3, 4), 0.5f);
+}
+
+TEST_F(PublicDatasetGoldenTest, Hands2017AndFphaAreCameraFrameMillimetres) {
+  fs::create_directories(dir_ / "images");
+  fs::create_directories(dir_ / "depth");
+  const DepthImage frame(640, 480, 0.7f);
+  WriteDepthPng16(dir_ / "images/image_D00000001.png", frame, 10.0f);
+  WriteDepthPng16(dir_ / "depth/depth_0000.png", frame, 10.0f);
+  Rewrite(dir_ / "Training_Annotation.txt",
+          "image_D00000001.png\t" + Joints21("1 2 300") + "\n");
+  Rewrite(dir_ / "skeleton.txt", "0 " + Joints21("-4 5 600") + "\n");
+  const CameraIntrinsics c = ResolveCamera("hands2017_sr300");
+  const DatasetReader h =
+      DatasetReader::Open(DatasetLayout::kHands2017, dir_, c);
+  EXPECT_TRUE(h.Joints(0).col(0).isApprox(Eigen::Vector3d(0.001, 0.002, 0.3)));
+  EXPECT_FLOAT_EQ(h.Read(0)(5, 5), 0.7f);
+  const DatasetReader f = DatasetReader::Open(DatasetLayout::kFpha, dir_, c);
+  EXPECT_TRUE(f.Joints(0).col(0).isApprox(Eigen::Vector3d(-0.004, 0.005, 0.6)));
+  // A word that is not a finite number.
+  Rewrite(dir_ / "Training_Annotation.txt",
+          "image_D00000001.png\t" + Joints21("1 nan 300") + "\n");
+  camera_ = c;
+  const std::string msg = OpenError(DatasetLayout::kHands2017);
+  EXPECT_NE(msg.find("'nan' is not a finite number"), std::string::npos) << msg;
+}
+
+TEST_F(PublicDatasetGoldenTest, NyuColumnMajorJointsAndGreenBlueDepth) {
+  fs::create_directories(dir_);
+  // joint_xyz [3 kinects, 2 frames, 36, 3], column-major: element
+  // (k, n, j, a) at k + 3 * (n + 2 * (j + 36 * a)).
+  MatVariable xyz;
+  xyz.name = "joint_xyz";
+  xyz.dims = {3, 2, 36, 3};
+  xyz.data.assign(3 * 2 * 36 * 3, 1.0);
+  const double want[3] = {10, 20, 600};  // kinect 1, frame 2, joint 5
+  for (int a = 0; a < 3; ++a)
+    xyz.data[size_t(0 + 3 * (1 + 2 * (5 + 36 * a)))] = want[a];
+  WriteMatFile(dir_ / "joint_data.mat", {xyz});
+  // Frame 2 of Kinect 1; one pixel of 600 mm = G 2, B 88 (RGB order).
+  std::vector<uint8_t> rgb(640 * 480 * 3, 0);
+  rgb[3 * (7 * 640 + 9) + 1] = 2;
+  rgb[3 * (7 * 640 + 9) + 2] = 88;
+  WriteRgbPng(dir_ / "depth_1_0000002.png", 640, 480, rgb);
+  const CameraIntrinsics c = ResolveCamera("nyu_kinect1");
+  const DatasetReader r = DatasetReader::Open(DatasetLayout::kNyu, dir_, c);
+  ASSERT_EQ(r.size(), 1);
+  EXPECT_FLOAT_EQ(r.Read(0)(9, 7), 0.6f);
+  EXPECT_EQ(r.Read(0)(0, 0), 10.0f);
+  // y up in the file.
+  EXPECT_TRUE(r.Joints(0).col(5).isApprox(Eigen::Vector3d(0.01, -0.02, 0.6)));
+  EXPECT_TRUE(
+      r.Joints(0).col(4).isApprox(Eigen::Vector3d(0.001, -0.001, 0.001)));
+  // A frame with no row of joint_xyz.
+  WriteRgbPng(dir_ / "depth_1_0000009.png", 640, 480, rgb);
+  camera_ = c;
+  const std::string msg = OpenError(DatasetLayout::kNyu);
+  EXPECT_NE(msg.find("depth_1_0000009.png: no row of joint_xyz"),
+            std::string::npos)
+      << msg;
+}
 }  // namespace
 }  // namespace handtrack
