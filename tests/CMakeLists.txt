@@ -221,6 +221,13 @@ track_test(track_wrong_size_frame ok "track output ok: 5 frames" sh -c
 track_test(track_hdf5 ok "track output ok: 3 frames" sh -c
   "${TRACK} --input ${TI}/frames.h5 ${FAST} --format hdf5 --out ${WORK}/track_hdf5/p.h5 && \
    ${CHECK_TRACK} ${WORK}/track_hdf5/p.h5 3")
+# The installed package (docs/embedding.md): install into a fresh prefix,
+# build examples/embed against it, track as handtrack-track does.
+add_test(NAME install/embed COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh
+  ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${WORK}/install_embed ${SEQ})
+set_tests_properties(install/embed PROPERTIES FIXTURES_REQUIRED track TIMEOUT 600
+  PASS_REGULAR_EXPRESSION "examples/embed tracks 4 frames as handtrack-track does")
+
 # Public dataset layouts (docs/datasets.md): the fixture's sequence written
 # in each layout and tracked from it gives the poses tracked from ours.
 set(CONVERT $<TARGET_FILE:handtrack-convert>)

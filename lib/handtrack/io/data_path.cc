@@ -1,5 +1,7 @@
 #include "handtrack/io/data_path.h"
 
+#include <dlfcn.h>
+
 #include <algorithm>
 #include <cstdlib>
 #include <vector>
@@ -9,11 +11,42 @@
 namespace handtrack {
 namespace fs = std::filesystem;
 
+namespace {
+
+// <prefix>/share/handtrack when the code runs from an installed copy: the
+// file holding this function (a tool in <prefix>/bin, the runtime library
+// in <prefix>/lib, the Python module deeper under lib/) has an ancestor
+// with share/handtrack/configs. Empty otherwise (the build tree).
+fs::path InstalledDataDir() {
+  std::vector<fs::path> objects;
+  Dl_info info;
+  if (dladdr(reinterpret_cast<void*>(&InstalledDataDir), &info) &&
+      info.dli_fname && *info.dli_fname) {
+    objects.push_back(info.dli_fname);
+  }
+  objects.push_back("/proc/self/exe");
+  for (const fs::path& object : objects) {
+    std::error_code ec;
+    fs::path dir = fs::canonical(object, ec).parent_path();
+    if (ec) continue;
+    for (int up = 0; up < 5 && !dir.empty(); ++up) {
+      const fs::path share = dir / "share" / "handtrack";
+      if (fs::is_directory(share / "configs" / "cameras", ec)) return share;
+      if (dir == dir.root_path()) break;
+      dir = dir.parent_path();
+    }
+  }
+  return {};
+}
+
+}  // namespace
+
 fs::path DataDir() {
   if (const char* env = std::getenv("HANDTRACK_DATA_DIR"); env && *env) {
     return env;
   }
-  return HANDTRACK_SOURCE_DIR;
+  static const fs::path installed = InstalledDataDir();
+  return installed.empty() ? fs::path(HANDTRACK_SOURCE_DIR) : installed;
 }
 
 fs::path ResolveConfig(const std::string& name_or_path,

@@ -6,7 +6,9 @@
 namespace handtrack {
 
 // The directory holding configs/, protoposes/ and models/: $HANDTRACK_DATA_DIR
-// if set, else the source tree this build came from.
+// if set; else, for an installed copy (a tool, the runtime library or the
+// Python module under an install prefix), <prefix>/share/handtrack; else
+// the source tree this build came from.
 std::filesystem::path DataDir();
 
 // Resolves a config argument: an existing file path is returned as is; a
