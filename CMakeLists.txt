@@ -34,6 +34,7 @@ endif()
 
 add_subdirectory(lib/handtrack)
 add_subdirectory(apps)
+add_subdirectory(python)
 if(HANDTRACK_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

@@ -9,7 +9,7 @@ PACKAGES=(
   libegl-dev libgl-dev libegl1-mesa-dev libegl-mesa0 libgl1-mesa-dri libhdf5-dev
   libcxxopts-dev libgtest-dev libbenchmark-dev libyaml-cpp-dev
   nlohmann-json3-dev libopenvdb-dev libboost-dev libmeshoptimizer-dev
-  zlib1g-dev python3-h5py python3-matplotlib time
+  zlib1g-dev pybind11-dev python3-dev python3-numpy python3-h5py python3-matplotlib time
 )
 
 missing=()

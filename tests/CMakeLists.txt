@@ -228,6 +228,17 @@ add_test(NAME install/embed COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh
 set_tests_properties(install/embed PROPERTIES FIXTURES_REQUIRED track TIMEOUT 600
   PASS_REGULAR_EXPRESSION "examples/embed tracks 4 frames as handtrack-track does")
 
+# The Python module (docs/embedding.md): the same poses as handtrack-track,
+# bad frames, a second tracker on another thread.
+if(TARGET handtrack_python)
+  set(PW ${WORK}/python_module)
+  track_test(python_module ok "python module ok: 4 frames" sh -c
+    "mkdir -p ${PW} && ${TRACK} --input ${SEQ} ${FAST} --out ${PW}/tool.jsonl && \
+     PYTHONPATH=${PROJECT_BINARY_DIR}/python /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/test_module.py ${SEQ} ${PW}/tool.jsonl")
+else()
+  message(WARNING "pybind11 not found: cli/python_module is not built or run")
+endif()
+
 # Public dataset layouts (docs/datasets.md): the fixture's sequence written
 # in each layout and tracked from it gives the poses tracked from ours.
 set(CONVERT $<TARGET_FILE:handtrack-convert>)

@@ -15,7 +15,9 @@
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: %s FRAMES_DIR [CAMERA] [PARTICLES GENERATIONS]\n", argv[0]);
+    std::fprintf(stderr,
+                 "usage: %s FRAMES_DIR [CAMERA] [PARTICLES GENERATIONS]\n",
+                 argv[0]);
     return 2;
   }
   try {
@@ -23,8 +25,10 @@ int main(int argc, char** argv) {
     // DataDir(): <prefix>/share/handtrack for an installed runtime.
     auto model = std::make_shared<const ReinitModel>(
         ReinitModel::Load(DataDir() / "models/reinit/default.h5"));
-    const HandModel hand = LoadHandModel(DataDir() / "models/hands/adult_medium.glb");
-    const CameraIntrinsics camera = ResolveCamera(argc > 2 ? argv[2] : "kinect_v2");
+    const HandModel hand =
+        LoadHandModel(DataDir() / "models/hands/adult_medium.glb");
+    const CameraIntrinsics camera =
+        ResolveCamera(argc > 2 ? argv[2] : "kinect_v2");
     TrackerOptions options;
     options.roi.size = model->roi_size();
     options.render.backend = RenderBackend::kCpu;
@@ -32,11 +36,13 @@ int main(int argc, char** argv) {
       options.fitter.pso.particles = std::atoi(argv[3]);
       options.fitter.pso.generations = std::atoi(argv[4]);
     }
-    const FrameSource frames = FrameSource::Open(argv[1], model->background_depth());
+    const FrameSource frames =
+        FrameSource::Open(argv[1], model->background_depth());
     Tracker tracker(model, hand, camera, options);
     for (long i = 0; i < frames.size(); ++i) {
       const TrackResult r = tracker.Track(frames.Read(i));
-      std::printf("%ld %d %.17g", i, int(r.lost), r.hand_found ? r.energy : 0.0);
+      std::printf("%ld %d %.17g", i, int(r.lost),
+                  r.hand_found ? r.energy : 0.0);
       for (long k = 0; k < r.pose.size(); ++k) std::printf(" %.17g", r.pose[k]);
       std::printf("\n");
     }

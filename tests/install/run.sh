@@ -34,3 +34,10 @@ for t, e in zip(tool, embed):
         sys.exit(f"FAIL: frame {e[0]} differs between handtrack-track and the example")
 print(f"installed package: examples/embed tracks {len(tool)} frames as handtrack-track does")
 PY
+# The installed Python module finds the prefix's data.
+py="$prefix/lib/python3/dist-packages"
+if [ -d "$py/handtrack" ]; then
+  got="$(PYTHONPATH="$py" /usr/bin/python3 -c 'import handtrack; print(handtrack.data_dir())')"
+  [ "$got" = "$prefix/share/handtrack" ] || { echo "FAIL: installed module's data: $got"; exit 1; }
+  echo "installed Python module: data in $got"
+fi
