@@ -2,6 +2,11 @@
 # build/python/handtrack/ is importable with PYTHONPATH=build/python, and is
 # installed to <prefix>/lib/python3/dist-packages/handtrack/.
 include(GNUInstallDirs)
+if(HANDTRACK_SANITIZE OR HANDTRACK_FUZZ)
+  # python3 is not built with the sanitizers the module would need.
+  message(STATUS "sanitized build: no Python module")
+  return()
+endif()
 # Debian's interpreter (the one its python3-numpy is for), not another one
 # earlier on PATH.
 if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)

@@ -223,10 +223,14 @@ track_test(track_hdf5 ok "track output ok: 3 frames" sh -c
    ${CHECK_TRACK} ${WORK}/track_hdf5/p.h5 3")
 # The installed package (docs/embedding.md): install into a fresh prefix,
 # build examples/embed against it, track as handtrack-track does.
-add_test(NAME install/embed COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh
-  ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${WORK}/install_embed ${SEQ})
-set_tests_properties(install/embed PROPERTIES FIXTURES_REQUIRED track TIMEOUT 600
-  PASS_REGULAR_EXPRESSION "examples/embed tracks 4 frames as handtrack-track does")
+# (Not in sanitized builds: the example is built without the sanitizers
+# its libraries would need.)
+if(NOT HANDTRACK_SANITIZE)
+  add_test(NAME install/embed COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/run.sh
+    ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${WORK}/install_embed ${SEQ})
+  set_tests_properties(install/embed PROPERTIES FIXTURES_REQUIRED track TIMEOUT 600
+    PASS_REGULAR_EXPRESSION "examples/embed tracks 4 frames as handtrack-track does")
+endif()
 
 # The Python module (docs/embedding.md): the same poses as handtrack-track,
 # bad frames, a second tracker on another thread.
@@ -235,7 +239,7 @@ if(TARGET handtrack_python)
   track_test(python_module ok "python module ok: 4 frames" sh -c
     "mkdir -p ${PW} && ${TRACK} --input ${SEQ} ${FAST} --out ${PW}/tool.jsonl && \
      PYTHONPATH=${PROJECT_BINARY_DIR}/python /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/test_module.py ${SEQ} ${PW}/tool.jsonl")
-else()
+elseif(NOT HANDTRACK_SANITIZE)
   message(WARNING "pybind11 not found: cli/python_module is not built or run")
 endif()
 
