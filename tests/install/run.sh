@@ -34,6 +34,31 @@ for t, e in zip(tool, embed):
         sys.exit(f"FAIL: frame {e[0]} differs between handtrack-track and the example")
 print(f"installed package: examples/embed tracks {len(tool)} frames as handtrack-track does")
 PY
+# handtrack::toolchain links too (generation, training, evaluation).
+mkdir -p "$work/toolchain_src"
+cat > "$work/toolchain_src/CMakeLists.txt" <<'CM'
+cmake_minimum_required(VERSION 3.22)
+project(toolchain_check LANGUAGES CXX)
+find_package(handtrack 0.1 REQUIRED)
+add_executable(check check.cc)
+target_link_libraries(check PRIVATE handtrack::toolchain)
+CM
+cat > "$work/toolchain_src/check.cc" <<'CC'
+#include <cstdio>
+#include "handtrack/dataset/fingerpaint_benchmark.h"
+#include "handtrack/io/config_io.h"
+int main() {
+  handtrack::FingerpaintOptions options;
+  options.frames = 0;
+  std::printf("toolchain: %s, %zu proto-poses\n", options.Validate().c_str(),
+              handtrack::DefaultProtoPoses().size());
+}
+CC
+cmake -S "$work/toolchain_src" -B "$work/toolchain" -DCMAKE_PREFIX_PATH="$prefix" \
+  -DCMAKE_BUILD_TYPE=Release > "$work/toolchain_configure.log"
+cmake --build "$work/toolchain" > "$work/toolchain_build.log"
+"$work/toolchain/check"
+
 # The installed Python module finds the prefix's data.
 py="$prefix/lib/python3/dist-packages"
 if [ -d "$py/handtrack" ]; then
