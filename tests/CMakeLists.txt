@@ -89,6 +89,16 @@ cli_test(generate_negative_count fail "count must be >= 0" ${GENERATE}
   --count -4 --output ${WORK}/generate_negative_count/t.h5)
 cli_test(generate_near_far fail "far_depth" ${GENERATE} --count 4 --near 3 --far 1
   --output ${WORK}/generate_near_far/t.h5)
+# Byte for byte the same file whenever it is written (HDF5 keeps no object
+# times), and the same from two shards merged (issue 21).
+set(GB ${WORK}/generate_bytes)
+cli_test(generate_bytes_identical ok "byte-identical" sh -c
+  "mkdir -p ${GB} && ${GENERATE} --count 20 --roi-size 16 --quiet --output ${GB}/s1.h5 && sleep 1.1 && \
+   ${GENERATE} --count 20 --roi-size 16 --quiet --output ${GB}/s2.h5 && \
+   ${GENERATE} --count 20 --roi-size 16 --quiet --shard 0/2 --output ${GB}/a.h5 && \
+   ${GENERATE} --count 20 --roi-size 16 --quiet --shard 1/2 --output ${GB}/b.h5 && \
+   ${GENERATE} merge --output ${GB}/m.h5 ${GB}/a.h5 ${GB}/b.h5 > /dev/null && \
+   cmp ${GB}/s1.h5 ${GB}/s2.h5 && cmp ${GB}/s1.h5 ${GB}/m.h5 && echo byte-identical")
 cli_test(generate_bad_shard fail "--shard must be K/N" ${GENERATE} --count 4 --shard 3/2
   --output ${WORK}/generate_bad_shard/t.h5)
 cli_test(generate_merge_gap fail "missing" sh -c

@@ -15,6 +15,7 @@
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
 #include "handtrack/util/h5_limits.h"
+#include "handtrack/util/h5_untimed.h"
 #include "handtrack/util/hdf5_check.h"
 #include "handtrack/util/logging.h"
 #include "handtrack/util/output.h"
@@ -86,8 +87,9 @@ H5::DataSet CreateDataset(H5::H5File& file, const std::string& name,
     props.setShuffle();
     props.setDeflate(4);
   }
-  return file.createDataSet(
-      name, type, H5::DataSpace(int(dims.size()), dims.data()), props);
+  return file.createDataSet(name, type,
+                            H5::DataSpace(int(dims.size()), dims.data()),
+                            h5::Untimed(props));
 }
 
 // Selects rows [first, first + rows) of a dataset whose first dimension
@@ -264,7 +266,8 @@ TrainingSetWriter::TrainingSetWriter(const fs::path& path,
   const hsize_t n = hsize_t(info.count), s = hsize_t(info.roi_size);
   const hsize_t p = hsize_t(info.pose_names.size());
   try {
-    impl_->file = H5::H5File(impl_->tmp.string(), H5F_ACC_TRUNC);
+    impl_->file =
+        H5::H5File(impl_->tmp.string(), H5F_ACC_TRUNC, h5::UntimedFileProps());
     H5::H5File& f = impl_->file;
     impl_->depth =
         CreateDataset(f, "depth", H5::PredType::NATIVE_FLOAT, {n, s, s});
@@ -287,8 +290,9 @@ TrainingSetWriter::TrainingSetWriter(const fs::path& path,
           f, "frame_labels", H5::PredType::NATIVE_UINT8, {n, h, w}, 8);
     }
     const hsize_t bins[2] = {hsize_t(info.rotation_bins.size()), 4};
-    H5::DataSet bin_set = f.createDataSet(
-        "rotation_bins", H5::PredType::NATIVE_DOUBLE, H5::DataSpace(2, bins));
+    H5::DataSet bin_set =
+        f.createDataSet("rotation_bins", H5::PredType::NATIVE_DOUBLE,
+                        H5::DataSpace(2, bins), h5::UntimedDatasetProps());
     std::vector<double> flat;
     for (const auto& q : info.rotation_bins)
       flat.insert(flat.end(), q.data(), q.data() + 4);

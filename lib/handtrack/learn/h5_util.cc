@@ -7,6 +7,7 @@
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
 #include "handtrack/util/h5_limits.h"
+#include "handtrack/util/h5_untimed.h"
 #include "handtrack/util/version.h"
 
 namespace handtrack::h5 {
@@ -22,7 +23,7 @@ void WriteMemoryFile(const std::filesystem::path& path, const std::string& what,
     access.setCore(1 << 20, false);
     // A name of its own: the core driver never opens it.
     H5::H5File file(StrCat(path.string(), ".memory", counter++), H5F_ACC_TRUNC,
-                    H5::FileCreatPropList::DEFAULT, access);
+                    UntimedFileProps(), access);
     fill(file);
     file.flush(H5F_SCOPE_GLOBAL);
     const ssize_t size = H5Fget_file_image(file.getId(), nullptr, 0);
@@ -89,7 +90,7 @@ void WriteVector(H5::Group& g, const std::string& name,
     props.setShuffle();
     props.setDeflate(4);
   }
-  g.createDataSet(name, file_type, H5::DataSpace(1, &n), props)
+  g.createDataSet(name, file_type, H5::DataSpace(1, &n), Untimed(props))
       .write(v.data(), memory_type);
 }
 
@@ -140,7 +141,8 @@ void WriteForestTables(H5::Group& g, const ForestTables& t) {
   WriteString(g, "precision", t.single_precision ? "float32" : "float64");
   if (!t.groups.empty()) {
     const hsize_t n = t.groups.size();
-    g.createDataSet("groups", H5::PredType::NATIVE_INT32, H5::DataSpace(1, &n))
+    g.createDataSet("groups", H5::PredType::NATIVE_INT32, H5::DataSpace(1, &n),
+                    UntimedDatasetProps())
         .write(t.groups.data(), H5::PredType::NATIVE_INT32);
   }
   // All node tables in one dataset (a jungle has a table per level; one
@@ -163,7 +165,7 @@ void WriteForestTables(H5::Group& g, const ForestTables& t) {
   g.createDataSet(
        "nodes",
        t.single_precision ? PredType::IEEE_F32LE : PredType::IEEE_F64LE,
-       H5::DataSpace(2, dims), props)
+       H5::DataSpace(2, dims), Untimed(props))
       .write(nodes.data(), PredType::NATIVE_DOUBLE);
 }
 

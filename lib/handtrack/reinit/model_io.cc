@@ -11,6 +11,7 @@
 #include "handtrack/reinit/reinit_model.h"
 #include "handtrack/util/error.h"
 #include "handtrack/util/file_util.h"
+#include "handtrack/util/h5_untimed.h"
 #include "handtrack/util/hdf5_check.h"
 #include "handtrack/util/version.h"
 
@@ -87,7 +88,7 @@ ProtoPose ReadProtoPose(const H5::Group& g) {
 template <typename Feature, typename Stats>
 void WriteJungle(H5::Group& parent, const std::string& name,
                  const Jungle<Feature, Stats>& jungle) {
-  H5::Group g = parent.createGroup(name);
+  H5::Group g = h5::CreateUntimedGroup(parent, name);
   h5::WriteForestTables(g, JungleToTables(jungle, true));
 }
 
@@ -183,38 +184,39 @@ void ReinitModel::Save(const fs::path& path) const {
     }
     h5::WriteVector(root, "rotation_bins", PredType::NATIVE_DOUBLE, q,
                     PredType::IEEE_F64LE);
-    H5::Group protos = root.createGroup("proto_poses");
+    H5::Group protos = h5::CreateUntimedGroup(root, "proto_poses");
     h5::WriteInt(protos, "count", int(proto_poses_.size()));
     for (const ProtoPose& p : proto_poses_) {
-      H5::Group g = protos.createGroup("proto_" + std::to_string(p.id));
+      H5::Group g =
+          h5::CreateUntimedGroup(protos, "proto_" + std::to_string(p.id));
       WriteProtoPose(g, p);
     }
     if (segmenter) {
-      H5::Group g = root.createGroup("segmenter");
+      H5::Group g = h5::CreateUntimedGroup(root, "segmenter");
       h5::WriteForestTables(g, ForestToTables(*segmenter, true));
       h5::WriteInt(g, "pixels_per_frame", segmenter_options.pixels_per_frame);
       h5::WriteDouble(g, "feature_radius", segmenter_options.feature_radius);
     }
     if (layer1) {
-      H5::Group g = root.createGroup("layer1");
+      H5::Group g = h5::CreateUntimedGroup(root, "layer1");
       h5::WriteString(g, "model", Layer1KindName(layer1->kind()));
       h5::WriteInt(g, "num_bins", layer1->num_bins());
       WritePixels(g, layer1->pixels());
       const Layer1Classifier::Model& model = layer1->model();
       if (const auto* ferns = std::get_if<FernEnsemble>(&model)) {
-        H5::Group m = g.createGroup("ferns");
+        H5::Group m = h5::CreateUntimedGroup(g, "ferns");
         ferns->SaveTo(m);
       } else if (const auto* forest = std::get_if<PixelClassForest>(&model)) {
-        H5::Group m = g.createGroup("forest");
+        H5::Group m = h5::CreateUntimedGroup(g, "forest");
         h5::WriteForestTables(m, ForestToTables(*forest, true));
       } else if (const auto* net = std::get_if<ConvNet>(&model)) {
-        H5::Group m = g.createGroup("cnn");
+        H5::Group m = h5::CreateUntimedGroup(g, "cnn");
         net->SaveTo(m);
       } else {
         WriteJungle(g, "jungle", std::get<PixelClassJungle>(model));
       }
     }
-    H5::Group l2 = root.createGroup("layer2");
+    H5::Group l2 = h5::CreateUntimedGroup(root, "layer2");
     WritePixels(l2, layer2_pixels);
     h5::WriteInt(l2, "top_bins", sampling.top_bins);
     h5::WriteDouble(l2, "rotation_noise_deg", sampling.rotation_noise_deg);
@@ -229,7 +231,7 @@ void ReinitModel::Save(const fs::path& path) const {
       if (!layer2_done[b]) continue;
       covered[b] = layer2[b] ? 1 : 2;
       if (!layer2[b]) continue;
-      H5::Group g = l2.createGroup(BinName(b));
+      H5::Group g = h5::CreateUntimedGroup(l2, BinName(b));
       h5::WriteInt(g, "num_examples", int(layer2[b]->num_examples));
       WriteJungle(g, "rotation", layer2[b]->rotation);
       WriteJungle(g, "offset", layer2[b]->offset);
