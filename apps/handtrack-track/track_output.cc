@@ -11,6 +11,7 @@
 #include "handtrack/hand/skeleton.h"
 #include "handtrack/learn/h5_util.h"
 #include "handtrack/util/error.h"
+#include "handtrack/util/h5_untimed.h"
 #include "handtrack/util/version.h"
 
 namespace handtrack {
@@ -127,7 +128,8 @@ class Hdf5Writer : public TrackWriter {
                            const H5::PredType& type,
                            const std::vector<hsize_t>& dims, const void* data) {
     H5::DataSet d = file.createDataSet(
-        name, type, H5::DataSpace(int(dims.size()), dims.data()));
+        name, type, H5::DataSpace(int(dims.size()), dims.data()),
+        h5::UntimedDatasetProps());
     d.write(data, type);
     return d;
   }
@@ -137,7 +139,9 @@ class Hdf5Writer : public TrackWriter {
     for (const auto& v : values) c.push_back(v.c_str());
     const hsize_t n = c.size();
     H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
-    file.createDataSet(name, type, H5::DataSpace(1, &n)).write(c.data(), type);
+    file.createDataSet(name, type, H5::DataSpace(1, &n),
+                       h5::UntimedDatasetProps())
+        .write(c.data(), type);
   }
   static void StringAttribute(H5::H5Object& o, const std::string& name,
                               const std::string& value) {
