@@ -2,7 +2,6 @@
 // (ours, NYU, ICVL, MSRA15, HANDS2017, FPHA), depth and joints, so that our
 // sets can be handed to other trackers and theirs read by ours
 // (docs/datasets.md).
-#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -78,13 +77,7 @@ void Convert(const cxxopts::ParseResult& args) {
   // Ours records the camera (manifest.json); the others imply theirs.
   const std::string own = DatasetCameraName(to);
   if (!own.empty()) {
-    const CameraIntrinsics c = ResolveCamera(own);
-    const bool same = c.width == camera.width && c.height == camera.height &&
-                      std::abs(c.fx - camera.fx) < 1e-6 &&
-                      std::abs(c.fy - camera.fy) < 1e-6 &&
-                      std::abs(c.cx - camera.cx) < 1e-6 &&
-                      std::abs(c.cy - camera.cy) < 1e-6;
-    if (!same) {
+    if (!SameIntrinsics(ResolveCamera(own), camera)) {
       std::printf(
           "note: the frames are %dx%d from camera %s, not the %s layout's "
           "own %s; read them back with --camera %s\n",

@@ -44,12 +44,6 @@ fs::path ResolveModel(const std::string& name) {
   HT_THROW("reinitializer model not found: ", given.string());
 }
 
-bool SameCamera(const CameraIntrinsics& a, const CameraIntrinsics& b) {
-  auto near = [](double x, double y) { return std::abs(x - y) < 1e-6; };
-  return a.width == b.width && a.height == b.height && near(a.fx, b.fx) &&
-         near(a.fy, b.fy) && near(a.cx, b.cx) && near(a.cy, b.cy);
-}
-
 std::string Describe(const CameraIntrinsics& c) {
   return StrCat("'", c.name, "' ", c.width, "x", c.height, ", fx ", c.fx,
                 ", fy ", c.fy, ", cx ", c.cx, ", cy ", c.cy);
@@ -132,7 +126,7 @@ Inputs ReadInputs(const TrackJob& job) {
     const FrameSource& source = *in.source.source;
     if (!job.camera.empty()) {
       in.camera = ResolveCamera(job.camera);
-      if (source.camera() && !SameCamera(in.camera, *source.camera())) {
+      if (source.camera() && !SameIntrinsics(in.camera, *source.camera())) {
         HT_THROW("--camera ", Describe(in.camera), " differs from the camera ",
                  Describe(*source.camera()), " stored in ", job.input.string());
       }

@@ -42,4 +42,10 @@ CameraIntrinsics CameraIntrinsics::Crop(const Box2d& box, int out_width,
   return out;
 }
 
+bool SameIntrinsics(const CameraIntrinsics& a, const CameraIntrinsics& b) {
+  auto near = [](double x, double y) { return std::abs(x - y) < 1e-6; };
+  return a.width == b.width && a.height == b.height && near(a.fx, b.fx) &&
+         near(a.fy, b.fy) && near(a.cx, b.cx) && near(a.cy, b.cy);
+}
+
 }  // namespace handtrack

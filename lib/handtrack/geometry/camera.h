@@ -44,4 +44,8 @@ struct CameraIntrinsics {
   CameraIntrinsics Crop(const Box2d& box, int out_width, int out_height) const;
 };
 
+// True when `a` and `b` image the same: equal sizes, and focal lengths and
+// principal points within 1e-6 pixels (names and depth ranges aside).
+bool SameIntrinsics(const CameraIntrinsics& a, const CameraIntrinsics& b);
+
 }  // namespace handtrack

@@ -273,10 +273,7 @@ CameraIntrinsics DatasetInputCamera(DatasetLayout layout, const fs::path& input,
     if (!stored) continue;
     if (flag.empty()) return *stored;
     const CameraIntrinsics given = ResolveCamera(flag);
-    auto near = [](double a, double b) { return std::abs(a - b) < 1e-6; };
-    if (given.width != stored->width || given.height != stored->height ||
-        !near(given.fx, stored->fx) || !near(given.fy, stored->fy) ||
-        !near(given.cx, stored->cx) || !near(given.cy, stored->cy)) {
+    if (!SameIntrinsics(given, *stored)) {
       HT_THROW("--camera ", given.name, " differs from the camera ",
                stored->name, " of ", m.string());
     }
